@@ -1,0 +1,58 @@
+#!/usr/bin/env bash
+# Build Kokkos (OpenMP + Serial, optionally CUDA) from the Kokkos sources shipped inside Debian's
+# Trilinos source package, into a private prefix. Debian 12's binary Kokkos is Serial-only.
+#
+# The system's apt configuration is never touched: a private sources list (deb-src, derived from
+# the system's own sources file) and a private list cache live in a temporary folder.
+#
+#   scripts/bootstrap_kokkos.sh PREFIX [openmp|cuda]
+set -euo pipefail
+prefix=$(realpath -m "$1")
+backend=${2:-openmp}
+src_cache=${HDZ_DEPS_DIR:-$(dirname "$prefix")}/src
+mkdir -p "$src_cache"
+
+log() { printf 'hdz-bootstrap: %s\n' "$*" >&2; }
+
+kokkos_src="$src_cache/kokkos-3.4.1"
+if [ ! -f "$kokkos_src/CMakeLists.txt" ]; then
+  tmp=$(mktemp -d)
+  trap 'rm -rf "$tmp"' EXIT
+  mkdir -p "$tmp/parts" "$tmp/lists/partial" "$tmp/dl"
+  sys=/etc/apt/sources.list.d/debian.sources
+  if [ -f "$sys" ]; then
+    sed 's/^Types:.*/Types: deb-src/' "$sys" > "$tmp/parts/src.sources"
+  elif [ -f /etc/apt/sources.list ]; then
+    grep -E '^deb ' /etc/apt/sources.list | sed 's/^deb /deb-src /' > "$tmp/parts/src.list"
+  else
+    log "no apt sources found; cannot fetch the Kokkos sources"; exit 1
+  fi
+  opts=(-o Dir::Etc::sourcelist=/dev/null -o Dir::Etc::sourceparts="$tmp/parts"
+        -o Dir::State::Lists="$tmp/lists")
+  log "fetching Debian's trilinos source package (Kokkos 3.4.1 inside)"
+  apt-get "${opts[@]}" -qq update
+  (cd "$tmp/dl" && apt-get "${opts[@]}" -qq source --download-only trilinos >/dev/null)
+  orig=$(ls "$tmp"/dl/trilinos_*.orig.tar.* | head -n1)
+  mkdir -p "$tmp/x"
+  tar -xf "$orig" -C "$tmp/x" --wildcards '*/packages/kokkos/*'
+  rm -rf "$kokkos_src"
+  mv "$tmp"/x/*/packages/kokkos "$kokkos_src"
+fi
+
+build="$src_cache/build-kokkos-$backend"
+rm -rf "$build"
+args=(-DCMAKE_BUILD_TYPE=Release -DCMAKE_CXX_STANDARD=17 -DCMAKE_INSTALL_PREFIX="$prefix"
+      -DKokkos_ENABLE_SERIAL=ON -DKokkos_ENABLE_OPENMP=ON -DBUILD_SHARED_LIBS=OFF
+      -DCMAKE_POSITION_INDEPENDENT_CODE=ON)
+if [ "$backend" = cuda ]; then
+  export NVCC_WRAPPER_DEFAULT_COMPILER=${NVCC_WRAPPER_DEFAULT_COMPILER:-g++-11}
+  export PATH=/usr/bin:$PATH
+  args+=(-DKokkos_ENABLE_CUDA=ON -DKokkos_ENABLE_CUDA_LAMBDA=ON -DKokkos_ARCH_AMPERE80=ON
+         -DCMAKE_CXX_COMPILER="$kokkos_src/bin/nvcc_wrapper" -DCMAKE_CXX_FLAGS=-arch=sm_80)
+fi
+log "configuring Kokkos ($backend) -> $prefix"
+cmake -S "$kokkos_src" -B "$build" "${args[@]}" >"$build.log" 2>&1 || { tail -n 30 "$build.log"; exit 1; }
+cmake --build "$build" -j"$(nproc)" >>"$build.log" 2>&1 || { tail -n 30 "$build.log"; exit 1; }
+cmake --install "$build" >>"$build.log" 2>&1
+rm -rf "$build"
+log "Kokkos ($backend) installed in $prefix"
