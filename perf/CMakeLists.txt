@@ -12,3 +12,10 @@ foreach(src ${HDZ_BENCH_SOURCES})
   get_filename_component(name ${src} NAME_WE)
   hdz_add_benchmark(${name} ${src})
 endforeach()
+
+# Side-by-side comparisons with their own programs (perf/compare_*/CMakeLists.txt).
+file(GLOB HDZ_COMPARE_DIRS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/compare_*/CMakeLists.txt)
+foreach(f ${HDZ_COMPARE_DIRS})
+  get_filename_component(d ${f} DIRECTORY)
+  add_subdirectory(${d})
+endforeach()

@@ -1,0 +1,70 @@
+// The run's HDF5 file: groups created on demand, fixed arrays, extendible time series, attributes.
+// A file is written as NAME.partial and renamed to NAME only by close(): a file without the
+// suffix is always complete; an interrupted run leaves the .partial file (readable, flushed).
+#pragma once
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+namespace hdz::io {
+
+class H5File {
+ public:
+  enum class Mode { create, append, read };
+
+  H5File() = default;
+  /// create: new NAME.partial (an existing one is replaced); append: reopen NAME.partial (or
+  /// NAME, which is first renamed back to NAME.partial) to continue a resumed run; read: NAME.
+  H5File(const std::string& path, Mode mode);
+  ~H5File();
+  H5File(const H5File&) = delete;
+  H5File& operator=(const H5File&) = delete;
+  H5File(H5File&& o) noexcept;
+  H5File& operator=(H5File&& o) noexcept;
+
+  bool is_open() const { return file_ >= 0; }
+  const std::string& path() const { return path_; }
+
+  /// Attributes on a group (created if missing); "/" is the root.
+  void write_attr(const std::string& group, const std::string& name, const std::string& value);
+  void write_attr(const std::string& group, const std::string& name, double value);
+  void write_attr(const std::string& group, const std::string& name, std::int64_t value);
+
+  /// A fixed dataset at `path` ("/fields/100/T_s"), row-major with the given dims; replaced if
+  /// it exists. Intermediate groups are created.
+  void write_array(const std::string& path, const std::vector<double>& data,
+                   const std::vector<std::uint64_t>& dims);
+  void write_array(const std::string& path, const std::vector<std::int64_t>& data,
+                   const std::vector<std::uint64_t>& dims);
+  void write_string(const std::string& path, const std::string& text);
+
+  /// Extendible time series: append one value to a 1-D dataset, or one row to a 2-D dataset
+  /// (n_rows x row.size()), created on first use.
+  void append(const std::string& path, double value);
+  void append_row(const std::string& path, const std::vector<double>& row);
+  /// Cut an extendible dataset back to n rows (a resumed run drops rows past its checkpoint).
+  void truncate(const std::string& path, std::uint64_t n_rows);
+  std::uint64_t rows(const std::string& path) const;
+
+  bool exists(const std::string& path) const;
+  std::vector<double> read_doubles(const std::string& path) const;
+  std::vector<std::int64_t> read_ints(const std::string& path) const;
+  std::vector<std::uint64_t> dims(const std::string& path) const;
+  std::string read_string(const std::string& path) const;
+  double read_attr_double(const std::string& group, const std::string& name) const;
+  std::string read_attr_string(const std::string& group, const std::string& name) const;
+
+  /// Flush to disk so readers (hdz plot) see what is written.
+  void flush();
+  /// Flush, close, and (for a written file) drop the .partial suffix: the file is complete.
+  void close();
+
+ private:
+  std::int64_t file_ = -1;  // hid_t
+  std::string path_;        // final name
+  bool writing_ = false;
+  std::int64_t ensure_group(const std::string& group);
+};
+
+}  // namespace hdz::io
