@@ -1,0 +1,120 @@
+// Task-graph scheduler, see task_graph.hpp.
+#include "src/run/task_graph.hpp"
+
+#include <cstdio>
+#include <sstream>
+#include <stdexcept>
+
+namespace hdz {
+namespace {
+using clock_type = std::chrono::steady_clock;
+double seconds_since(clock_type::time_point t0) {
+  return std::chrono::duration<double>(clock_type::now() - t0).count();
+}
+bool intersects(const std::set<std::string>& a, const std::set<std::string>& b) {
+  for (auto& x : a)
+    if (b.count(x)) return true;
+  return false;
+}
+}  // namespace
+
+TaskGraph::~TaskGraph() {
+  try {
+    drain();
+  } catch (...) {
+  }
+}
+
+void TaskGraph::add(Stage stage) {
+  for (auto& s : stages_)
+    if (s.name == stage.name) throw std::logic_error("task graph: duplicate stage '" + stage.name + "'");
+  if (!stage.run && !stage.run_async)
+    throw std::logic_error("task graph: stage '" + stage.name + "' does nothing");
+  stats_[stage.name] = {};
+  stages_.push_back(std::move(stage));
+}
+
+void TaskGraph::wait_for(const std::string& name) {
+  auto it = inflight_.find(name);
+  if (it == inflight_.end()) return;
+  auto t0 = clock_type::now();
+  double ran = it->second.done.get();  // rethrows an exception of the async part
+  auto& st = stats_[name];
+  st.waited_s += seconds_since(t0);
+  st.async_s += ran;
+  inflight_.erase(it);
+}
+
+void TaskGraph::wait_conflicts(const Stage& s) {
+  std::vector<std::string> names;
+  for (auto& [name, f] : inflight_) {
+    // read-after-write, write-after-write, write-after-read
+    if (name == s.name || intersects(f.writes, s.reads) || intersects(f.writes, s.writes) ||
+        intersects(f.reads, s.writes))
+      names.push_back(name);
+  }
+  for (auto& n : names) wait_for(n);
+}
+
+void TaskGraph::execute(long long step) {
+  for (auto& s : stages_) {
+    if (s.due && !s.due(step)) continue;
+    wait_conflicts(s);
+    auto& st = stats_[s.name];
+    ++st.calls;
+    if (s.run) {
+      auto t0 = clock_type::now();
+      s.run(step);
+      st.sync_s += seconds_since(t0);
+    }
+    if (s.run_async) {
+      auto fn = s.run_async;
+      InFlight f;
+      f.writes = s.writes;
+      f.reads = s.reads;
+      f.done = std::async(std::launch::async, [fn, step]() {
+        auto t0 = clock_type::now();
+        fn(step);
+        return seconds_since(t0);
+      });
+      inflight_.emplace(s.name, std::move(f));
+    }
+  }
+}
+
+void TaskGraph::drain() {
+  std::vector<std::string> names;
+  for (auto& [name, f] : inflight_) names.push_back(name);
+  for (auto& n : names) wait_for(n);
+}
+
+std::vector<std::tuple<std::string, std::string, std::string>> TaskGraph::edges() const {
+  std::vector<std::tuple<std::string, std::string, std::string>> out;
+  for (size_t j = 0; j < stages_.size(); ++j)
+    for (size_t i = 0; i < j; ++i) {
+      const auto &a = stages_[i], &b = stages_[j];
+      for (auto& r : a.writes)
+        if (b.reads.count(r) || b.writes.count(r)) out.emplace_back(a.name, b.name, r);
+      for (auto& r : a.reads)
+        if (b.writes.count(r) && !a.writes.count(r)) out.emplace_back(a.name, b.name, r);
+    }
+  return out;
+}
+
+std::string TaskGraph::report() const {
+  std::ostringstream os;
+  char line[256];
+  std::snprintf(line, sizeof line, "%-22s %10s %10s %10s %10s %9s\n", "stage", "calls", "sync s", "async s",
+                "waited s", "overlap");
+  os << line;
+  for (auto& s : stages_) {
+    const auto& st = stats_.at(s.name);
+    double ov = st.async_s > 0 ? 100.0 * st.overlapped_s() / st.async_s : 0.0;
+    std::snprintf(line, sizeof line, "%-22s %10lld %10.3f %10.3f %10.3f %8.1f%%\n", s.name.c_str(), st.calls,
+                  st.sync_s, st.async_s, st.waited_s, ov);
+    os << line;
+  }
+  return os.str();
+}
+
+}  // namespace hdz

@@ -1,0 +1,103 @@
+// Scene parsing: defaults, overrides, and the error for each kind of bad input.
+#include <gtest/gtest.h>
+
+#include <fstream>
+#include <string>
+
+#include "src/io/scene.hpp"
+
+using hdz::Scene;
+using hdz::SceneError;
+
+namespace {
+// The message of the SceneError thrown by parsing `text`, or "" if it parsed.
+std::string error_of(const std::string& text) {
+  try {
+    Scene::from_string(text, "bad.toml");
+  } catch (const SceneError& e) {
+    return e.what();
+  }
+  return "";
+}
+}  // namespace
+
+TEST(Scene, DefaultsAreTheReferenceConfiguration) {
+  auto s = Scene::from_string("", "empty.toml");
+  EXPECT_DOUBLE_EQ(s.real("geometry.slope_deg"), 18.0);
+  EXPECT_DOUBLE_EQ(s.real("dem.timestep"), 5e-7);
+  EXPECT_DOUBLE_EQ(s.real("grains.youngs_modulus"), 70e9);
+  EXPECT_DOUBLE_EQ(s.real("walls.youngs_modulus"), 700e9);
+  EXPECT_EQ(s.string("grains.rolling_model"), "cdt");
+  EXPECT_FALSE(s.is_set("dem.skin"));  // "auto": derived later
+}
+
+TEST(Scene, FileValuesOverrideDefaultsAndIntegersAreAcceptedAsReals) {
+  auto s = Scene::from_string("[dem]\ntimestep = 1e-6\n[geometry]\nbarrier_x = 2\n", "a.toml");
+  EXPECT_DOUBLE_EQ(s.real("dem.timestep"), 1e-6);
+  EXPECT_DOUBLE_EQ(s.real("geometry.barrier_x"), 2.0);
+}
+
+TEST(Scene, UnknownKeyNamesLineAndSuggests) {
+  auto e = error_of("[dem]\n\ntimstep = 1e-6\n");
+  EXPECT_NE(e.find("bad.toml:3:"), std::string::npos) << e;
+  EXPECT_NE(e.find("unknown key 'dem.timstep'"), std::string::npos) << e;
+  EXPECT_NE(e.find("did you mean 'dem.timestep'"), std::string::npos) << e;
+}
+
+TEST(Scene, UnknownSectionIsRejected) {
+  auto e = error_of("[gains]\nradii = [0.004]\n");
+  EXPECT_NE(e.find("unknown key 'gains.radii'"), std::string::npos) << e;
+  EXPECT_NE(e.find("did you mean 'grains.radii'"), std::string::npos) << e;
+}
+
+TEST(Scene, WrongTypeNamesKeyAndType) {
+  auto e = error_of("[run]\nend_time = \"ten\"\n");
+  EXPECT_NE(e.find("bad.toml:2:"), std::string::npos) << e;
+  EXPECT_NE(e.find("'run.end_time' must be a number"), std::string::npos) << e;
+}
+
+TEST(Scene, OutOfRangeNamesTheRange) {
+  auto e = error_of("[grains]\npoisson_ratio = 0.7\n");
+  EXPECT_NE(e.find("bad.toml:2:"), std::string::npos) << e;
+  EXPECT_NE(e.find("out of range [0, 0.5]"), std::string::npos) << e;
+  auto e2 = error_of("[grains]\nradii = [0.004, -1]\n");
+  EXPECT_NE(e2.find("'grains.radii'"), std::string::npos) << e2;
+}
+
+TEST(Scene, BadChoiceSuggests) {
+  auto e = error_of("[grains]\nrolling_model = \"epsd\"\n");
+  EXPECT_NE(e.find("did you mean \"epsd2\""), std::string::npos) << e;
+}
+
+TEST(Scene, MalformedSyntaxNamesLine) {
+  auto e = error_of("[dem]\ntimestep = = 3\n");
+  EXPECT_NE(e.find("bad.toml:2: malformed TOML"), std::string::npos) << e;
+}
+
+TEST(Scene, InconsistentValuesAreRejected) {
+  EXPECT_NE(error_of("[grains]\nradii = [0.002, 0.006]\nmass_fractions = [1.0]\n").find("same length"),
+            std::string::npos);
+  EXPECT_NE(error_of("[grains]\nradii = [0.002, 0.006]\nmass_fractions = [0.5, 0.6]\n").find("sum to 1"),
+            std::string::npos);
+}
+
+TEST(Scene, MissingFileIsAnError) { EXPECT_THROW(Scene::from_file("no/such/scene.toml"), SceneError); }
+
+TEST(Scene, SetOverridesAreValidated) {
+  auto s = Scene::from_string("", "a.toml");
+  s.set("run.end_time", "2.5");
+  EXPECT_DOUBLE_EQ(s.real("run.end_time"), 2.5);
+  EXPECT_THROW(s.set("run.end_tme", "1"), SceneError);
+  EXPECT_THROW(s.set("grains.poisson_ratio", "0.9"), SceneError);
+}
+
+TEST(Scene, ResolvedTextParsesBackToTheSameScene) {
+  auto s = Scene::from_string("[dem]\ntimestep = 2e-7\n", "a.toml");
+  auto again = Scene::from_string(s.resolved_toml(), "resolved.toml");
+  EXPECT_EQ(again.real("dem.timestep"), 2e-7);
+  EXPECT_EQ(again.hash(), Scene::from_string(again.resolved_toml(), "r2").hash());
+}
+
+TEST(Scene, EveryDefaultSceneInInputsIsValid) {
+  EXPECT_NO_THROW(Scene::from_string(hdz::default_scene_text(), "default"));
+}
