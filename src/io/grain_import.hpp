@@ -1,0 +1,125 @@
+// Import of initial grain states written by LIGGGHTS/LAMMPS (data files with atom_style
+// granular, text dump files with named columns) or by hand (CSV with a header), so that a scene
+// can start from an existing packing. Host-side and plain C++: the reader fills std::vectors
+// (ImportedGrains); to_host_grains() copies them into a HostGrains for the run. Every file is
+// read in SI units and checked for plausibility and consistency; any problem throws ImportError
+// naming file, line and column, and nothing is returned half-filled. Formats and thresholds are
+// documented in docs/import.md.
+#pragma once
+
+#include <array>
+#include <cstdint>
+#include <istream>
+#include <map>
+#include <optional>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include "src/dem/grains.hpp"
+
+namespace hdz::io {
+
+/// A malformed, inconsistent or implausible grain file. what() reads
+/// "FILE:LINE:COLUMN: MESSAGE (at 'TEXT')"; line and column are 1-based, 0 where the problem has
+/// no single place (for example a file that cannot be opened).
+class ImportError : public std::runtime_error {
+ public:
+  ImportError(const std::string& file, int line, int column, const std::string& message,
+              const std::string& text);
+  const std::string& file() const { return file_; }
+  int line() const { return line_; }
+  int column() const { return column_; }
+  const std::string& message() const { return message_; }  ///< the reason alone
+  const std::string& text() const { return text_; }        ///< the offending text as written
+
+ private:
+  std::string file_;
+  int line_;
+  int column_;
+  std::string message_;
+  std::string text_;
+};
+
+enum class GrainFileFormat { automatic, lammps_data, lammps_dump, csv };
+const char* to_string(GrainFileFormat f);
+
+/// Axis-aligned box [lo, hi] in metres.
+struct AxisBox {
+  std::array<double, 3> lo{0, 0, 0};
+  std::array<double, 3> hi{0, 0, 0};
+};
+
+/// An infinite wall plane through `point`, with `normal` pointing into the domain (the side the
+/// grains live on); the normal need not be unit length.
+struct WallPlane {
+  std::string name;  ///< for messages ("bed", "side y=0")
+  std::array<double, 3> point{0, 0, 0};
+  std::array<double, 3> normal{0, 0, 1};
+};
+
+/// Plausibility limits for SI input: a file outside them was almost surely written in other
+/// units (mm, cm, g/cm^3) or is not a grain file of this problem class.
+struct SiLimits {
+  double max_extent = 100.0;                    ///< [m] box edge and |coordinate|
+  double min_radius = 1e-6, max_radius = 1.0;   ///< [m]
+  double min_density = 1.0, max_density = 1e5;  ///< [kg/m^3]
+};
+
+struct GrainImportOptions {
+  GrainFileFormat format = GrainFileFormat::automatic;  ///< automatic: recognised from content
+  /// File atom type -> hdz material index (from the scene). A type not in the map is an error.
+  std::map<int, int> type_to_material;
+  /// If set, every grain centre must lie inside (boundary included).
+  std::optional<AxisBox> domain;
+  /// Each grain may overlap each plane by at most max_wall_overlap_fraction of its radius.
+  std::vector<WallPlane> walls;
+  double max_wall_overlap_fraction = 0.05;
+  /// Dump files: the snapshot with this timestep; unset means the last snapshot in the file.
+  std::optional<std::int64_t> dump_timestep;
+  SiLimits limits;
+};
+
+/// The imported state, sorted by file id (so the order does not depend on how the writing code
+/// was parallelised). Positions, velocities, angular velocities in the file's frame, SI units.
+struct ImportedGrains {
+  std::vector<std::int64_t> id;  ///< the file's atom id, kept as the global id
+  std::vector<int> type;         ///< the file's atom type
+  std::vector<int> material;     ///< hdz material index from type_to_material
+  std::vector<std::array<double, 3>> x, v, w;
+  std::vector<double> radius, mass;
+
+  std::string source;  ///< file name as given
+  GrainFileFormat format = GrainFileFormat::automatic;
+  std::int64_t timestep = -1;           ///< dump files: the timestep of the snapshot read
+  std::optional<AxisBox> file_box;      ///< box of the data/dump file, if it has one
+  bool has_velocities = false;          ///< false: all v were set to zero
+  bool has_angular_velocities = false;  ///< false: all w were set to zero
+  /// Summary for the run log; says that contact history starts empty.
+  std::string log;
+
+  int size() const { return static_cast<int>(id.size()); }
+};
+
+/// Read a grain file. Throws ImportError on any problem; returns a complete state otherwise.
+ImportedGrains import_grains(const std::string& path, const GrainImportOptions& options);
+/// Same, from a stream; `name` is used in messages and in the log.
+ImportedGrains import_grains(std::istream& in, const std::string& name, const GrainImportOptions& options);
+
+/// The scene's spelling of a format ("auto", "data", "dump", "csv"); throws std::invalid_argument.
+GrainFileFormat grain_file_format_from_string(const std::string& s);
+/// The scene's sample.type_materials (entry k: material of atom type k + 1) as a type map;
+/// entries must be non-negative integers (throws std::invalid_argument).
+std::map<int, int> type_materials_from_array(const std::vector<double>& materials);
+
+/// The format a file's first meaningful line suggests (dump: "ITEM:", CSV: a header of known
+/// column names separated by commas, otherwise a data file).
+GrainFileFormat detect_grain_file_format(std::istream& in);
+
+/// Host storage holding the imported grains as owned entries (n_owned = size(), no ghosts);
+/// forces, torques and fluid forces are zero. capacity 0 means exactly size().
+/// Needs Kokkos initialised.
+HostGrains to_host_grains(const ImportedGrains& g, int capacity = 0,
+                          const std::string& prefix = "hdz::grains");
+
+}  // namespace hdz::io
