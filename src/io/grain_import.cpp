@@ -10,6 +10,7 @@
 #include <cstdio>
 #include <fstream>
 #include <numeric>
+#include <regex>
 #include <sstream>
 #include <unordered_map>
 
@@ -222,6 +223,7 @@ class Collector {
       throw ImportError(rd.name(), 0, 0, "max_wall_overlap_fraction must be >= 0", "");
   }
 
+  double max_wall_overlap = 0;      ///< largest overlap / radius seen so far
   int max_type = 0;                 ///< data files: "atom types" from the header (0: unknown)
   std::optional<AxisBox> file_box;  ///< grains must lie in the file's own box (if it has one)
 
@@ -231,7 +233,7 @@ class Collector {
   }
 
   /// Parse, check and store one grain from line `line`; velocities may be absent.
-  void add(int line, const GrainFields& f, const std::string& line_text) {
+  void add(int line, const GrainFields& f) {
     RawGrain g{};
     g.id = parse_int(rd_, line, *f.id, "id");
     if (g.id <= 0) rd_.fail(line, *f.id, "atom id must be a positive integer");
@@ -320,13 +322,13 @@ class Collector {
       double dist =
           (g.x[0] - p.point[0]) * n[0] + (g.x[1] - p.point[1]) * n[1] + (g.x[2] - p.point[2]) * n[2];
       double overlap = g.radius - dist;
+      max_wall_overlap = std::max(max_wall_overlap, overlap / g.radius);
       if (overlap > opt_.max_wall_overlap_fraction * g.radius)
         rd_.fail(line, where(),
                  "grain " + std::to_string(g.id) + " overlaps wall '" + p.name + "' by " + fmt(overlap) +
                      " m = " + fmt(overlap / g.radius) + " of its radius " + fmt(g.radius) + " m (allowed " +
                      fmt(opt_.max_wall_overlap_fraction) + ")");
     }
-    (void)line_text;
     grains_.push_back(g);
     lines_.push_back(line);
   }
@@ -356,6 +358,7 @@ class Collector {
 
   /// Sorted by id, moved into the result.
   void finish(ImportedGrains& out) {
+    out.max_wall_overlap = max_wall_overlap;
     std::vector<std::size_t> order(grains_.size());
     std::iota(order.begin(), order.end(), std::size_t(0));
     std::sort(order.begin(), order.end(),
@@ -464,14 +467,21 @@ std::string section_keyword(const std::string& line, std::vector<Tok>* comment =
 void read_data(LineReader& rd, const GrainImportOptions& opt, ImportedGrains& out) {
   std::string line;
   if (!rd.next(line)) rd.fail_eof("empty file: a LAMMPS data file starts with a title line");
-  // Line 1 is the title, always skipped (as read_data does).
+  // Line 1 is the title, skipped as read_data does, except that a "units = X" written there by
+  // write_data (recent LAMMPS) must say si: other unit systems are refused, not converted.
+  {
+    static const std::regex units_re(R"(units\s*=\s*([A-Za-z_]+))");
+    std::smatch m;
+    if (std::regex_search(line, m, units_re) && lower(m[1].str()) != "si")
+      rd.fail(1, static_cast<int>(m.position(1)) + 1,
+              "data file written in units '" + m[1].str() + "'; hdz reads SI only", m[1].str());
+  }
 
   std::int64_t natoms = -1;
   int ntypes = 0;
   AxisBox box;
   bool has_edge[3] = {false, false, false};
   int atoms_line = 0;
-  Tok atoms_tok;
   std::string keyword;
   std::vector<Tok> comment;
   static const char* edge_kw[3] = {"xlo xhi", "ylo yhi", "zlo zhi"};
@@ -509,7 +519,6 @@ void read_data(LineReader& rd, const GrainImportOptions& opt, ImportedGrains& ou
     if (words == "atoms") {
       natoms = n;
       atoms_line = rd.lineno();
-      atoms_tok = t[0];
       if (n <= 0) rd.fail(rd.lineno(), t[0], "the header declares no atoms");
     } else if (words == "atom types") {
       if (n <= 0) rd.fail(rd.lineno(), t[0], "'atom types' must be positive");
@@ -603,7 +612,7 @@ void read_data(LineReader& rd, const GrainImportOptions& opt, ImportedGrains& ou
         // Image flags must be integers; positions are used as written (wrapped into the box).
         if (t.size() == 10)
           for (int d = 0; d < 3; ++d) parse_int(rd, ln, t[7 + d], "image flag");
-        col.add(ln, f, line);
+        col.add(ln, f);
       } else if (keyword == "Velocities") {
         // id vx vy vz wx wy wz
         if (t.size() != 7) {
@@ -635,7 +644,6 @@ void read_data(LineReader& rd, const GrainImportOptions& opt, ImportedGrains& ou
     }
   }
   if (!have_atoms) rd.fail_eof("missing Atoms section");
-  (void)atoms_tok;
   out.has_velocities = out.has_angular_velocities = have_vel;
   col.finish(out);
 }
@@ -857,7 +865,7 @@ void read_dump(LineReader& rd, const GrainImportOptions& opt, ImportedGrains& ou
     if (t.size() != c.count)
       fail_column_count(rd, rd.lineno(), line, t, c.count,
                         "ITEM: ATOMS line " + std::to_string(s.atoms_line));
-    col.add(rd.lineno(), fields_of(c, t), line);
+    col.add(rd.lineno(), fields_of(c, t));
   }
   out.timestep = s.timestep;
   col.finish(out);
@@ -894,14 +902,13 @@ void read_csv(LineReader& rd, const GrainImportOptions& opt, ImportedGrains& out
                   std::to_string(header_line) + ") names " + std::to_string(c.count),
               tl);
     }
-    col.add(rd.lineno(), fields_of(c, t), line);
+    col.add(rd.lineno(), fields_of(c, t));
   }
   if (col.size() == 0) rd.fail_eof("CSV file has a header but no grains");
   col.finish(out);
 }
 
-std::string make_log(const ImportedGrains& g, std::size_t nsnap_hint) {
-  (void)nsnap_hint;
+std::string make_log(const ImportedGrains& g, const GrainImportOptions& opt) {
   std::ostringstream s;
   s << "imported " << g.size() << " grains from '" << g.source << "' (" << to_string(g.format);
   if (g.format == GrainFileFormat::lammps_dump) s << ", timestep " << g.timestep;
@@ -918,6 +925,11 @@ std::string make_log(const ImportedGrains& g, std::size_t nsnap_hint) {
     e.first = g.material[k];
     ++e.second;
   }
+  if (opt.walls.empty())
+    s << "; no wall planes checked";
+  else
+    s << "; largest wall overlap " << fmt(g.max_wall_overlap) << " of a radius (allowed "
+      << fmt(opt.max_wall_overlap_fraction) << ")";
   s << "; atom type -> material:";
   for (const auto& [t, e] : per_type) s << ' ' << t << "->" << e.first << " (" << e.second << " grains)";
   s << "; velocities " << (g.has_velocities ? "from the file" : "zero (none in the file)");
@@ -980,7 +992,7 @@ ImportedGrains import_grains(std::istream& in, const std::string& name, const Gr
     case GrainFileFormat::automatic:
       break;
   }
-  out.log = detail::make_log(out, 0);
+  out.log = detail::make_log(out, options);
   return out;
 }
 

@@ -95,6 +95,7 @@ struct ImportedGrains {
   std::optional<AxisBox> file_box;      ///< box of the data/dump file, if it has one
   bool has_velocities = false;          ///< false: all v were set to zero
   bool has_angular_velocities = false;  ///< false: all w were set to zero
+  double max_wall_overlap = 0;          ///< largest overlap / radius with any wall plane (0: none)
   /// Summary for the run log; says that contact history starts empty.
   std::string log;
 

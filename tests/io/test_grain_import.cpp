@@ -3,7 +3,11 @@
 // malformed or implausible input must be refused with its file, line and column.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <cstdio>
+#include <numeric>
+#include <random>
 #include <sstream>
 
 #include "src/io/grain_import.hpp"
@@ -193,6 +197,99 @@ TEST(GrainImport, DataFileWithoutVelocitiesAndImageFlags) {
   EXPECT_EQ(g.x[0][0], 0.2);
 }
 
+// A random polydisperse packing of 2000 moving, spinning grains, written with 17 significant
+// digits in all three formats (ids shuffled in the dump, as a parallel LIGGGHTS run writes them),
+// must import to bit-identical positions, velocities and radii, and masses within rounding.
+TEST(GrainImport, RandomPackingRoundTrip) {
+  const int n = 2000;
+  std::mt19937_64 rng(12345);
+  std::uniform_real_distribution<double> u(0, 1);
+  struct G {
+    std::int64_t id;
+    int type;
+    double x[3], v[3], w[3], r, rho;
+  };
+  std::vector<G> gs(n);
+  const double radii[3] = {0.002, 0.004, 0.006};
+  for (int k = 0; k < n; ++k) {
+    G& g = gs[k];
+    g.id = 3 * k + 7;  // sparse ids, as after grains were removed
+    g.type = 1 + static_cast<int>(u(rng) * 2);
+    g.r = radii[static_cast<int>(u(rng) * 3)];
+    g.rho = 2650;
+    g.x[0] = g.r + u(rng) * (1.6 - 2 * g.r);
+    g.x[1] = g.r + u(rng) * (0.1 - 2 * g.r);
+    g.x[2] = g.r + u(rng) * (0.6 - 2 * g.r);
+    for (int d = 0; d < 3; ++d) {
+      g.v[d] = 2 * u(rng) - 1;
+      g.w[d] = 200 * u(rng) - 100;
+    }
+  }
+  auto p17 = [](double v) {
+    char b[40];
+    std::snprintf(b, sizeof b, "%.17g", v);
+    return std::string(b);
+  };
+  std::string data =
+      "random packing, units = si\n\n" + std::to_string(n) +
+      " atoms\n2 atom types\n0 1.6 xlo xhi\n0 0.1 ylo yhi\n0 0.6 zlo zhi\n\nAtoms # granular\n\n";
+  std::string dump = "ITEM: TIMESTEP\n8000\nITEM: NUMBER OF ATOMS\n" + std::to_string(n) +
+                     "\nITEM: BOX BOUNDS ff ff ff\n0 1.6\n0 0.1\n0 0.6\nITEM: ATOMS id type x y z vx vy vz "
+                     "omegax omegay omegaz radius mass\n";
+  std::string csv = "id,type,x,y,z,vx,vy,vz,omegax,omegay,omegaz,diameter,density\n";
+  std::vector<int> order(n);
+  std::iota(order.begin(), order.end(), 0);
+  std::shuffle(order.begin(), order.end(), rng);
+  for (int k = 0; k < n; ++k) {
+    const G& g = gs[k];
+    data += std::to_string(g.id) + " " + std::to_string(g.type) + " " + p17(2 * g.r) + " " + p17(g.rho);
+    for (double c : g.x) data += " " + p17(c);
+    data += " 0 0 0\n";
+    const G& h = gs[order[k]];
+    dump += std::to_string(h.id) + " " + std::to_string(h.type);
+    for (double c : h.x) dump += " " + p17(c);
+    for (double c : h.v) dump += " " + p17(c);
+    for (double c : h.w) dump += " " + p17(c);
+    dump += " " + p17(h.r) + " " + p17(h.rho * 4.0 / 3.0 * kPi * h.r * h.r * h.r) + "\n";
+    csv += std::to_string(g.id) + "," + std::to_string(g.type);
+    for (double c : g.x) csv += "," + p17(c);
+    for (double c : g.v) csv += "," + p17(c);
+    for (double c : g.w) csv += "," + p17(c);
+    csv += "," + p17(2 * g.r) + "," + p17(g.rho) + "\n";
+  }
+  data += "\nVelocities\n\n";
+  for (int k = n - 1; k >= 0; --k) {  // any order
+    const G& g = gs[k];
+    data += std::to_string(g.id);
+    for (double c : g.v) data += " " + p17(c);
+    for (double c : g.w) data += " " + p17(c);
+    data += "\n";
+  }
+  auto o = channel_options();
+  std::istringstream a(data), b(dump), c(csv);
+  auto ga = hdz::io::import_grains(a, "random.data", o);
+  auto gb = hdz::io::import_grains(b, "random.dump", o);
+  auto gc = hdz::io::import_grains(c, "random.csv", o);
+  ASSERT_EQ(ga.size(), n);
+  ASSERT_EQ(gb.size(), n);
+  ASSERT_EQ(gc.size(), n);
+  for (int k = 0; k < n; ++k) {
+    const G& g = gs[k];  // generated in increasing id order, which is the import order
+    for (const ImportedGrains* i : {&ga, &gb, &gc}) {
+      ASSERT_EQ(i->id[k], g.id);
+      ASSERT_EQ(i->material[k], g.type - 1);
+      ASSERT_EQ(i->radius[k], g.r);
+      for (int d = 0; d < 3; ++d) {
+        ASSERT_EQ(i->x[k][d], g.x[d]);
+        ASSERT_EQ(i->v[k][d], g.v[d]);
+        ASSERT_EQ(i->w[k][d], g.w[d]);
+      }
+      const double m = g.rho * 4.0 / 3.0 * kPi * g.r * g.r * g.r;
+      ASSERT_NEAR(i->mass[k], m, 1e-14 * m);  // rounding only (see expect_known)
+    }
+  }
+}
+
 // --- wall overlap: the threshold is the stated fraction of the radius ------------------------
 
 TEST(GrainImport, WallOverlapThreshold) {
@@ -204,7 +301,9 @@ TEST(GrainImport, WallOverlapThreshold) {
   auto o = channel_options();
   // r = 4 mm: z = 3.9 mm overlaps the bed by 2.5% of r (accepted at 5%), z = 3.7 mm by 7.5%.
   std::istringstream ok(csv(0.0039));
-  EXPECT_NO_THROW(hdz::io::import_grains(ok, "case.txt", o));
+  auto g = hdz::io::import_grains(ok, "case.txt", o);
+  EXPECT_NEAR(g.max_wall_overlap, 0.025, 1e-12);  // (r - z) / r with 1e-3 m values: rounding only
+  EXPECT_NE(g.log.find("largest wall overlap 0.025 of a radius (allowed 0.05)"), std::string::npos) << g.log;
   expect_error(csv(0.0037), o, 2, 5, "overlaps wall 'bed'", "0.2 0.05 0.0037");
   o.max_wall_overlap_fraction = 0.1;  // the caller may allow more
   std::istringstream ok2(csv(0.0037));
@@ -286,6 +385,9 @@ TEST(GrainImportErrors, DataTypeNotMapped) {
 }
 
 TEST(GrainImportErrors, DataNotSi) {
+  // A title line from write_data that names another unit system.
+  expect_error("LAMMPS data file via write_data, version 2 Aug 2023, timestep = 0, units = cgs\n",
+               channel_options(), 1, 76, "data file written in units 'cgs'; hdz reads SI only", "cgs");
   // A box in millimetres.
   std::string t = "title\n\n2 atoms\n2 atom types\n0 1600 xlo xhi\n";
   expect_error(t, channel_options(), 5, 3, "implausible in SI units", "1600");
