@@ -1,0 +1,97 @@
+// Viscous stress of the MAC grid for the implicit viscous step: the edge shear rate
+// S_de = d_e u_d + d_d u_e with the wall ghosts of mac_grid.hpp and a traction-free open top,
+// the edge viscosity, and the face residual of (rho/dt) u - div(2 mu D(u)). Written as
+// the transpose pair "strain from faces, divergence back to faces", so the discrete operator is
+// symmetric positive definite and conjugate gradients apply.
+#pragma once
+
+#include "kernels/cfd/mac_grid.hpp"
+
+namespace hdz::cfd {
+
+struct MaskSet {
+  Flag3<> c[3];
+};
+
+/// Shear rate S_de on the edge at node index a along d, b along e (third axis: cell index in I).
+KOKKOS_INLINE_FUNCTION double edge_shear(const MacGrid& g, const FaceSet<>& U, const MaskSet& M, int d, int e,
+                                         const int* I, int a, int b, double bc) {
+  if (g.top_open && ((e == 2 && b == g.n[2]) || (d == 2 && a == g.n[2]))) return 0.0;  // free surface
+  int K[3] = {I[0], I[1], I[2]};
+  K[d] = a;
+  K[e] = b - 1;
+  int L[3] = {I[0], I[1], I[2]};
+  L[d] = a - 1;
+  L[e] = b;
+  return face_gradient(g, U.c[d], M.c[d], d, e, K[0], K[1], K[2], bc) +
+         face_gradient(g, U.c[e], M.c[e], e, d, L[0], L[1], L[2], bc);
+}
+
+/// Mean viscosity of the fluid cells around that edge.
+template <class FlagView>
+KOKKOS_INLINE_FUNCTION double edge_viscosity(const MacGrid& g, const Field3<>& mu, const FlagView& solid,
+                                             int d, int e, const int* I, int a, int b) {
+  double s = 0.0;
+  int cnt = 0;
+  for (int p = -1; p <= 0; ++p)
+    for (int q = -1; q <= 0; ++q) {
+      int C[3] = {I[0], I[1], I[2]};
+      C[d] = a + p;
+      C[e] = b + q;
+      if (cell_fluid(g, solid, C[0], C[1], C[2])) {
+        s += cell_value(g, mu, C[0], C[1], C[2], 0.0);
+        ++cnt;
+      }
+    }
+  return cnt ? s / cnt : 0.0;
+}
+
+/// div(2 mu D(x)) at the face (D; I) of an unknown velocity.
+template <class FlagView>
+KOKKOS_INLINE_FUNCTION double viscous_divergence(const MacGrid& g, const FaceSet<>& X, const MaskSet& M,
+                                                 const Field3<>& mu, const FlagView& solid, int D,
+                                                 const int* I, double bc) {
+  double div = 0.0;
+  if (!g.flat(D)) {
+    int Im[3] = {I[0], I[1], I[2]};
+    Im[D] -= 1;
+    const double mu_p = cell_value(g, mu, I[0], I[1], I[2], 0.0);
+    const double mu_m = cell_value(g, mu, Im[0], Im[1], Im[2], 0.0);
+    const double t_p = 2.0 * mu_p * face_gradient(g, X.c[D], M.c[D], D, D, I[0], I[1], I[2], bc);
+    const double t_m = 2.0 * mu_m * face_gradient(g, X.c[D], M.c[D], D, D, Im[0], Im[1], Im[2], bc);
+    div += (t_p - t_m) / g.h[D];
+  }
+  for (int E = 0; E < 3; ++E) {
+    if (E == D || g.flat(E)) continue;
+    const int a = I[D];
+    const double t_up =
+        edge_viscosity(g, mu, solid, D, E, I, a, I[E] + 1) * edge_shear(g, X, M, D, E, I, a, I[E] + 1, bc);
+    const double t_dn =
+        edge_viscosity(g, mu, solid, D, E, I, a, I[E]) * edge_shear(g, X, M, D, E, I, a, I[E], bc);
+    div += (t_up - t_dn) / g.h[E];
+  }
+  return div;
+}
+
+/// Jacobi estimate of the diagonal of (rho/dt) - div(2 mu D) at the face (D; I).
+template <class FlagView>
+KOKKOS_INLINE_FUNCTION double viscous_diagonal(const MacGrid& g, const Field3<>& mu, const FlagView& solid,
+                                               int D, const int* I, double rho_over_dt) {
+  double s = rho_over_dt;
+  if (!g.flat(D)) {
+    int Im[3] = {I[0], I[1], I[2]};
+    Im[D] -= 1;
+    s += 2.0 * (cell_value(g, mu, I[0], I[1], I[2], 0.0) + cell_value(g, mu, Im[0], Im[1], Im[2], 0.0)) /
+         (g.h[D] * g.h[D]);
+  }
+  for (int E = 0; E < 3; ++E) {
+    if (E == D || g.flat(E)) continue;
+    const int a = I[D];
+    s += (edge_viscosity(g, mu, solid, D, E, I, a, I[E] + 1) +
+          edge_viscosity(g, mu, solid, D, E, I, a, I[E])) /
+         (g.h[E] * g.h[E]);
+  }
+  return s;
+}
+
+}  // namespace hdz::cfd

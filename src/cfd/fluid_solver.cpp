@@ -1,0 +1,787 @@
+// FluidSolver: stages of the two-phase VOF step (see header for the algorithm).
+#include "src/cfd/fluid_solver.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <stdexcept>
+
+#include "kernels/cfd/thinc.hpp"
+#include "kernels/cfd/upwind_tvd.hpp"
+#include "kernels/cfd/viscous_stress.hpp"
+
+namespace hdz::cfd {
+
+namespace {
+
+using Policy3 = Kokkos::MDRangePolicy<ExecSpace, Kokkos::Rank<3>>;
+
+Policy3 face_policy(const MacGrid& g, int d) {
+  return Policy3({0, 0, 0}, {g.nface(d, 0), g.nface(d, 1), g.nface(d, 2)});
+}
+Policy3 cell_policy(const MacGrid& g) { return Policy3({0, 0, 0}, {g.n[0], g.n[1], g.n[2]}); }
+
+// Density of the face (D; I): mean of the two cells (the open top face: the cell below).
+KOKKOS_INLINE_FUNCTION double face_density(const MacGrid& g, const Field3<>& rho, int D, const int* I) {
+  int L[3] = {I[0], I[1], I[2]};
+  L[D] -= 1;
+  const double rl = cell_value(g, rho, L[0], L[1], L[2], -1.0);
+  const double rr = cell_value(g, rho, I[0], I[1], I[2], -1.0);
+  if (rr < 0.0) return rl;
+  if (rl < 0.0) return rr;
+  return 0.5 * (rl + rr);
+}
+
+}  // namespace
+
+FluidSolver::FluidSolver(const FluidParams& prm) : prm_(prm) {
+  for (int d = 0; d < 3; ++d) {
+    if (prm.n[d] < 1) throw std::invalid_argument("hdz::cfd::FluidSolver: cell counts must be positive");
+    g_.n[d] = prm.n[d];
+    g_.h[d] = prm.length[d] / prm.n[d];
+  }
+  g_.periodic[0] = prm.periodic_x;
+  g_.periodic[1] = prm.periodic_y;
+  g_.top_open = prm.top_open;
+  for (int d = 0; d < 3; ++d) g_.lid[d] = prm.top_open ? 0.0 : prm.lid_velocity[d];
+  g_.lid[2] = 0.0;
+  const int nx = g_.n[0], ny = g_.n[1], nz = g_.n[2];
+  solid_ = Flag3<>("hdz::cfd::solid", nx, ny, nz);
+  alpha_ = Field3<>("hdz::cfd::alpha", nx, ny, nz);
+  alpha0_ = Field3<>("hdz::cfd::vof_q", nx, ny, nz);
+  wy_ = Field3<>("hdz::cfd::vof_wy", nx, ny, nz);
+  rho_ = Field3<>("hdz::cfd::rho", nx, ny, nz);
+  mu_ = Field3<>("hdz::cfd::mu", nx, ny, nz);
+  p_ = Field3<>("hdz::cfd::p", nx, ny, nz);
+  phi_ = Field3<>("hdz::cfd::phi", nx, ny, nz);
+  div_ = Field3<>("hdz::cfd::div", nx, ny, nz);
+  eps_ = Field3<>("hdz::cfd::eps_f", nx, ny, nz);
+  fp_ = Kokkos::View<double*** [3], MemSpace>("hdz::cfd::f_p", nx, ny, nz);
+  Kokkos::deep_copy(eps_, 1.0);
+  const char* names[3] = {"x", "y", "z"};
+  for (int d = 0; d < 3; ++d) {
+    const int e0 = g_.nface(d, 0), e1 = g_.nface(d, 1), e2 = g_.nface(d, 2);
+    const std::string s(names[d]);
+    mask_[d] = Flag3<>("hdz::cfd::mask_" + s, e0, e1, e2);
+    u_.c[d] = Field3<>("hdz::cfd::u_" + s, e0, e1, e2);
+    us_.c[d] = Field3<>("hdz::cfd::ustar_" + s, e0, e1, e2);
+    eps_face_.c[d] = Field3<>("hdz::cfd::eps_face_" + s, e0, e1, e2);
+    flux_.c[d] = Field3<>("hdz::cfd::vof_flux_" + s, e0, e1, e2);
+    cg_r_.c[d] = Field3<>("hdz::cfd::cg_r_" + s, e0, e1, e2);
+    cg_z_.c[d] = Field3<>("hdz::cfd::cg_z_" + s, e0, e1, e2);
+    cg_p_.c[d] = Field3<>("hdz::cfd::cg_p_" + s, e0, e1, e2);
+    cg_q_.c[d] = Field3<>("hdz::cfd::cg_q_" + s, e0, e1, e2);
+    diag_.c[d] = Field3<>("hdz::cfd::cg_diag_" + s, e0, e1, e2);
+  }
+  // Solid blocks: cells whose centre lies inside a box.
+  auto hs = Kokkos::create_mirror_view(solid_);
+  for (int i = 0; i < nx; ++i)
+    for (int j = 0; j < ny; ++j)
+      for (int k = 0; k < nz; ++k) {
+        const double c[3] = {(i + 0.5) * g_.h[0], (j + 0.5) * g_.h[1], (k + 0.5) * g_.h[2]};
+        int s = 0;
+        for (const Box& b : prm_.solids) {
+          bool in = true;
+          for (int d = 0; d < 3; ++d) in = in && c[d] >= b.lo[d] && c[d] < b.hi[d];
+          s = s || in;
+        }
+        hs(i, j, k) = s;
+      }
+  Kokkos::deep_copy(solid_, hs);
+  build_masks();
+  void_fraction_changed();
+  mg_.allocate(g_, g_.top_open);
+  update_density();
+}
+
+void FluidSolver::build_masks() {
+  const MacGrid g = g_;
+  const Flag3<> solid = solid_;
+  for (int d = 0; d < 3; ++d) {
+    const Flag3<> m = mask_[d];
+    const int D = d;
+    Kokkos::parallel_for(
+        "hdz::cfd::build_masks", face_policy(g, d), KOKKOS_LAMBDA(int i, int j, int k) {
+          int L[3] = {i, j, k};
+          L[D] -= 1;
+          const int I[3] = {i, j, k};
+          const bool fr = cell_fluid(g, solid, i, j, k);
+          const bool fl = cell_fluid(g, solid, L[0], L[1], L[2]);
+          int v = face_wall;
+          if (D == 2 && I[2] == g.n[2]) {
+            v = (g.top_open && fl) ? face_known : face_wall;
+          } else if (fl && fr) {
+            v = face_unknown;
+          }
+          m(i, j, k) = v;
+        });
+  }
+}
+
+void FluidSolver::void_fraction_changed() {
+  const MacGrid g = g_;
+  const Field3<> eps = eps_;
+  for (int d = 0; d < 3; ++d) {
+    const Field3<> ef = eps_face_.c[d];
+    const int D = d;
+    Kokkos::parallel_for(
+        "hdz::cfd::eps_face", face_policy(g, d), KOKKOS_LAMBDA(int i, int j, int k) {
+          const int I[3] = {i, j, k};
+          ef(i, j, k) = face_density(g, eps, D, I);  // the same two-cell mean as the density
+        });
+  }
+}
+
+void FluidSolver::set_slurry_box(const Box& b) {
+  auto h = Kokkos::create_mirror_view(alpha_);
+  for (int i = 0; i < g_.n[0]; ++i)
+    for (int j = 0; j < g_.n[1]; ++j)
+      for (int k = 0; k < g_.n[2]; ++k) {
+        const double c[3] = {(i + 0.5) * g_.h[0], (j + 0.5) * g_.h[1], (k + 0.5) * g_.h[2]};
+        bool in = true;
+        for (int d = 0; d < 3; ++d) in = in && c[d] >= b.lo[d] && c[d] < b.hi[d];
+        h(i, j, k) = in ? 1.0 : 0.0;
+      }
+  Kokkos::deep_copy(alpha_, h);
+  update_density();
+}
+
+void FluidSolver::set_fraction(const std::vector<double>& a) {
+  if (a.size() != g_.n_cells()) throw std::invalid_argument("hdz::cfd::FluidSolver::set_fraction: size");
+  auto h = Kokkos::create_mirror_view(alpha_);
+  std::size_t q = 0;
+  for (int i = 0; i < g_.n[0]; ++i)
+    for (int j = 0; j < g_.n[1]; ++j)
+      for (int k = 0; k < g_.n[2]; ++k) h(i, j, k) = a[q++];
+  Kokkos::deep_copy(alpha_, h);
+  update_density();
+}
+
+void FluidSolver::fill_slurry() {
+  Kokkos::deep_copy(alpha_, 1.0);
+  update_density();
+}
+
+void FluidSolver::update_density() {
+  const Field3<> a = alpha_, rho = rho_;
+  const double rl = prm_.rho_slurry, rg = prm_.rho_air;
+  Kokkos::parallel_for(
+      "hdz::cfd::density", cell_policy(g_),
+      KOKKOS_LAMBDA(int i, int j, int k) { rho(i, j, k) = a(i, j, k) * rl + (1.0 - a(i, j, k)) * rg; });
+}
+
+void FluidSolver::update_viscosity() {
+  Kokkos::Profiling::pushRegion("hdz::cfd::viscosity");
+  const MacGrid g = g_;
+  const FaceSet<> U = u_;
+  const MaskSet M{{mask_[0], mask_[1], mask_[2]}};
+  const Field3<> a = alpha_, mu = mu_;
+  const Flag3<> solid = solid_;
+  const HerschelBulkley hb = prm_.slurry;
+  const double mu_air = prm_.mu_air;
+  Kokkos::parallel_for(
+      "hdz::cfd::viscosity", cell_policy(g), KOKKOS_LAMBDA(int i, int j, int k) {
+        if (solid(i, j, k)) {
+          mu(i, j, k) = 0.0;
+          return;
+        }
+        const int I[3] = {i, j, k};
+        // gdot^2 = 2 D:D = 2 sum_d D_dd^2 + sum_{d<e} S_de^2, S_de = 2 D_de taken as the mean
+        // of its square over the four edges around the cell.
+        double g2 = 0.0;
+        for (int d = 0; d < 3; ++d) {
+          const double Ddd = face_gradient(g, U.c[d], M.c[d], d, d, i, j, k, 1.0);
+          g2 += 2.0 * Ddd * Ddd;
+        }
+        for (int d = 0; d < 3; ++d)
+          for (int e = d + 1; e < 3; ++e) {
+            if (g.flat(d) && g.flat(e)) continue;
+            double s2 = 0.0;
+            for (int p = 0; p <= 1; ++p)
+              for (int q = 0; q <= 1; ++q) {
+                const double s = edge_shear(g, U, M, d, e, I, I[d] + p, I[e] + q, 1.0);
+                s2 += s * s;
+              }
+            g2 += 0.25 * s2;
+          }
+        const double gdot = math::sqrt(g2);
+        const double al = a(i, j, k);
+        // Mixture viscosity: volume-fraction weighted, as interFoam's mixture.mu().
+        mu(i, j, k) = al * apparent_viscosity(hb, gdot) + (1.0 - al) * mu_air;
+      });
+  Kokkos::Profiling::popRegion();
+}
+
+void FluidSolver::advect_vof(double dt) {
+  Kokkos::Profiling::pushRegion("hdz::cfd::advect_vof");
+  const MacGrid g = g_;
+  const Field3<> a = alpha_, q = alpha0_, wy = wy_, eps = eps_;
+  const Flag3<> solid = solid_;
+  const FaceSet<> U = u_, EF = eps_face_, F = flux_;
+  const MaskSet M{{mask_[0], mask_[1], mask_[2]}};
+  const double beta = prm_.thinc_beta;
+  // Weymouth & Yue (2010): the divergence term of each split sweep is weighted by the fixed
+  // indicator H(alpha^n - 1/2), so the three sweeps together conserve volume exactly when
+  // div(eps u) = 0, and full / empty cells stay exactly full / empty.
+  Kokkos::parallel_for(
+      "hdz::cfd::vof_init", cell_policy(g), KOKKOS_LAMBDA(int i, int j, int k) {
+        wy(i, j, k) = a(i, j, k) > 0.5 ? 1.0 : 0.0;
+        q(i, j, k) = eps(i, j, k) * a(i, j, k);
+      });
+  int order[3] = {0, 1, 2};
+  if (nstep_ % 2) std::swap(order[0], order[2]);  // alternate the sweep order (Strang-like)
+  for (int s = 0; s < 3; ++s) {
+    const int D = order[s];
+    if (g.flat(D)) continue;
+    const Field3<> Fd = F.c[D];
+    Kokkos::parallel_for(
+        "hdz::cfd::vof_flux", face_policy(g, D), KOKKOS_LAMBDA(int i, int j, int k) {
+          if (M.c[D](i, j, k) == face_wall) {
+            Fd(i, j, k) = 0.0;
+            return;
+          }
+          const double vel = U.c[D](i, j, k) * EF.c[D](i, j, k);
+          int C[3] = {i, j, k};
+          if (vel > 0.0) C[D] -= 1;                       // upwind cell
+          if (!cell_fluid(g, solid, C[0], C[1], C[2])) {  // inflow through the open top: air
+            Fd(i, j, k) = 0.0;
+            return;
+          }
+          const double ec = cell_value(g, eps, C[0], C[1], C[2], 1.0);
+          const double ac = cell_value(g, q, C[0], C[1], C[2], 0.0) / ec;
+          int Cm[3] = {C[0], C[1], C[2]}, Cp[3] = {C[0], C[1], C[2]};
+          Cm[D] -= 1;
+          Cp[D] += 1;
+          const double am =
+              cell_fluid(g, solid, Cm[0], Cm[1], Cm[2])
+                  ? cell_value(g, q, Cm[0], Cm[1], Cm[2], 0.0) / cell_value(g, eps, Cm[0], Cm[1], Cm[2], 1.0)
+                  : ac;
+          const double ap =
+              cell_fluid(g, solid, Cp[0], Cp[1], Cp[2])
+                  ? cell_value(g, q, Cp[0], Cp[1], Cp[2], 0.0) / cell_value(g, eps, Cp[0], Cp[1], Cp[2], 1.0)
+                  : ac;
+          double c = math::fabs(vel) * dt / (ec * g.h[D]);
+          c = c < 1.0 ? c : 1.0;
+          const double frac = thinc_flux(am, ac, ap, c, vel > 0.0, beta);
+          // Slurry volume per face area crossing in +D direction.
+          Fd(i, j, k) = (vel > 0.0 ? 1.0 : -1.0) * ec * g.h[D] * frac;
+        });
+    Kokkos::parallel_for(
+        "hdz::cfd::vof_update", cell_policy(g), KOKKOS_LAMBDA(int i, int j, int k) {
+          if (solid(i, j, k)) return;
+          int P[3] = {i, j, k};
+          P[D] += 1;
+          const double fm = face_value(g, Fd, M.c[D], D, i, j, k);
+          const double fp = face_value(g, Fd, M.c[D], D, P[0], P[1], P[2]);
+          const double um =
+              face_value(g, U.c[D], M.c[D], D, i, j, k) * face_value(g, EF.c[D], M.c[D], D, i, j, k);
+          const double up = face_value(g, U.c[D], M.c[D], D, P[0], P[1], P[2]) *
+                            face_value(g, EF.c[D], M.c[D], D, P[0], P[1], P[2]);
+          q(i, j, k) += (-(fp - fm) + wy(i, j, k) * dt * (up - um)) / g.h[D];
+        });
+  }
+  double clipped = 0.0;
+  const double vol = g.cell_volume();
+  Kokkos::parallel_reduce(
+      "hdz::cfd::vof_finish", cell_policy(g),
+      KOKKOS_LAMBDA(int i, int j, int k, double& acc) {
+        if (solid(i, j, k)) return;
+        const double e = eps(i, j, k);
+        double v = q(i, j, k) / e;
+        const double c = v < 0.0 ? 0.0 : (v > 1.0 ? 1.0 : v);
+        acc += math::fabs(c - v) * e * vol;
+        a(i, j, k) = c;
+      },
+      clipped);
+  stats_.vof_clipped = clipped;
+  Kokkos::Profiling::popRegion();
+}
+
+void FluidSolver::momentum_predictor(double dt) {
+  Kokkos::Profiling::pushRegion("hdz::cfd::momentum_predictor");
+  const MacGrid g = g_;
+  const FaceSet<> U = u_;
+  const MaskSet M{{mask_[0], mask_[1], mask_[2]}};
+  for (int d = 0; d < 3; ++d) {
+    const int D = d;
+    const Field3<> out = us_.c[d];
+    Kokkos::parallel_for(
+        "hdz::cfd::momentum_advection", face_policy(g, d), KOKKOS_LAMBDA(int i, int j, int k) {
+          if (M.c[D](i, j, k) == face_wall) {
+            out(i, j, k) = 0.0;
+            return;
+          }
+          const int I[3] = {i, j, k};
+          const double q0 = U.c[D](i, j, k);
+          double adv = 0.0;
+          for (int E = 0; E < 3; ++E) {
+            if (g.flat(E)) continue;
+            double aE = q0;
+            if (E != D) {  // advecting velocity: mean of the four E-faces around this face
+              aE = 0.0;
+              for (int p = -1; p <= 0; ++p)
+                for (int r = 0; r <= 1; ++r) {
+                  int J[3] = {I[0], I[1], I[2]};
+                  J[D] += p;
+                  J[E] += r;
+                  aE += face_value(g, U.c[E], M.c[E], E, J[0], J[1], J[2]);
+                }
+              aE *= 0.25;
+            }
+            if (aE == 0.0) continue;
+            const double qm1 = face_neighbor(g, U.c[D], M.c[D], D, E, i, j, k, -1, q0);
+            const double qp1 = face_neighbor(g, U.c[D], M.c[D], D, E, i, j, k, +1, q0);
+            int Jm[3] = {i, j, k}, Jp[3] = {i, j, k};
+            Jm[E] -= 2;
+            Jp[E] += 2;
+            const double qm2 =
+                face_resolve(g, M.c[D], D, Jm) == kind_active ? U.c[D](Jm[0], Jm[1], Jm[2]) : qm1;
+            const double qp2 =
+                face_resolve(g, M.c[D], D, Jp) == kind_active ? U.c[D](Jp[0], Jp[1], Jp[2]) : qp1;
+            adv += aE * upwind_derivative(aE, qm2, qm1, q0, qp1, qp2, g.h[E]);
+          }
+          out(i, j, k) = q0 - dt * adv;
+        });
+  }
+  Kokkos::Profiling::popRegion();
+}
+
+void FluidSolver::apply_viscous(const FaceSet<>& x, const FaceSet<>& y, double dt, double bc) {
+  const MacGrid g = g_;
+  const MaskSet M{{mask_[0], mask_[1], mask_[2]}};
+  const Field3<> mu = mu_, rho = rho_;
+  const Flag3<> solid = solid_;
+  const FaceSet<> X = x;
+  const double idt = 1.0 / dt;
+  for (int d = 0; d < 3; ++d) {
+    const int D = d;
+    const Field3<> yd = y.c[d];
+    Kokkos::parallel_for(
+        "hdz::cfd::viscous_apply", face_policy(g, d), KOKKOS_LAMBDA(int i, int j, int k) {
+          if (M.c[D](i, j, k) != face_unknown) {
+            yd(i, j, k) = 0.0;
+            return;
+          }
+          const int I[3] = {i, j, k};
+          yd(i, j, k) = face_density(g, rho, D, I) * idt * X.c[D](i, j, k) -
+                        viscous_divergence(g, X, M, mu, solid, D, I, bc);
+        });
+  }
+}
+
+double FluidSolver::face_dot(const FaceSet<>& a, const FaceSet<>& b) const {
+  double total = 0.0;
+  for (int d = 0; d < 3; ++d) {
+    const Field3<> ad = a.c[d], bd = b.c[d];
+    const Flag3<> m = mask_[d];
+    double s = 0.0;
+    Kokkos::parallel_reduce(
+        "hdz::cfd::face_dot", face_policy(g_, d),
+        KOKKOS_LAMBDA(int i, int j, int k, double& acc) {
+          if (m(i, j, k) == face_unknown) acc += ad(i, j, k) * bd(i, j, k);
+        },
+        s);
+    total += s;
+  }
+  return total;
+}
+
+void FluidSolver::viscous_solve(double dt) {
+  Kokkos::Profiling::pushRegion("hdz::cfd::viscous_solve");
+  const MacGrid g = g_;
+  const MaskSet M{{mask_[0], mask_[1], mask_[2]}};
+  const Field3<> mu = mu_, rho = rho_;
+  const Flag3<> solid = solid_;
+  const double idt = 1.0 / dt;
+  // Initial residual r = (rho/dt) u* - A(u*), the lid and the open-top velocities included (bc=1).
+  apply_viscous(us_, cg_q_, dt, 1.0);
+  double bnorm2 = 0.0;
+  for (int d = 0; d < 3; ++d) {
+    const int D = d;
+    const Field3<> x = us_.c[d], q = cg_q_.c[d], r = cg_r_.c[d], z = cg_z_.c[d], p = cg_p_.c[d],
+                   dg = diag_.c[d];
+    double s = 0.0;
+    Kokkos::parallel_reduce(
+        "hdz::cfd::viscous_init", face_policy(g, d),
+        KOKKOS_LAMBDA(int i, int j, int k, double& acc) {
+          if (M.c[D](i, j, k) != face_unknown) {
+            r(i, j, k) = z(i, j, k) = p(i, j, k) = 0.0;
+            dg(i, j, k) = 1.0;
+            return;
+          }
+          const int I[3] = {i, j, k};
+          const double ro = face_density(g, rho, D, I) * idt;
+          const double b = ro * x(i, j, k);
+          acc += b * b;
+          r(i, j, k) = b - q(i, j, k);
+          dg(i, j, k) = viscous_diagonal(g, mu, solid, D, I, ro);
+          z(i, j, k) = r(i, j, k) / dg(i, j, k);
+          p(i, j, k) = z(i, j, k);
+        },
+        s);
+    bnorm2 += s;
+  }
+  const double target = prm_.viscous_rtol * std::sqrt(bnorm2);
+  double rz = face_dot(cg_r_, cg_z_);
+  double rn = std::sqrt(face_dot(cg_r_, cg_r_));
+  int it = 0;
+  while (rn > target && it < prm_.viscous_max_iter) {
+    ++it;
+    apply_viscous(cg_p_, cg_q_, dt, 0.0);
+    const double pq = face_dot(cg_p_, cg_q_);
+    if (!(pq > 0.0)) break;
+    const double al = rz / pq;
+    for (int d = 0; d < 3; ++d) {
+      const Field3<> x = us_.c[d], q = cg_q_.c[d], r = cg_r_.c[d], z = cg_z_.c[d], p = cg_p_.c[d],
+                     dg = diag_.c[d];
+      Kokkos::parallel_for(
+          "hdz::cfd::viscous_cg_update", face_policy(g, d), KOKKOS_LAMBDA(int i, int j, int k) {
+            x(i, j, k) += al * p(i, j, k);
+            r(i, j, k) -= al * q(i, j, k);
+            z(i, j, k) = r(i, j, k) / dg(i, j, k);
+          });
+    }
+    rn = std::sqrt(face_dot(cg_r_, cg_r_));
+    const double rz_new = face_dot(cg_r_, cg_z_);
+    const double bt = rz_new / rz;
+    rz = rz_new;
+    for (int d = 0; d < 3; ++d) {
+      const Field3<> z = cg_z_.c[d], p = cg_p_.c[d];
+      Kokkos::parallel_for(
+          "hdz::cfd::viscous_cg_direction", face_policy(g, d),
+          KOKKOS_LAMBDA(int i, int j, int k) { p(i, j, k) = z(i, j, k) + bt * p(i, j, k); });
+    }
+  }
+  stats_.viscous_iterations = it;
+  stats_.viscous_residual = rn;
+  Kokkos::Profiling::popRegion();
+}
+
+void FluidSolver::pressure_projection(double dt) {
+  Kokkos::Profiling::pushRegion("hdz::cfd::pressure_projection");
+  const MacGrid g = g_;
+  const MaskSet M{{mask_[0], mask_[1], mask_[2]}};
+  const Field3<> rho = rho_, eps = eps_, div = div_, phi = phi_, p = p_;
+  const Flag3<> solid = solid_;
+  const FaceSet<> US = us_, EF = eps_face_;
+  const auto fp = fp_;
+  const bool use_fp = use_fp_;
+  // Body forces enter with the pressure gradient (balanced: a fluid at rest under gravity is
+  // a discrete hydrostatic state, the viscous step never sees gravity).
+  for (int d = 0; d < 3; ++d) {
+    const int D = d;
+    const double gd = prm_.gravity[d];
+    const Field3<> us = US.c[d];
+    Kokkos::parallel_for(
+        "hdz::cfd::body_force", face_policy(g, d), KOKKOS_LAMBDA(int i, int j, int k) {
+          if (M.c[D](i, j, k) == face_wall) return;
+          double f = gd;
+          if (use_fp) {
+            const int I[3] = {i, j, k};
+            int L[3] = {i, j, k};
+            L[D] -= 1;
+            double s = 0.0;
+            int c = 0;
+            if (cell_fluid(g, solid, i, j, k)) {
+              s += fp(i, j, k, D);
+              ++c;
+            }
+            if (cell_fluid(g, solid, L[0], L[1], L[2])) {
+              int W[3] = {L[0], L[1], L[2]};
+              for (int e = 0; e < 3; ++e)
+                if (g.periodic[e]) W[e] = wrap_index(W[e], g.n[e]);
+              s += fp(W[0], W[1], W[2], D);
+              ++c;
+            }
+            // -f_p / (eps rho): the particle force density on the fluid, SPEC §3.
+            f -= (c ? s / c : 0.0) / (EF.c[D](i, j, k) * face_density(g, rho, D, I));
+          }
+          us(i, j, k) += dt * f;
+        });
+  }
+  // Coefficients beta = 1/rho on the faces (zero on walls), periodic duplicates included.
+  for (int d = 0; d < 3; ++d) {
+    const int D = d;
+    const Field3<> b = mg_.beta(d);
+    Kokkos::parallel_for(
+        "hdz::cfd::poisson_beta", Policy3({0, 0, 0}, {int(b.extent(0)), int(b.extent(1)), int(b.extent(2))}),
+        KOKKOS_LAMBDA(int i, int j, int k) {
+          int I[3] = {i, j, k};
+          if (g.flat(D)) {
+            b(i, j, k) = 0.0;
+            return;
+          }
+          if (g.periodic[D]) I[D] = wrap_index(I[D], g.n[D]);
+          b(i, j, k) = M.c[D](I[0], I[1], I[2]) == face_wall ? 0.0 : 1.0 / face_density(g, rho, D, I);
+        });
+  }
+  mg_.update_coefficients();
+  // Right-hand side -div(eps u**) (the coupling's d eps/dt source would enter here).
+  Kokkos::parallel_for(
+      "hdz::cfd::divergence", cell_policy(g), KOKKOS_LAMBDA(int i, int j, int k) {
+        if (solid(i, j, k)) {
+          div(i, j, k) = 0.0;
+          phi(i, j, k) = 0.0;
+          return;
+        }
+        double s = 0.0;
+        for (int d = 0; d < 3; ++d) {
+          if (g.flat(d)) continue;
+          int P[3] = {i, j, k};
+          P[d] += 1;
+          s += (face_value(g, US.c[d], M.c[d], d, P[0], P[1], P[2]) *
+                    face_value(g, EF.c[d], M.c[d], d, P[0], P[1], P[2]) -
+                face_value(g, US.c[d], M.c[d], d, i, j, k) * face_value(g, EF.c[d], M.c[d], d, i, j, k)) /
+               g.h[d];
+        }
+        div(i, j, k) = -s;
+        phi(i, j, k) = p(i, j, k) * dt;  // warm start from the last pressure
+      });
+  const PoissonStats st = mg_.solve(phi_, div_, prm_.poisson_rtol, prm_.poisson_atol, prm_.poisson_max_iter);
+  stats_.poisson_iterations = st.iterations;
+  stats_.poisson_residual = st.residual;
+  Kokkos::Profiling::popRegion();
+}
+
+void FluidSolver::correct(double dt) {
+  Kokkos::Profiling::pushRegion("hdz::cfd::correct");
+  const MacGrid g = g_;
+  const MaskSet M{{mask_[0], mask_[1], mask_[2]}};
+  const Field3<> rho = rho_, phi = phi_, p = p_;
+  const FaceSet<> U = u_, US = us_, EF = eps_face_;
+  for (int d = 0; d < 3; ++d) {
+    const int D = d;
+    Kokkos::parallel_for(
+        "hdz::cfd::velocity_correction", face_policy(g, d), KOKKOS_LAMBDA(int i, int j, int k) {
+          if (M.c[D](i, j, k) == face_wall) {
+            U.c[D](i, j, k) = 0.0;
+            return;
+          }
+          const int I[3] = {i, j, k};
+          int L[3] = {i, j, k};
+          L[D] -= 1;
+          double grad = 0.0;
+          if (!g.flat(D)) {
+            const double pl = cell_value(g, phi, L[0], L[1], L[2], 0.0);
+            // The open top face: Dirichlet phi = 0 on the face, half a cell above the node.
+            const double pr = (D == 2 && k == g.n[2]) ? -pl : cell_value(g, phi, i, j, k, 0.0);
+            grad = (pr - pl) / g.h[D];
+          }
+          U.c[D](i, j, k) = US.c[D](i, j, k) - grad / (face_density(g, rho, D, I) * EF.c[D](i, j, k));
+        });
+  }
+  const double idt = 1.0 / dt;
+  Kokkos::parallel_for(
+      "hdz::cfd::pressure_store", cell_policy(g),
+      KOKKOS_LAMBDA(int i, int j, int k) { p(i, j, k) = phi(i, j, k) * idt; });
+  Kokkos::Profiling::popRegion();
+}
+
+FluidStepStats FluidSolver::step(double dt) {
+  Kokkos::Profiling::pushRegion("hdz::cfd::step");
+  stats_ = FluidStepStats{};
+  stats_.dt = dt;
+  update_viscosity();
+  advect_vof(dt);
+  update_density();
+  momentum_predictor(dt);
+  viscous_solve(dt);
+  pressure_projection(dt);
+  correct(dt);
+  time_ += dt;
+  ++nstep_;
+  Kokkos::Profiling::popRegion();
+  return stats_;
+}
+
+double FluidSolver::stable_dt() const {
+  if (prm_.dt_fixed > 0.0) return prm_.dt_fixed;
+  // Kang, Fedkiw & Liu (2000), J. Sci. Comput. 15:323, eq. (the convective C and body-force G
+  // terms): dt (C + sqrt(C^2 + 4 G^2)) / 2 <= 1, here times cfl.
+  double C = 0.0, G2 = 0.0;
+  for (int d = 0; d < 3; ++d) {
+    if (g_.flat(d)) continue;
+    const Field3<> u = u_.c[d];
+    double m = 0.0;
+    Kokkos::parallel_reduce(
+        "hdz::cfd::max_speed", face_policy(g_, d),
+        KOKKOS_LAMBDA(int i, int j, int k, double& acc) { acc = math::fmax(acc, math::fabs(u(i, j, k))); },
+        Kokkos::Max<double>(m));
+    C += m / g_.h[d];
+    G2 += std::fabs(prm_.gravity[d]) / g_.h[d];
+  }
+  const double dt = prm_.cfl * 2.0 / (C + std::sqrt(C * C + 4.0 * G2));
+  return std::min(dt, prm_.dt_max);
+}
+
+double FluidSolver::slurry_volume() const {
+  const Field3<> a = alpha_, eps = eps_;
+  const Flag3<> solid = solid_;
+  const double vol = g_.cell_volume();
+  double s = 0.0;
+  Kokkos::parallel_reduce(
+      "hdz::cfd::slurry_volume", cell_policy(g_),
+      KOKKOS_LAMBDA(int i, int j, int k, double& acc) {
+        if (!solid(i, j, k)) acc += eps(i, j, k) * a(i, j, k) * vol;
+      },
+      s);
+  return s;
+}
+
+double FluidSolver::alpha_min() const {
+  const Field3<> a = alpha_;
+  double m = 0.0;
+  Kokkos::parallel_reduce(
+      "hdz::cfd::alpha_min", cell_policy(g_),
+      KOKKOS_LAMBDA(int i, int j, int k, double& acc) { acc = math::fmin(acc, a(i, j, k)); },
+      Kokkos::Min<double>(m));
+  return m;
+}
+
+double FluidSolver::alpha_max() const {
+  const Field3<> a = alpha_;
+  double m = 0.0;
+  Kokkos::parallel_reduce(
+      "hdz::cfd::alpha_max", cell_policy(g_),
+      KOKKOS_LAMBDA(int i, int j, int k, double& acc) { acc = math::fmax(acc, a(i, j, k)); },
+      Kokkos::Max<double>(m));
+  return m;
+}
+
+double FluidSolver::max_speed() const {
+  double best = 0.0;
+  for (int d = 0; d < 3; ++d) {
+    const Field3<> u = u_.c[d];
+    double m = 0.0;
+    Kokkos::parallel_reduce(
+        "hdz::cfd::max_speed", face_policy(g_, d),
+        KOKKOS_LAMBDA(int i, int j, int k, double& acc) { acc = math::fmax(acc, math::fabs(u(i, j, k))); },
+        Kokkos::Max<double>(m));
+    best = std::max(best, m);
+  }
+  return best;
+}
+
+double FluidSolver::max_divergence() const {
+  const MacGrid g = g_;
+  const MaskSet M{{mask_[0], mask_[1], mask_[2]}};
+  const FaceSet<> U = u_, EF = eps_face_;
+  const Flag3<> solid = solid_;
+  double m = 0.0;
+  Kokkos::parallel_reduce(
+      "hdz::cfd::max_divergence", cell_policy(g),
+      KOKKOS_LAMBDA(int i, int j, int k, double& acc) {
+        if (solid(i, j, k)) return;
+        double s = 0.0;
+        for (int d = 0; d < 3; ++d) {
+          if (g.flat(d)) continue;
+          int P[3] = {i, j, k};
+          P[d] += 1;
+          s += (face_value(g, U.c[d], M.c[d], d, P[0], P[1], P[2]) *
+                    face_value(g, EF.c[d], M.c[d], d, P[0], P[1], P[2]) -
+                face_value(g, U.c[d], M.c[d], d, i, j, k) * face_value(g, EF.c[d], M.c[d], d, i, j, k)) /
+               g.h[d];
+        }
+        acc = math::fmax(acc, math::fabs(s));
+      },
+      Kokkos::Max<double>(m));
+  return m;
+}
+
+std::vector<double> FluidSolver::host_cell_field(const Field3<>& f) const {
+  auto h = Kokkos::create_mirror_view(f);
+  Kokkos::deep_copy(h, f);
+  std::vector<double> out;
+  out.reserve(h.size());
+  for (std::size_t i = 0; i < h.extent(0); ++i)
+    for (std::size_t j = 0; j < h.extent(1); ++j)
+      for (std::size_t k = 0; k < h.extent(2); ++k) out.push_back(h(i, j, k));
+  return out;
+}
+
+std::vector<double> FluidSolver::host_cell_velocity(int d) const {
+  const auto u = host_cell_field(u_.c[d]);
+  auto m = Kokkos::create_mirror_view(mask_[d]);
+  Kokkos::deep_copy(m, mask_[d]);
+  const int e0 = g_.nface(d, 0), e1 = g_.nface(d, 1), e2 = g_.nface(d, 2);
+  auto at = [&](int i, int j, int k) -> double {
+    int I[3] = {i, j, k};
+    if (g_.periodic[d]) I[d] = wrap_index(I[d], g_.n[d]);
+    if (I[0] >= e0 || I[1] >= e1 || I[2] >= e2) return 0.0;
+    return m(I[0], I[1], I[2]) == face_wall ? 0.0 : u[(std::size_t(I[0]) * e1 + I[1]) * e2 + I[2]];
+  };
+  std::vector<double> out;
+  out.reserve(g_.n_cells());
+  for (int i = 0; i < g_.n[0]; ++i)
+    for (int j = 0; j < g_.n[1]; ++j)
+      for (int k = 0; k < g_.n[2]; ++k) {
+        int P[3] = {i, j, k};
+        P[d] += 1;
+        out.push_back(0.5 * (at(i, j, k) + at(P[0], P[1], P[2])));
+      }
+  return out;
+}
+
+double FluidSolver::front_position() const {
+  const auto a = host_cell_field(alpha_);
+  const int nx = g_.n[0], ny = g_.n[1], nz = g_.n[2];
+  double best = 0.0;
+  for (int j = 0; j < ny; ++j) {
+    auto A = [&](int i) { return a[(std::size_t(i) * ny + j) * nz + 0]; };
+    int last = -1;
+    for (int i = 0; i < nx; ++i)
+      if (A(i) >= 0.5) last = i;
+    if (last < 0) continue;
+    double x = (last + 0.5) * g_.h[0];
+    if (last + 1 < nx) {
+      const double a0 = A(last), a1 = A(last + 1);
+      x += (a0 - 0.5) / (a0 - a1) * g_.h[0];
+    } else {
+      x = nx * g_.h[0];
+    }
+    best = std::max(best, x);
+  }
+  return best;
+}
+
+double FluidSolver::column_height() const {
+  const auto a = host_cell_field(alpha_);
+  const int ny = g_.n[1], nz = g_.n[2];
+  double s = 0.0;
+  for (int j = 0; j < ny; ++j)
+    for (int k = 0; k < nz; ++k) s += a[(std::size_t(0) * ny + j) * nz + k] * g_.h[2];
+  return s / ny;
+}
+
+FluidState FluidSolver::save_state() const {
+  FluidState s;
+  s.time = time_;
+  s.step = nstep_;
+  s.alpha = host_cell_field(alpha_);
+  s.p = host_cell_field(p_);
+  for (int d = 0; d < 3; ++d) s.u[d] = host_cell_field(u_.c[d]);
+  return s;
+}
+
+namespace {
+void fill_from(Field3<>& f, const std::vector<double>& v) {
+  auto h = Kokkos::create_mirror_view(f);
+  if (v.size() != h.size())
+    throw std::invalid_argument("hdz::cfd::FluidSolver::restore_state: size mismatch");
+  std::size_t q = 0;
+  for (std::size_t i = 0; i < h.extent(0); ++i)
+    for (std::size_t j = 0; j < h.extent(1); ++j)
+      for (std::size_t k = 0; k < h.extent(2); ++k) h(i, j, k) = v[q++];
+  Kokkos::deep_copy(f, h);
+}
+}  // namespace
+
+void FluidSolver::restore_state(const FluidState& s) {
+  time_ = s.time;
+  nstep_ = s.step;
+  fill_from(alpha_, s.alpha);
+  fill_from(p_, s.p);
+  for (int d = 0; d < 3; ++d) fill_from(u_.c[d], s.u[d]);
+  update_density();
+}
+
+}  // namespace hdz::cfd

@@ -1,0 +1,162 @@
+// FluidSolver: the two-phase (air + Herschel–Bulkley slurry) incompressible VOF solver of hdz
+// on a channel-aligned MAC grid, written in the locally averaged form of SPEC §3 so that the
+// coupling can set a void fraction eps_f and a particle force density f_p per cell.
+//
+// One step(dt) runs the stages in this order (each a public method, so a task graph can call
+// them one by one):
+//   update_viscosity()     mu from the shear rate of u^n and alpha^n (reads u, alpha; writes mu)
+//   advect_vof(dt)         alpha^n -> alpha^{n+1} (split THINC + Weymouth–Yue; reads u, eps_f)
+//   momentum_predictor(dt) u* = u^n - dt (u.grad)u (limited second-order upwind; writes u*)
+//   viscous_solve(dt)      (rho/dt - div 2 mu D) u** = rho/dt u*  (implicit, CG; writes u*)
+//   pressure_projection(dt) u** += dt (g + f_p/(eps rho)); solve -div(dt/rho grad p) = -div(eps u**)
+//   correct(dt)            u^{n+1} = u** - dt grad p/(eps rho); swaps into u
+#pragma once
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "kernels/cfd/herschel_bulkley.hpp"
+#include "kernels/cfd/mac_grid.hpp"
+#include "src/cfd/poisson_mg.hpp"
+
+namespace hdz::cfd {
+
+/// An axis-aligned box [lo, hi) in metres.
+struct Box {
+  double lo[3] = {0, 0, 0};
+  double hi[3] = {0, 0, 0};
+};
+
+/// What the scene parser fills. Defaults: the slurry and air of SPEC §3, 18° slope.
+struct FluidParams {
+  int n[3] = {32, 1, 32};
+  double length[3] = {1.0, 0.1, 1.0};  // domain extents [m]
+  bool periodic_x = false, periodic_y = false;
+  bool top_open = true;                      // atmospheric top; else a wall moving with lid_velocity
+  double lid_velocity[3] = {0.0, 0.0, 0.0};  // tangential (x, y) velocity of a top wall
+  double gravity[3] = {9.81 * 0.30901699437494745, 0.0, -9.81 * 0.9510565162951535};  // 18°
+  std::vector<Box> solids;  // rigid blocks (the barrier)
+
+  double rho_slurry = 1600.0, rho_air = 1.0;
+  double mu_air = 1.48e-5;
+  HerschelBulkley slurry;  // tau0, kappa, n, regularization (capped nu0 = 10 m^2/s by default)
+
+  // Time step: fixed when dt_fixed > 0, else adaptive (Kang, Fedkiw & Liu 2000 combination of
+  // the convective and gravity limits, times cfl; the viscous term is implicit).
+  double dt_fixed = 0.0;
+  double cfl = 0.4;  // <= 0.5: the split VOF update stays bounded (Weymouth & Yue 2010)
+  double dt_max = 1e-2;
+
+  double thinc_beta = 3.5;  // interface steepness (Xiao et al. 2005)
+  double poisson_rtol = 1e-9, poisson_atol = 1e-14;
+  int poisson_max_iter = 200;
+  double viscous_rtol = 1e-8;
+  int viscous_max_iter = 1000;
+
+  /// Set the slurry dynamic parameters from kinematic ones as OpenFOAM's transportProperties
+  /// gives them (k, tau0 per unit density, nu0).
+  void set_capped_cap_from_nu0(double nu0) { slurry.mu_max = rho_slurry * nu0; }
+};
+
+/// Counters of the last step, for the run's performance log.
+struct FluidStepStats {
+  double dt = 0.0;
+  int poisson_iterations = 0;
+  double poisson_residual = 0.0;
+  int viscous_iterations = 0;
+  double viscous_residual = 0.0;
+  double vof_clipped = 0.0;  // |volume| removed by clipping alpha to [0,1] this step [m^3]
+};
+
+/// The full state as host arrays (checkpoint). Restoring it reproduces the run bit for bit.
+struct FluidState {
+  double time = 0.0;
+  std::int64_t step = 0;
+  std::vector<double> alpha, p, u[3];
+};
+
+class FluidSolver {
+ public:
+  explicit FluidSolver(const FluidParams& prm);
+
+  const FluidParams& params() const { return prm_; }
+  const MacGrid& grid() const { return g_; }
+
+  // --- set-up (host) ---
+  /// alpha = 1 in the box, 0 elsewhere (cells whose centre lies inside).
+  void set_slurry_box(const Box& b);
+  /// Set alpha from host values (row-major nx*ny*nz, k fastest).
+  void set_fraction(const std::vector<double>& a);
+  /// Single-phase runs (cavity, Poiseuille): every cell slurry.
+  void fill_slurry();
+
+  // --- optional coupling fields (cell-centred, device); eps_f defaults to 1, f_p to 0 ---
+  Field3<>& void_fraction() { return eps_; }
+  Kokkos::View<double*** [3], MemSpace>& particle_force_density() { return fp_; }
+  /// Call after writing eps_f (face averages are refreshed).
+  void void_fraction_changed();
+
+  // --- the stages of one step ---
+  void update_viscosity();
+  void advect_vof(double dt);
+  void momentum_predictor(double dt);
+  void viscous_solve(double dt);
+  void pressure_projection(double dt);
+  void correct(double dt);
+  /// All stages; returns the counters of the step.
+  FluidStepStats step(double dt);
+  /// The step the adaptive controller allows now (or dt_fixed).
+  double stable_dt() const;
+
+  // --- state and diagnostics ---
+  double time() const { return time_; }
+  std::int64_t step_count() const { return nstep_; }
+  const FluidStepStats& last_stats() const { return stats_; }
+  Field3<>& alpha() { return alpha_; }
+  Field3<>& pressure() { return p_; }
+  Field3<>& viscosity() { return mu_; }
+  Field3<>& velocity(int d) { return u_.c[d]; }
+  Flag3<>& solid() { return solid_; }
+  /// Slurry volume sum(eps alpha V) [m^3].
+  double slurry_volume() const;
+  double alpha_min() const;
+  double alpha_max() const;
+  /// Largest |u_d| over the faces (each component).
+  double max_speed() const;
+  /// Largest |div u| * h over fluid cells, relative to the largest face speed.
+  double max_divergence() const;
+  /// Down-slope position of the slurry front on the bed row (alpha = 0.5 crossing, max over y).
+  double front_position() const;
+  /// Slurry height at the back wall (sum alpha dz over the first column, mean over y).
+  double column_height() const;
+  /// Host copies (row-major, k fastest): alpha, the cell-centred velocity component d, p, mu.
+  std::vector<double> host_cell_field(const Field3<>& f) const;
+  std::vector<double> host_cell_velocity(int d) const;
+  /// Cell-centred velocity component d at cell (i,j,k) on the host (tests).
+  FluidState save_state() const;
+  void restore_state(const FluidState& s);
+
+ private:
+  FluidParams prm_;
+  MacGrid g_;
+  double time_ = 0.0;
+  std::int64_t nstep_ = 0;
+  FluidStepStats stats_;
+
+  Flag3<> solid_;
+  Flag3<> mask_[3];  // FaceMaskValue per face
+  Field3<> alpha_, alpha0_, wy_, rho_, mu_, p_, phi_, div_, eps_;
+  Kokkos::View<double*** [3], MemSpace> fp_;
+  FaceSet<> u_, us_, eps_face_, flux_;
+  FaceSet<> cg_r_, cg_z_, cg_p_, cg_q_, diag_;
+  PoissonMG mg_;
+  bool use_fp_ = false;
+
+  void build_masks();
+  void update_density();
+  void apply_viscous(const FaceSet<>& x, const FaceSet<>& y, double dt, double bc);
+  double face_dot(const FaceSet<>& a, const FaceSet<>& b) const;
+};
+
+}  // namespace hdz::cfd

@@ -1,0 +1,328 @@
+// Multigrid-preconditioned conjugate gradients for the pressure Poisson equation (see header).
+#include "src/cfd/poisson_mg.hpp"
+
+#include <cmath>
+#include <stdexcept>
+#include <string>
+
+namespace hdz::cfd {
+
+namespace {
+
+using Policy3 = Kokkos::MDRangePolicy<ExecSpace, Kokkos::Rank<3>>;
+
+// The device view of one level: its extents, 1/h^2, periodicity and coefficients.
+struct LevelOp {
+  int n[3];
+  double ih2[3];
+  bool periodic[3];
+  bool dtop;
+  Field3<> beta[3];
+  Field3<> diag;
+};
+
+LevelOp make_op(const PoissonLevel& L, bool dtop) {
+  LevelOp op;
+  for (int d = 0; d < 3; ++d) {
+    op.n[d] = L.n[d];
+    op.ih2[d] = 1.0 / (L.h[d] * L.h[d]);
+    op.periodic[d] = L.periodic[d];
+    op.beta[d] = L.beta[d];
+  }
+  op.dtop = dtop;
+  op.diag = L.diag;
+  return op;
+}
+
+// Sum over the neighbours of beta phi_nb / h^2 (the off-diagonal part of A, negated).
+KOKKOS_INLINE_FUNCTION double neighbor_sum(const LevelOp& op, const Field3<>& x, int i, int j, int k) {
+  const int c[3] = {i, j, k};
+  double s = 0.0;
+  for (int d = 0; d < 3; ++d) {
+    int lo[3] = {i, j, k}, hi[3] = {i, j, k};
+    hi[d] += 1;
+    const double bm = op.beta[d](c[0], c[1], c[2]);
+    const double bp = op.beta[d](hi[0], hi[1], hi[2]);
+    int m[3] = {i, j, k}, p[3] = {i, j, k};
+    m[d] -= 1;
+    p[d] += 1;
+    if (op.periodic[d]) {
+      m[d] = wrap_index(m[d], op.n[d]);
+      p[d] = wrap_index(p[d], op.n[d]);
+    }
+    if (bm != 0.0 && m[d] >= 0) s += bm * x(m[0], m[1], m[2]) * op.ih2[d];
+    if (bp != 0.0 && p[d] < op.n[d]) s += bp * x(p[0], p[1], p[2]) * op.ih2[d];
+    (void)lo;
+  }
+  return s;
+}
+
+void gs_half_sweep(const LevelOp& op, Field3<> x, Field3<> b, int color) {
+  const int nk = (op.n[2] + 1) / 2;
+  Kokkos::parallel_for(
+      "hdz::cfd::poisson_rbgs", Policy3({0, 0, 0}, {op.n[0], op.n[1], nk}),
+      KOKKOS_LAMBDA(int i, int j, int kk) {
+        const int k = 2 * kk + ((i + j + color) & 1);
+        if (k >= op.n[2]) return;
+        const double dg = op.diag(i, j, k);
+        x(i, j, k) = dg > 0.0 ? (b(i, j, k) + neighbor_sum(op, x, i, j, k)) / dg : 0.0;
+      });
+}
+
+void residual(const LevelOp& op, Field3<> x, Field3<> b, Field3<> r) {
+  Kokkos::parallel_for(
+      "hdz::cfd::poisson_residual", Policy3({0, 0, 0}, {op.n[0], op.n[1], op.n[2]}),
+      KOKKOS_LAMBDA(int i, int j, int k) {
+        const double dg = op.diag(i, j, k);
+        r(i, j, k) = dg > 0.0 ? b(i, j, k) - (dg * x(i, j, k) - neighbor_sum(op, x, i, j, k)) : 0.0;
+      });
+}
+
+double dot(Field3<> a, Field3<> b) {
+  double s = 0.0;
+  Kokkos::parallel_reduce(
+      "hdz::cfd::poisson_dot", Policy3({0, 0, 0}, {int(a.extent(0)), int(a.extent(1)), int(a.extent(2))}),
+      KOKKOS_LAMBDA(int i, int j, int k, double& acc) { acc += a(i, j, k) * b(i, j, k); }, s);
+  return s;
+}
+
+}  // namespace
+
+void PoissonMG::allocate(const MacGrid& g, bool dirichlet_top) {
+  dirichlet_top_ = dirichlet_top;
+  levels_.clear();
+  PoissonLevel L;
+  for (int d = 0; d < 3; ++d) {
+    L.n[d] = g.n[d];
+    L.h[d] = g.h[d];
+    L.periodic[d] = g.periodic[d];
+    if (g.periodic[d] && g.n[d] > 1 && g.n[d] % 2 != 0)
+      throw std::invalid_argument(
+          "hdz::cfd::PoissonMG: a periodic axis needs an even cell count (red-black)");
+  }
+  for (int l = 0;; ++l) {
+    const std::string s = "hdz::cfd::mg" + std::to_string(l) + "::";
+    for (int d = 0; d < 3; ++d) {
+      int e[3] = {L.n[0], L.n[1], L.n[2]};
+      e[d] += 1;
+      L.beta[d] = Field3<>(s + "beta" + std::to_string(d), e[0], e[1], e[2]);
+    }
+    L.diag = Field3<>(s + "diag", L.n[0], L.n[1], L.n[2]);
+    L.x = Field3<>(s + "x", L.n[0], L.n[1], L.n[2]);
+    L.b = Field3<>(s + "b", L.n[0], L.n[1], L.n[2]);
+    L.r = Field3<>(s + "r", L.n[0], L.n[1], L.n[2]);
+    levels_.push_back(L);
+    // Coarsen an axis by two where its extent is even (a periodic one must stay even).
+    PoissonLevel C;
+    bool any = false;
+    for (int d = 0; d < 3; ++d) {
+      const bool can = L.periodic[d] ? (L.n[d] % 4 == 0) : (L.n[d] % 2 == 0 && L.n[d] >= 4);
+      C.n[d] = can ? L.n[d] / 2 : L.n[d];
+      C.h[d] = can ? 2.0 * L.h[d] : L.h[d];
+      C.periodic[d] = L.periodic[d];
+      any = any || can;
+    }
+    if (!any || L.n[0] * L.n[1] * L.n[2] <= 64) break;
+    L = C;
+  }
+  const auto& f = levels_[0];
+  r_ = Field3<>("hdz::cfd::pcg_r", f.n[0], f.n[1], f.n[2]);
+  z_ = Field3<>("hdz::cfd::pcg_z", f.n[0], f.n[1], f.n[2]);
+  p_ = Field3<>("hdz::cfd::pcg_p", f.n[0], f.n[1], f.n[2]);
+  q_ = Field3<>("hdz::cfd::pcg_q", f.n[0], f.n[1], f.n[2]);
+}
+
+void PoissonMG::update_coefficients() {
+  Kokkos::Profiling::pushRegion("hdz::cfd::poisson_setup");
+  for (std::size_t l = 0; l < levels_.size(); ++l) {
+    PoissonLevel& L = levels_[l];
+    if (l > 0) {
+      const PoissonLevel& F = levels_[l - 1];
+      for (int d = 0; d < 3; ++d) {
+        int r[3];
+        for (int e = 0; e < 3; ++e) r[e] = F.n[e] / L.n[e];  // 1 or 2
+        const Field3<> fb = F.beta[d], cb = L.beta[d];
+        const int dd = d;
+        Kokkos::parallel_for(
+            "hdz::cfd::mg_restrict_beta",
+            Policy3({0, 0, 0}, {int(cb.extent(0)), int(cb.extent(1)), int(cb.extent(2))}),
+            KOKKOS_LAMBDA(int I, int J, int K) {
+              const int C[3] = {I, J, K};
+              int lo[3], cnt[3];
+              for (int e = 0; e < 3; ++e) {
+                lo[e] = C[e] * r[e];
+                cnt[e] = (e == dd) ? 1 : r[e];
+              }
+              double s = 0.0;
+              for (int a = 0; a < cnt[0]; ++a)
+                for (int b = 0; b < cnt[1]; ++b)
+                  for (int c = 0; c < cnt[2]; ++c) s += fb(lo[0] + a, lo[1] + b, lo[2] + c);
+              cb(I, J, K) = s / double(cnt[0] * cnt[1] * cnt[2]);
+            });
+      }
+    }
+    const LevelOp op = make_op(L, dirichlet_top_);
+    Kokkos::parallel_for(
+        "hdz::cfd::mg_diag", Policy3({0, 0, 0}, {L.n[0], L.n[1], L.n[2]}),
+        KOKKOS_LAMBDA(int i, int j, int k) {
+          double s = 0.0;
+          const int c[3] = {i, j, k};
+          for (int d = 0; d < 3; ++d) {
+            int hi[3] = {i, j, k};
+            hi[d] += 1;
+            double bm = op.beta[d](c[0], c[1], c[2]);
+            double bp = op.beta[d](hi[0], hi[1], hi[2]);
+            // A face to outside a non-periodic boundary is zero-flux, except the Dirichlet top
+            // (mirror ghost -phi: twice the coefficient on the diagonal).
+            if (!op.periodic[d] && c[d] == 0) bm = 0.0;
+            if (!op.periodic[d] && hi[d] == op.n[d]) bp = (d == 2 && op.dtop) ? 2.0 * bp : 0.0;
+            s += (bm + bp) * op.ih2[d];
+          }
+          op.diag(i, j, k) = s;
+        });
+  }
+  Kokkos::Profiling::popRegion();
+}
+
+void PoissonMG::apply(Field3<> x, Field3<> y) const {
+  const PoissonLevel& L = levels_[0];
+  const LevelOp op = make_op(L, dirichlet_top_);
+  Kokkos::parallel_for(
+      "hdz::cfd::poisson_apply", Policy3({0, 0, 0}, {L.n[0], L.n[1], L.n[2]}),
+      KOKKOS_LAMBDA(int i, int j, int k) {
+        const double dg = op.diag(i, j, k);
+        y(i, j, k) = dg > 0.0 ? dg * x(i, j, k) - neighbor_sum(op, x, i, j, k) : 0.0;
+      });
+}
+
+void PoissonMG::remove_mean(Field3<> v) const {
+  const PoissonLevel& L = levels_[0];
+  const Field3<> dg = L.diag;
+  double s = 0.0, cnt = 0.0;
+  Kokkos::parallel_reduce(
+      "hdz::cfd::poisson_mean", Policy3({0, 0, 0}, {L.n[0], L.n[1], L.n[2]}),
+      KOKKOS_LAMBDA(int i, int j, int k, double& a) {
+        if (dg(i, j, k) > 0.0) a += v(i, j, k);
+      },
+      s);
+  Kokkos::parallel_reduce(
+      "hdz::cfd::poisson_count", Policy3({0, 0, 0}, {L.n[0], L.n[1], L.n[2]}),
+      KOKKOS_LAMBDA(int i, int j, int k, double& a) {
+        if (dg(i, j, k) > 0.0) a += 1.0;
+      },
+      cnt);
+  const double mean = cnt > 0 ? s / cnt : 0.0;
+  Kokkos::parallel_for(
+      "hdz::cfd::poisson_sub_mean", Policy3({0, 0, 0}, {L.n[0], L.n[1], L.n[2]}),
+      KOKKOS_LAMBDA(int i, int j, int k) {
+        if (dg(i, j, k) > 0.0) v(i, j, k) -= mean;
+      });
+}
+
+void PoissonMG::vcycle(int l) {
+  PoissonLevel& L = levels_[l];
+  const LevelOp op = make_op(L, dirichlet_top_);
+  if (l + 1 == int(levels_.size())) {
+    // Coarsest level: a symmetric sequence of red-black sweeps keeps the preconditioner SPD.
+    for (int s = 0; s < coarse_sweeps; ++s) {
+      gs_half_sweep(op, L.x, L.b, 0);
+      gs_half_sweep(op, L.x, L.b, 1);
+    }
+    for (int s = 0; s < coarse_sweeps; ++s) {
+      gs_half_sweep(op, L.x, L.b, 1);
+      gs_half_sweep(op, L.x, L.b, 0);
+    }
+    return;
+  }
+  for (int s = 0; s < pre_smooth; ++s) {
+    gs_half_sweep(op, L.x, L.b, 0);
+    gs_half_sweep(op, L.x, L.b, 1);
+  }
+  residual(op, L.x, L.b, L.r);
+  PoissonLevel& C = levels_[l + 1];
+  int r[3];
+  for (int e = 0; e < 3; ++e) r[e] = L.n[e] / C.n[e];
+  {
+    const Field3<> fr = L.r, cb = C.b, cx = C.x;
+    Kokkos::parallel_for(
+        "hdz::cfd::mg_restrict", Policy3({0, 0, 0}, {C.n[0], C.n[1], C.n[2]}),
+        KOKKOS_LAMBDA(int I, int J, int K) {
+          double s = 0.0;
+          for (int a = 0; a < r[0]; ++a)
+            for (int b = 0; b < r[1]; ++b)
+              for (int c = 0; c < r[2]; ++c) s += fr(I * r[0] + a, J * r[1] + b, K * r[2] + c);
+          cb(I, J, K) = s / double(r[0] * r[1] * r[2]);
+          cx(I, J, K) = 0.0;
+        });
+  }
+  vcycle(l + 1);
+  {
+    const Field3<> fx = L.x, cx = C.x;
+    Kokkos::parallel_for(
+        "hdz::cfd::mg_prolong", Policy3({0, 0, 0}, {L.n[0], L.n[1], L.n[2]}),
+        KOKKOS_LAMBDA(int i, int j, int k) { fx(i, j, k) += cx(i / r[0], j / r[1], k / r[2]); });
+  }
+  for (int s = 0; s < post_smooth; ++s) {
+    gs_half_sweep(op, L.x, L.b, 1);
+    gs_half_sweep(op, L.x, L.b, 0);
+  }
+}
+
+void PoissonMG::precondition(Field3<> r, Field3<> z) {
+  PoissonLevel& L = levels_[0];
+  Kokkos::deep_copy(L.b, r);
+  Kokkos::deep_copy(L.x, 0.0);
+  vcycle(0);
+  Kokkos::deep_copy(z, L.x);
+  if (!dirichlet_top_) remove_mean(z);
+}
+
+PoissonStats PoissonMG::solve(Field3<> x, Field3<> b, double rtol, double atol, int max_iter) {
+  Kokkos::Profiling::pushRegion("hdz::cfd::poisson_pcg");
+  PoissonStats st;
+  const PoissonLevel& L = levels_[0];
+  const LevelOp op = make_op(L, dirichlet_top_);
+  if (!dirichlet_top_) remove_mean(b);
+  st.rhs_norm = std::sqrt(dot(b, b));
+  residual(op, x, b, r_);
+  if (!dirichlet_top_) remove_mean(r_);
+  double rn = std::sqrt(dot(r_, r_));
+  const double target = std::fmax(rtol * st.rhs_norm, atol);
+  if (rn <= target) {
+    st.residual = rn;
+    Kokkos::Profiling::popRegion();
+    return st;
+  }
+  precondition(r_, z_);
+  Kokkos::deep_copy(p_, z_);
+  double rz = dot(r_, z_);
+  const Field3<> r = r_, z = z_, p = p_, q = q_;
+  const int n0 = L.n[0], n1 = L.n[1], n2 = L.n[2];
+  for (int it = 1; it <= max_iter; ++it) {
+    apply(p, q);
+    const double pq = dot(p, q);
+    if (!(pq > 0.0)) break;
+    const double a = rz / pq;
+    Kokkos::parallel_for(
+        "hdz::cfd::pcg_update", Policy3({0, 0, 0}, {n0, n1, n2}), KOKKOS_LAMBDA(int i, int j, int k) {
+          x(i, j, k) += a * p(i, j, k);
+          r(i, j, k) -= a * q(i, j, k);
+        });
+    rn = std::sqrt(dot(r, r));
+    st.iterations = it;
+    if (rn <= target) break;
+    precondition(r, z);
+    const double rz_new = dot(r, z);
+    const double bta = rz_new / rz;
+    rz = rz_new;
+    Kokkos::parallel_for(
+        "hdz::cfd::pcg_direction", Policy3({0, 0, 0}, {n0, n1, n2}),
+        KOKKOS_LAMBDA(int i, int j, int k) { p(i, j, k) = z(i, j, k) + bta * p(i, j, k); });
+  }
+  if (!dirichlet_top_) remove_mean(x);
+  st.residual = rn;
+  Kokkos::Profiling::popRegion();
+  return st;
+}
+
+}  // namespace hdz::cfd

@@ -1,0 +1,57 @@
+// Variable-coefficient Poisson solver of the pressure projection, -div(beta grad phi) = b on the
+// fluid cells of a MacGrid: conjugate gradients preconditioned by one geometric multigrid
+// V-cycle (cell-centred, 2:1 coarsening per axis where the extent allows it, coefficients
+// averaged over the fine faces a coarse face covers, symmetric red–black Gauss–Seidel smoothing,
+// piecewise-constant prolongation and averaging restriction, so the preconditioner is symmetric).
+// Walls and solid cells are zero-flux faces (beta = 0); the open top is a Dirichlet face phi = 0.
+// Without a Dirichlet face the problem is singular and the mean over the fluid cells is removed.
+#pragma once
+
+#include <vector>
+
+#include "kernels/cfd/mac_grid.hpp"
+
+namespace hdz::cfd {
+
+struct PoissonLevel {
+  int n[3] = {1, 1, 1};
+  double h[3] = {1, 1, 1};
+  bool periodic[3] = {false, false, false};
+  Field3<> beta[3];  // face coefficients, extents n[d]+1 along d (a periodic axis duplicates face 0)
+  Field3<> diag, x, b, r;
+};
+
+struct PoissonStats {
+  int iterations = 0;
+  double residual = 0.0;  // final ||r||_2
+  double rhs_norm = 0.0;
+};
+
+class PoissonMG {
+ public:
+  /// Allocate the hierarchy for grid g; `dirichlet_top`: the faces at z = n_z are phi = 0.
+  void allocate(const MacGrid& g, bool dirichlet_top);
+  /// Fine-level face coefficients to fill before update_coefficients().
+  Field3<>& beta(int d) { return levels_[0].beta[d]; }
+  /// Average the fine coefficients onto the coarse levels and form the diagonals.
+  void update_coefficients();
+  /// PCG with a V-cycle preconditioner; x holds the initial guess and returns the solution.
+  /// Stops at ||r|| <= max(rtol ||b||, atol) or max_iter.
+  PoissonStats solve(Field3<> x, Field3<> b, double rtol, double atol, int max_iter);
+  /// y = A x on the fine level (for tests).
+  void apply(Field3<> x, Field3<> y) const;
+  /// One V-cycle as a solver: z = M^{-1} r.
+  void precondition(Field3<> r, Field3<> z);
+  int n_levels() const { return int(levels_.size()); }
+  bool singular() const { return !dirichlet_top_; }
+  int pre_smooth = 2, post_smooth = 2, coarse_sweeps = 16;
+
+ private:
+  std::vector<PoissonLevel> levels_;
+  bool dirichlet_top_ = true;
+  Field3<> r_, z_, p_, q_;
+  void vcycle(int l);
+  void remove_mean(Field3<> v) const;
+};
+
+}  // namespace hdz::cfd
