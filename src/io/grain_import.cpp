@@ -283,7 +283,9 @@ class Collector {
       rd_.fail(line, *rt,
                "radius " + fmt(g.radius) + " m outside [" + fmt(L.min_radius) + ", " + fmt(L.max_radius) +
                    "] m: not a grain in SI units");
-    const double vol = 4.0 / 3.0 * kPi * g.radius * g.radius * g.radius;
+    // Evaluated in LIGGGHTS' order (atom_vec_sphere: 4 pi / 3 r r r rho), so a data file gives
+    // the same mass bit for bit in both codes.
+    const double vol = 4.0 * kPi / 3.0 * g.radius * g.radius * g.radius;
     const Tok* mt = f.mass ? f.mass : f.density;
     double q = parse_double(rd_, line, *mt, f.mass ? "mass" : "density");
     double rho = f.mass ? q / vol : q;
@@ -1039,6 +1041,84 @@ HostGrains to_host_grains(const ImportedGrains& g, int capacity, const std::stri
   h.n_owned = n;
   h.n_ghost = 0;
   return h;
+}
+
+ImportedGrains imported_from_host(const HostGrains& h, const std::map<int, int>& material_to_type) {
+  ImportedGrains g;
+  const int n = h.n_owned;
+  g.source = "hdz grains";
+  g.has_velocities = g.has_angular_velocities = true;
+  g.id.resize(n);
+  g.type.resize(n);
+  g.material.resize(n);
+  g.x.resize(n);
+  g.v.resize(n);
+  g.w.resize(n);
+  g.radius.resize(n);
+  g.mass.resize(n);
+  for (int i = 0; i < n; ++i) {
+    auto t = material_to_type.find(h.mat(i));
+    if (t == material_to_type.end())
+      throw std::invalid_argument("material " + std::to_string(h.mat(i)) + " of grain " +
+                                  std::to_string(h.gid(i)) + " has no atom type");
+    g.id[i] = h.gid(i);
+    g.type[i] = t->second;
+    g.material[i] = h.mat(i);
+    for (int d = 0; d < 3; ++d) {
+      g.x[i][d] = h.x(i, d);
+      g.v[i][d] = h.v(i, d);
+      g.w[i][d] = h.w(i, d);
+    }
+    g.radius[i] = h.r(i);
+    g.mass[i] = h.m(i);
+  }
+  return g;
+}
+
+void write_lammps_data(std::ostream& out, const ImportedGrains& g, const AxisBox& box, int n_atom_types,
+                       const std::string& title) {
+  if (title.find('\n') != std::string::npos) throw std::invalid_argument("data-file title must be one line");
+  for (int k = 0; k < g.size(); ++k) {
+    if (g.type[k] < 1 || g.type[k] > n_atom_types)
+      throw std::invalid_argument("grain " + std::to_string(g.id[k]) + " has type " +
+                                  std::to_string(g.type[k]) + " outside 1.." + std::to_string(n_atom_types));
+    if (g.id[k] <= 0)
+      throw std::invalid_argument("atom ids must be positive (LAMMPS), got " + std::to_string(g.id[k]));
+  }
+  // %.17g round-trips every double exactly.
+  char buf[512];
+  auto line = [&](const char* f, auto... a) {
+    std::snprintf(buf, sizeof buf, f, a...);
+    out << buf;
+  };
+  out << title << ", units = si\n\n";
+  line("%d atoms\n%d atom types\n\n", g.size(), n_atom_types);
+  static const char* kw[3] = {"xlo xhi", "ylo yhi", "zlo zhi"};
+  for (int d = 0; d < 3; ++d) line("%.17g %.17g %s\n", box.lo[d], box.hi[d], kw[d]);
+  // Bare section keywords followed by exactly one blank line: LIGGGHTS' read_data takes the whole
+  // keyword line as the keyword (a "# granular" comment there is an unknown section) and skips
+  // one line after it.
+  out << "\nAtoms\n\n";
+  for (int k = 0; k < g.size(); ++k) {
+    const double r = g.radius[k];
+    const double rho = g.mass[k] / (4.0 * detail::kPi / 3.0 * r * r * r);
+    line("%lld %d %.17g %.17g %.17g %.17g %.17g 0 0 0\n", static_cast<long long>(g.id[k]), g.type[k], 2 * r,
+         rho, g.x[k][0], g.x[k][1], g.x[k][2]);
+  }
+  out << "\nVelocities\n\n";
+  for (int k = 0; k < g.size(); ++k)
+    line("%lld %.17g %.17g %.17g %.17g %.17g %.17g\n", static_cast<long long>(g.id[k]), g.v[k][0], g.v[k][1],
+         g.v[k][2], g.w[k][0], g.w[k][1], g.w[k][2]);
+  if (!out) throw std::runtime_error("writing the data file failed");
+}
+
+void write_lammps_data(const std::string& path, const ImportedGrains& g, const AxisBox& box, int n_atom_types,
+                       const std::string& title) {
+  std::ofstream out(path);
+  if (!out) throw std::runtime_error(path + ": cannot open for writing");
+  write_lammps_data(out, g, box, n_atom_types, title);
+  out.close();
+  if (!out) throw std::runtime_error(path + ": writing failed");
 }
 
 }  // namespace hdz::io

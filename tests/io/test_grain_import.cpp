@@ -153,6 +153,30 @@ TEST(GrainImport, ToHostGrains) {
   }
 }
 
+// Writing a data file for LIGGGHTS and reading it back gives the same state (the comparison
+// with LIGGGHTS starts both codes from such a file).
+TEST(GrainImport, WriteDataFileRoundTrip) {
+  auto g = hdz::io::import_grains(kData + "/known.csv", channel_options());
+  std::stringstream file;
+  hdz::io::write_lammps_data(file, g, hdz::io::AxisBox{{0, 0, 0}, {1.6, 0.1, 0.6}}, 2);
+  auto back = hdz::io::import_grains(file, "written.data", channel_options());
+  EXPECT_EQ(back.format, GrainFileFormat::lammps_data);
+  expect_known(back);
+
+  // From HostGrains (the solver's storage) through the material -> type map.
+  auto host = hdz::io::to_host_grains(g);
+  auto again = hdz::io::imported_from_host(host, {{0, 1}, {1, 2}});
+  EXPECT_EQ(again.type, g.type);
+  std::stringstream file2;
+  hdz::io::write_lammps_data(file2, again, hdz::io::AxisBox{{0, 0, 0}, {1.6, 0.1, 0.6}}, 2);
+  expect_known(hdz::io::import_grains(file2, "written.data", channel_options()));
+
+  EXPECT_THROW(hdz::io::imported_from_host(host, {{0, 1}}), std::invalid_argument);  // material 1 unmapped
+  std::stringstream file3;
+  EXPECT_THROW(hdz::io::write_lammps_data(file3, g, hdz::io::AxisBox{}, 1),
+               std::invalid_argument);  // type 2 > 1
+}
+
 TEST(GrainImport, FormatDetectionAndSceneHelpers) {
   std::istringstream data("LAMMPS data file, via write_data, id type x\n\n1 atoms\n");
   EXPECT_EQ(hdz::io::detect_grain_file_format(data), GrainFileFormat::lammps_data);
