@@ -6,6 +6,7 @@ option(HDZ_ENABLE_MPI "Initialise MPI in the driver (Open MPI)" ON)
 option(HDZ_ENABLE_TESTS "Build the GoogleTest suite" ON)
 option(HDZ_ENABLE_BENCHMARKS "Build the Google Benchmark programs" ON)
 option(HDZ_NATIVE "Compile with -march=native" OFF)
+option(HDZ_STRICT "A test suite with a missing source is an error (off: skipped with a warning)" ON)
 
 if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
   set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)

@@ -1,11 +1,102 @@
-// The hdz driver: a thin main() over the library.
+// The hdz driver: a thin main() over the library. "hdz run [SCENE]" and "hdz check SCENE".
+#include <CLI/CLI.hpp>
 #include <Kokkos_Core.hpp>
 #include <cstdio>
+#include <exception>
 
 #include "hdz/config.hpp"
+#include "src/io/scene.hpp"
+#include "src/run/derived.hpp"
+#include "src/run/simulation.hpp"
+#if HDZ_ENABLE_MPI
+#include <mpi.h>
+#endif
+
+namespace {
+
+hdz::Scene load(const std::string& path, const std::vector<std::string>& sets) {
+  hdz::Scene s = path.empty()
+                     ? hdz::Scene::from_string(hdz::default_scene_text(), "default scene (inputs/demo.toml)")
+                     : hdz::Scene::from_file(path);
+  for (const auto& kv : sets) {
+    auto eq = kv.find('=');
+    if (eq == std::string::npos) throw hdz::SceneError("--set " + kv + ": expected KEY=VALUE");
+    s.set(kv.substr(0, eq), kv.substr(eq + 1));
+  }
+  return s;
+}
+
+int run_main(int argc, char** argv) {
+  CLI::App app{"hdz: coupled CFD-DEM debris flows against a barrier, with in-situ dead-zone analysis"};
+  app.require_subcommand(1);
+  std::string scene_path;
+  std::vector<std::string> sets;
+  hdz::RunOptions opt;
+  bool no_progress = false;
+
+  auto* run = app.add_subcommand("run", "run a scene (no argument: the embedded default scene)");
+  run->add_option("scene", scene_path, "scene file (TOML)");
+  run->add_option("--set", sets, "override a scene key, e.g. --set run.end_time=0.5");
+  run->add_option("--out", opt.output_dir, "output directory (default: run.output_dir/scene.name)");
+  run->add_flag("--resume", opt.resume, "continue from the run's checkpoint");
+  run->add_flag("--no-progress", no_progress, "no progress line");
+  run->add_flag("--quiet", opt.quiet, "no thermo lines");
+  run->add_option("--stop-after", opt.stop_after_steps,
+                  "stop after N steps with a checkpoint (batch segments)");
+
+  auto* check = app.add_subcommand("check", "validate a scene and print it resolved, with derived values");
+  check->add_option("scene", scene_path, "scene file (TOML); none: the default scene");
+  check->add_option("--set", sets, "override a scene key");
+
+  CLI11_PARSE(app, argc, argv);
+
+  int rank = 0, size = 1;
+#if HDZ_ENABLE_MPI
+  MPI_Comm_rank(MPI_COMM_WORLD, &rank);
+  MPI_Comm_size(MPI_COMM_WORLD, &size);
+#endif
+  try {
+    hdz::Scene scene = load(scene_path, sets);
+    auto derived = hdz::derive(scene);  // rejects before any work starts
+    if (*check) {
+      if (rank == 0) std::fputs(hdz::describe(scene, derived).c_str(), stdout);
+      return 0;
+    }
+    if (size > 1) {
+      if (rank == 0)
+        std::fprintf(stderr,
+                     "hdz: error: %d MPI ranks, but the domain decomposition is not implemented yet; "
+                     "run one rank (threads come from OMP_NUM_THREADS)\n",
+                     size);
+      return 2;
+    }
+    opt.progress = no_progress ? 0 : -1;
+    hdz::install_signal_handlers();
+    hdz::Simulation sim(std::move(scene), opt);
+    auto res = sim.run();
+    return res.exit_code;
+  } catch (const hdz::SceneError& e) {
+    std::fprintf(stderr, "hdz: error: %s\n", e.what());
+    return 2;
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "hdz: error: %s\n", e.what());
+    return 1;
+  }
+}
+
+}  // namespace
 
 int main(int argc, char** argv) {
-  Kokkos::ScopeGuard kokkos(argc, argv);
-  std::printf("hdz %s (%s)\n", HDZ_VERSION, HDZ_GIT_VERSION);
-  return 0;
+#if HDZ_ENABLE_MPI
+  MPI_Init(&argc, &argv);
+#endif
+  int rc;
+  {
+    Kokkos::ScopeGuard kokkos(argc, argv);
+    rc = run_main(argc, argv);
+  }
+#if HDZ_ENABLE_MPI
+  MPI_Finalize();
+#endif
+  return rc;
 }

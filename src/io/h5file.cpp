@@ -301,6 +301,7 @@ void H5File::append_row(const std::string& path, const std::vector<double>& row)
 }
 
 void H5File::truncate(const std::string& path, std::uint64_t n_rows) {
+  Silence quiet;
   hid_t dset = H5Dopen2(static_cast<hid_t>(file_), path.c_str(), H5P_DEFAULT);
   if (dset < 0) fail("no series", path);
   hid_t space = H5Dget_space(dset);
@@ -330,6 +331,36 @@ std::uint64_t H5File::rows(const std::string& path) const {
   if (!exists(path)) return 0;
   auto d = dims(path);
   return d.empty() ? 1 : d[0];
+}
+
+std::vector<std::string> H5File::children(const std::string& group) const {
+  std::vector<std::string> out;
+  if (!exists(group)) return out;
+  hid_t g = H5Gopen2(static_cast<hid_t>(file_), group.c_str(), H5P_DEFAULT);
+  H5G_info_t info;
+  H5Gget_info(g, &info);
+  for (hsize_t i = 0; i < info.nlinks; ++i) {
+    ssize_t n = H5Lget_name_by_idx(g, ".", H5_INDEX_NAME, H5_ITER_INC, i, nullptr, 0, H5P_DEFAULT);
+    std::string name(static_cast<size_t>(n), '\0');
+    H5Lget_name_by_idx(g, ".", H5_INDEX_NAME, H5_ITER_INC, i, name.data(), static_cast<size_t>(n) + 1,
+                       H5P_DEFAULT);
+    out.push_back(name);
+  }
+  H5Gclose(g);
+  return out;
+}
+
+bool H5File::is_dataset(const std::string& path) const {
+  if (!exists(path)) return false;
+  Silence quiet;
+  H5O_info_t info;
+#if H5_VERSION_GE(1, 12, 0)
+  if (H5Oget_info_by_name3(static_cast<hid_t>(file_), path.c_str(), &info, H5O_INFO_BASIC, H5P_DEFAULT) < 0)
+    return false;
+#else
+  if (H5Oget_info_by_name(static_cast<hid_t>(file_), path.c_str(), &info, H5P_DEFAULT) < 0) return false;
+#endif
+  return info.type == H5O_TYPE_DATASET;
 }
 
 bool H5File::exists(const std::string& path) const { return link_exists(static_cast<hid_t>(file_), path); }

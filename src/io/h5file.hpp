@@ -48,6 +48,9 @@ class H5File {
   std::uint64_t rows(const std::string& path) const;
 
   bool exists(const std::string& path) const;
+  bool is_dataset(const std::string& path) const;
+  /// Names of the members of a group (datasets and groups), sorted.
+  std::vector<std::string> children(const std::string& group) const;
   std::vector<double> read_doubles(const std::string& path) const;
   std::vector<std::int64_t> read_ints(const std::string& path) const;
   std::vector<std::uint64_t> dims(const std::string& path) const;

@@ -307,12 +307,29 @@ std::string Scene::resolved_toml() const {
   return os.str();
 }
 
-std::string Scene::hash() const {
+namespace {
+std::string fnv_hex(const std::string& text) {
   std::uint64_t h = 1469598103934665603ull;
-  for (unsigned char c : resolved_toml()) h = (h ^ c) * 1099511628211ull;
+  for (unsigned char c : text) h = (h ^ c) * 1099511628211ull;
   char buf[20];
   std::snprintf(buf, sizeof buf, "%016llx", static_cast<unsigned long long>(h));
   return buf;
+}
+}  // namespace
+
+std::string Scene::hash() const { return fnv_hex(resolved_toml()); }
+
+std::string Scene::physics_hash() const {
+  std::string text, line;
+  std::istringstream in(resolved_toml());
+  bool in_run = false;
+  while (std::getline(in, line)) {
+    if (!line.empty() && line[0] == '[') in_run = line == "[run]";
+    if (in_run) continue;
+    auto hash_pos = line.find("  #");  // "set" notes do not change the physics
+    text += line.substr(0, hash_pos) + "\n";
+  }
+  return fnv_hex(text);
 }
 
 }  // namespace hdz

@@ -57,6 +57,9 @@ class Scene {
   std::string resolved_toml() const;
   /// A 64-bit FNV-1a hash of the resolved scene, for the run's echo.
   std::string hash() const;
+  /// The same over every key but run control ([run]): a checkpoint may be resumed with a later
+  /// end time or another output interval, never with other physics.
+  std::string physics_hash() const;
 
  private:
   std::string name_, source_;

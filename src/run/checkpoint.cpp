@@ -1,0 +1,174 @@
+// Checkpoint files, see checkpoint.hpp. Arrays are written row-major element by element, so the
+// file does not depend on the Views' layout (host mirrors of GPU Views are LayoutLeft).
+#include "src/run/checkpoint.hpp"
+
+#include <filesystem>
+#include <functional>
+
+namespace hdz {
+namespace {
+
+template <class V>
+void put(io::H5File& f, const std::string& path, const V& v) {
+  using T = typename V::non_const_value_type;
+  const size_t n0 = v.extent(0), n1 = V::rank == 1 ? 1 : v.extent(1);
+  std::vector<std::uint64_t> dims = {n0};
+  if (V::rank == 2) dims.push_back(n1);
+  if constexpr (std::is_floating_point_v<T>) {
+    std::vector<double> buf(n0 * n1);
+    for (size_t i = 0; i < n0; ++i)
+      for (size_t k = 0; k < n1; ++k) {
+        if constexpr (V::rank == 1)
+          buf[i] = v(i);
+        else
+          buf[i * n1 + k] = v(i, k);
+      }
+    f.write_array(path, buf, dims);
+  } else {
+    std::vector<std::int64_t> buf(n0 * n1);
+    for (size_t i = 0; i < n0; ++i)
+      for (size_t k = 0; k < n1; ++k) {
+        if constexpr (V::rank == 1)
+          buf[i] = static_cast<std::int64_t>(v(i));
+        else
+          buf[i * n1 + k] = static_cast<std::int64_t>(v(i, k));
+      }
+    f.write_array(path, buf, dims);
+  }
+}
+
+template <class V>
+void get(const io::H5File& f, const std::string& path, V& v) {
+  using T = typename V::non_const_value_type;
+  auto dims = f.dims(path);
+  const size_t n0 = dims.empty() ? 0 : dims[0], n1 = dims.size() > 1 ? dims[1] : 1;
+  if constexpr (V::rank == 1)
+    v = V(path, n0);
+  else if constexpr (V::rank_dynamic == 1)
+    v = V(path, n0);
+  else
+    v = V(path, n0, n1);
+  if (V::rank == 2 && v.extent(1) != n1) throw std::runtime_error("checkpoint: wrong shape of " + path);
+  if constexpr (std::is_floating_point_v<T>) {
+    auto buf = f.read_doubles(path);
+    for (size_t i = 0; i < n0; ++i)
+      for (size_t k = 0; k < n1; ++k) {
+        if constexpr (V::rank == 1)
+          v(i) = buf[i];
+        else
+          v(i, k) = buf[i * n1 + k];
+      }
+  } else {
+    auto buf = f.read_ints(path);
+    for (size_t i = 0; i < n0; ++i)
+      for (size_t k = 0; k < n1; ++k) {
+        if constexpr (V::rank == 1)
+          v(i) = static_cast<T>(buf[i]);
+        else
+          v(i, k) = static_cast<T>(buf[i * n1 + k]);
+      }
+  }
+}
+
+template <class F, class G>
+void each_grain_field(G& g, F&& fn) {
+  fn("x", g.x);
+  fn("v", g.v);
+  fn("w", g.w);
+  fn("f", g.f);
+  fn("t", g.t);
+  fn("f_fluid", g.f_fluid);
+  fn("r", g.r);
+  fn("m", g.m);
+  fn("mat", g.mat);
+  fn("gid", g.gid);
+}
+
+}  // namespace
+
+void write_checkpoint_file(const std::string& path, const RunCheckpoint& c) {
+  io::H5File f(path, io::H5File::Mode::create);  // NAME.partial until close()
+  auto& d = c.dem;
+  each_grain_field(const_cast<HostGrains&>(d.grains),
+                   [&](const char* n, const auto& v) { put(f, std::string("/dem/grains/") + n, v); });
+  f.write_attr("/dem/grains", "n_owned", static_cast<std::int64_t>(d.grains.n_owned));
+  f.write_attr("/dem/grains", "n_ghost", static_cast<std::int64_t>(d.grains.n_ghost));
+  put(f, "/dem/list/offsets", d.offsets);
+  put(f, "/dem/list/neighbors", d.neighbors);
+  put(f, "/dem/list/shear", d.shear);
+  put(f, "/dem/list/roll", d.roll);
+  put(f, "/dem/list/overlap", d.overlap);
+  put(f, "/dem/wall_history", d.wall_history);
+  put(f, "/dem/x_ref", d.x_ref);
+  f.write_attr("/dem", "step", static_cast<std::int64_t>(d.step));
+  f.write_attr("/dem", "last_sort_step", static_cast<std::int64_t>(d.last_sort_step));
+  f.write_array("/dem/dissipated", std::vector<double>(d.dissipated, d.dissipated + 3), {3});
+  f.write_attr("/dem", "grains_removed", static_cast<std::int64_t>(d.outflow.grains_removed));
+  f.write_attr("/dem", "mass_removed", d.outflow.mass_removed);
+  f.write_attr("/", "scene_hash", c.scene_hash);
+  f.write_attr("/", "wall_s", c.wall_s);
+  for (auto& [name, rows] : c.series_rows)
+    f.write_attr("/series_rows", name, static_cast<std::int64_t>(rows));
+  f.write_string("/series_rows/names", [&] {
+    std::string s;
+    for (auto& [name, rows] : c.series_rows) s += name + "\n";
+    return s;
+  }());
+  f.close();
+}
+
+RunCheckpoint read_checkpoint(const std::string& path) {
+  io::H5File f(path, io::H5File::Mode::read);
+  RunCheckpoint c;
+  auto& d = c.dem;
+  each_grain_field(d.grains, [&](const char* n, auto& v) { get(f, std::string("/dem/grains/") + n, v); });
+  d.grains.n_owned = static_cast<int>(f.read_attr_double("/dem/grains", "n_owned"));
+  d.grains.n_ghost = static_cast<int>(f.read_attr_double("/dem/grains", "n_ghost"));
+  get(f, "/dem/list/offsets", d.offsets);
+  get(f, "/dem/list/neighbors", d.neighbors);
+  get(f, "/dem/list/shear", d.shear);
+  get(f, "/dem/list/roll", d.roll);
+  get(f, "/dem/list/overlap", d.overlap);
+  get(f, "/dem/wall_history", d.wall_history);
+  get(f, "/dem/x_ref", d.x_ref);
+  d.step = static_cast<std::int64_t>(f.read_attr_double("/dem", "step"));
+  d.last_sort_step = static_cast<std::int64_t>(f.read_attr_double("/dem", "last_sort_step"));
+  auto diss = f.read_doubles("/dem/dissipated");
+  for (int k = 0; k < 3; ++k) d.dissipated[k] = diss[k];
+  d.outflow.grains_removed = static_cast<std::int64_t>(f.read_attr_double("/dem", "grains_removed"));
+  d.outflow.mass_removed = f.read_attr_double("/dem", "mass_removed");
+  c.scene_hash = f.read_attr_string("/", "scene_hash");
+  c.wall_s = f.read_attr_double("/", "wall_s");
+  std::string names = f.read_string("/series_rows/names");
+  size_t a = 0;
+  while (a < names.size()) {
+    size_t b = names.find('\n', a);
+    std::string n = names.substr(a, b - a);
+    if (!n.empty()) c.series_rows[n] = static_cast<std::uint64_t>(f.read_attr_double("/series_rows", n));
+    a = b == std::string::npos ? names.size() : b + 1;
+  }
+  return c;
+}
+
+std::map<std::string, std::uint64_t> series_rows(const io::H5File& out) {
+  std::map<std::string, std::uint64_t> rows;
+  std::function<void(const std::string&)> walk = [&](const std::string& g) {
+    for (auto& child : out.children(g)) {
+      std::string p = g + "/" + child;
+      if (!out.is_dataset(p))
+        walk(p);
+      else
+        rows[p] = out.rows(p);
+    }
+  };
+  for (const char* g : {"/thermo", "/timeseries"})
+    if (out.exists(g)) walk(g);
+  return rows;
+}
+
+void truncate_series(io::H5File& out, const std::map<std::string, std::uint64_t>& rows) {
+  for (auto& [p, n] : rows)
+    if (out.exists(p)) out.truncate(p, n);
+}
+
+}  // namespace hdz

@@ -1,0 +1,401 @@
+// The run loop, see simulation.hpp. Stages (in declaration order, each declaring what it reads
+// and writes): dem.integrate_initial, dem.neighbour_update, dem.forces, dem.integrate_final,
+// analysis (snapshot + device kernels; host post-processing and output asynchronous), thermo,
+// checkpoint.
+#include "src/run/simulation.hpp"
+
+#include <unistd.h>
+
+#include <atomic>
+#include <chrono>
+#include <cmath>
+#include <csignal>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <mutex>
+#include <sstream>
+
+#include "hdz/config.hpp"
+#include "src/dem/dem_solver.hpp"
+#include "src/io/h5file.hpp"
+#include "src/run/checkpoint.hpp"
+#include "src/run/sample.hpp"
+#include "src/run/scene_setup.hpp"
+#include "src/run/task_graph.hpp"
+
+namespace hdz {
+
+namespace {
+std::atomic<bool> g_stop{false};
+std::atomic<int> g_signal{0};
+extern "C" void on_signal(int sig) {
+  g_signal = sig;
+  g_stop = true;
+}
+using clock_type = std::chrono::steady_clock;
+double since(clock_type::time_point t0) {
+  return std::chrono::duration<double>(clock_type::now() - t0).count();
+}
+
+std::string fmt_duration(double s) {
+  char buf[64];
+  if (!std::isfinite(s) || s < 0) return "--";
+  if (s < 60)
+    std::snprintf(buf, sizeof buf, "%.0fs", s);
+  else if (s < 3600)
+    std::snprintf(buf, sizeof buf, "%dm%02ds", int(s) / 60, int(s) % 60);
+  else
+    std::snprintf(buf, sizeof buf, "%dh%02dm", int(s) / 3600, (int(s) % 3600) / 60);
+  return buf;
+}
+
+// Write `text` to `path` atomically: a reader sees the old file or the new, never half of one.
+void write_atomic(const std::string& path, const std::string& text) {
+  const std::string tmp = path + ".tmp";
+  {
+    std::ofstream out(tmp);
+    out << text;
+    if (!out) throw std::runtime_error("cannot write " + tmp);
+  }
+  std::filesystem::rename(tmp, path);
+}
+
+std::string json_number(double v) {
+  if (!std::isfinite(v)) return "null";
+  char buf[64];
+  std::snprintf(buf, sizeof buf, "%.10g", v);
+  return buf;
+}
+}  // namespace
+
+void install_signal_handlers() {
+  std::signal(SIGINT, on_signal);
+  std::signal(SIGTERM, on_signal);
+}
+bool stop_requested() { return g_stop.load(); }
+void request_stop() { g_stop = true; }
+void clear_stop_request() {
+  g_stop = false;
+  g_signal = 0;
+}
+
+struct Simulation::Impl {
+  Scene scene;
+  RunOptions opt;
+  SceneDerived d;
+  std::string dir, name, out_path, chk_path, summary_path;
+  std::unique_ptr<dem::DemSolver> dem;
+  io::H5File out;
+  std::mutex out_mutex;  // the output file is touched by the main thread and async stages
+  TaskGraph graph;
+  long long start_step = 0, n_steps = 0, thermo_interval = 1;
+  clock_type::time_point t_start, t_last_chk, t_last_progress;
+  double wall_before = 0;  // wall time of earlier segments (resumed runs)
+  long long steps_this_segment = 0;
+  bool progress = false;
+  std::ostringstream log_text;
+
+  // headline values shared with the progress line
+  std::mutex head_mutex;
+  std::map<std::string, double> headline;
+
+  void say(const std::string& line) {
+    if (progress) std::fputs("\r\033[K", stderr);
+    std::fprintf(stdout, "%s\n", line.c_str());
+    std::fflush(stdout);
+    log_text << line << "\n";
+  }
+
+  void setup() {
+    d = derive(scene);
+    name = scene.string("scene.name");
+    dir = opt.output_dir.empty() ? scene.string("run.output_dir") + "/" + name : opt.output_dir;
+    std::filesystem::create_directories(dir);
+    out_path = dir + "/" + name + ".h5";
+    chk_path = dir + "/checkpoint.h5";
+    summary_path = dir + "/summary.json";
+    n_steps = d.n_steps;
+    const double dt = scene.real("dem.timestep");
+    thermo_interval = scene.is_set("run.thermo_interval") ? scene.integer("run.thermo_interval")
+                                                          : std::max<long long>(1, std::llround(0.02 / dt));
+    progress = opt.progress == 1 || (opt.progress == -1 && isatty(fileno(stderr)));
+    for (auto& w : d.warnings) say("hdz: warning: " + w);
+
+    auto params = make_dem_params(scene, d);
+    if (opt.resume) {
+      if (!std::filesystem::exists(chk_path))
+        throw std::runtime_error("--resume: no checkpoint at " + chk_path);
+      RunCheckpoint c = read_checkpoint(chk_path);
+      if (c.scene_hash != scene.physics_hash())
+        throw std::runtime_error("--resume: the checkpoint was written by a different scene (hash " +
+                                 c.scene_hash + ", this scene " + scene.physics_hash() + ")");
+      dem = std::make_unique<dem::DemSolver>(params, c.dem.grains);
+      dem->restore(c.dem);
+      start_step = c.dem.step;
+      wall_before = c.wall_s;
+      out = io::H5File(out_path, io::H5File::Mode::append);
+      truncate_series(out, c.series_rows);
+      say("hdz: resumed from " + chk_path + " at step " + std::to_string(start_step));
+    } else {
+      std::string sample_log;
+      HostGrains g = make_sample(scene, d, sample_log);
+      if (!sample_log.empty()) say(sample_log);
+      dem = std::make_unique<dem::DemSolver>(params, g);
+      out = io::H5File(out_path, io::H5File::Mode::create);
+      write_header();
+    }
+    declare_stages();
+  }
+
+  void write_header() {
+    out.write_string("/scene/source", scene.source());
+    out.write_string("/scene/resolved", scene.resolved_toml());
+    out.write_attr("/scene", "hash", scene.hash());
+    out.write_attr("/scene", "file", scene.name());
+    out.write_attr("/build", "version", std::string(HDZ_VERSION));
+    out.write_attr("/build", "git", std::string(HDZ_GIT_VERSION));
+    out.write_attr("/build", "backend", std::string(HDZ_BACKEND));
+    out.write_attr("/build", "compiler", std::string(HDZ_CXX_COMPILER));
+    out.write_attr("/build", "threads", static_cast<std::int64_t>(ExecSpace().concurrency()));
+    out.write_attr("/run", "timestep", scene.real("dem.timestep"));
+    out.write_attr("/run", "n_grains", static_cast<std::int64_t>(d.n_grains));
+    out.flush();
+  }
+
+  void declare_stages() {
+    auto* s = dem.get();
+    graph.add({"dem.integrate_initial",
+               {"grains.f"},
+               {"grains.x", "grains.v"},
+               nullptr,
+               [s](long long) { s->integrate_initial(); },
+               nullptr});
+    graph.add({"dem.neighbour_update",
+               {"grains.x"},
+               {"neighbours", "grains.order"},
+               nullptr,
+               [s](long long) { s->neighbour_update(); },
+               nullptr});
+    graph.add({"dem.forces",
+               {"grains.x", "grains.v", "neighbours"},
+               {"grains.f", "history"},
+               nullptr,
+               [s](long long) { s->compute_forces(); },
+               nullptr});
+    graph.add({"dem.integrate_final",
+               {"grains.f"},
+               {"grains.v"},
+               nullptr,
+               [s](long long) { s->integrate_final(); },
+               nullptr});
+    const long long ti = thermo_interval;
+    graph.add({"thermo",
+               {"grains.x", "grains.v"},
+               {"output"},
+               [ti](long long st) { return (st + 1) % ti == 0; },
+               [this](long long st) { thermo(st + 1); },
+               nullptr});
+    graph.add({"checkpoint",
+               {"grains.x", "grains.v", "history", "output"},
+               {"checkpoint"},
+               [this](long long) { return checkpoint_due(); },
+               [this](long long) { write_checkpoint(); },
+               nullptr});
+  }
+
+  bool checkpoint_due() const {
+    const double every = scene.real("run.checkpoint_interval");
+    return every > 0 && since(t_last_chk) > every;
+  }
+
+  void thermo(long long step) {
+    auto e = dem->energies();
+    const double ov = dem->max_overlap_ratio();
+    const double wall = since(t_start);
+    const double per_step = steps_this_segment > 0 ? wall / steps_this_segment : 0;
+    const double gs = per_step > 0 ? dem->n_grains() / per_step : 0;
+    const double t = dem->time();
+    {
+      std::lock_guard<std::mutex> lock(out_mutex);
+      out.append("/thermo/step", static_cast<double>(step));
+      out.append("/thermo/time", t);
+      out.append("/thermo/grains", dem->n_grains());
+      out.append("/thermo/E_kt", e.kinetic_translational);
+      out.append("/thermo/E_kr", e.kinetic_rotational);
+      out.append("/thermo/max_overlap_ratio", ov);
+      out.append("/thermo/wall_per_step", per_step);
+      out.append("/thermo/grain_steps_per_s", gs);
+      out.append("/thermo/grains_removed", static_cast<double>(dem->outflow().grains_removed));
+      out.flush();
+    }
+    if (!opt.quiet) {
+      char buf[256];
+      std::snprintf(buf, sizeof buf, "%10lld %10.5f %8d %12.5e %12.5e %9.2e %10.3e %9.3e %6lld", step, t,
+                    dem->n_grains(), e.kinetic_translational, e.kinetic_rotational, ov, per_step, gs,
+                    static_cast<long long>(dem->outflow().grains_removed));
+      say(buf);
+    }
+  }
+
+  void write_checkpoint() {
+    graph.drain();
+    RunCheckpoint c;
+    c.dem = dem->save();
+    c.scene_hash = scene.physics_hash();
+    c.wall_s = wall_before + since(t_start);
+    {
+      std::lock_guard<std::mutex> lock(out_mutex);
+      out.flush();
+      c.series_rows = series_rows(out);
+    }
+    write_checkpoint_file(chk_path, c);
+    t_last_chk = clock_type::now();
+  }
+
+  void show_progress(long long step) {
+    if (!progress || since(t_last_progress) < 0.5) return;
+    t_last_progress = clock_type::now();
+    const double wall = since(t_start);
+    const double rate = steps_this_segment / std::max(wall, 1e-9);
+    const double eta = (n_steps - step) / std::max(rate, 1e-9);
+    char buf[256];
+    std::snprintf(buf, sizeof buf, "\r\033[Kstep %lld/%lld (%.1f%%) t = %.4f s  %.2f M grain-steps/s  ETA %s",
+                  step, n_steps, 100.0 * step / std::max<long long>(n_steps, 1), dem->time(),
+                  rate * dem->n_grains() / 1e6, fmt_duration(eta).c_str());
+    std::string line = buf;
+    {
+      std::lock_guard<std::mutex> lock(head_mutex);
+      for (const char* k : {"L_d", "alpha", "N_Fr"}) {
+        auto it = headline.find(k);
+        if (it != headline.end() && std::isfinite(it->second)) {
+          std::snprintf(buf, sizeof buf, "  %s = %.3g", k, it->second);
+          line += buf;
+        }
+      }
+    }
+    std::fputs(line.c_str(), stderr);
+    std::fflush(stderr);
+  }
+
+  RunResult run() {
+    RunResult res;
+    t_start = t_last_chk = t_last_progress = clock_type::now();
+    say("hdz " + std::string(HDZ_VERSION) + " (" + HDZ_GIT_VERSION + ", " + HDZ_BACKEND + ", " +
+        std::to_string(ExecSpace().concurrency()) + " threads): scene " + scene.name() + " hash " +
+        scene.hash());
+    say("hdz: deterministic: the same scene, seed, build and thread count give the same answer (state hash "
+        "at the end)");
+    char buf[256];
+    std::snprintf(buf, sizeof buf,
+                  "hdz: %d grains, dt = %.3g s (%.3f of the Rayleigh time), %lld steps to t = %.4g s",
+                  dem->n_grains(), scene.real("dem.timestep"), d.dt_fraction, n_steps,
+                  n_steps * scene.real("dem.timestep"));
+    say(buf);
+    if (!opt.quiet)
+      say("      step       time   grains         E_kt         E_kr  ovl/r_max   wall/step  grain-st/s   "
+          "lost");
+    long long step = start_step;
+    for (; step < n_steps && !g_stop.load(); ++step) {
+      if (opt.stop_after_steps > 0 && steps_this_segment >= opt.stop_after_steps) break;
+      graph.execute(step);
+      ++steps_this_segment;
+      show_progress(step + 1);
+    }
+    graph.drain();
+    const bool interrupted = step < n_steps;
+    if (progress) std::fputs("\r\033[K", stderr);
+    res.steps = step;
+    res.simulated_s = dem->time();
+    res.wall_s = wall_before + since(t_start);
+    res.completed = !interrupted;
+    res.state_hash = state_hash();
+    // Always leave a checkpoint: an interrupted run resumes from it, a finished one can be extended.
+    write_checkpoint();
+    say("hdz: checkpoint " + chk_path);
+    say("hdz: stage timings\n" + graph.report());
+    write_summary(res, interrupted);
+    {
+      std::lock_guard<std::mutex> lock(out_mutex);
+      out.write_attr("/run", "completed", static_cast<std::int64_t>(!interrupted));
+      out.write_attr("/run", "state_hash", res.state_hash);
+      if (interrupted)
+        out.flush();  // stays NAME.partial: never mistaken for complete
+      else
+        out.close();
+    }
+    res.output_file = interrupted ? out_path + ".partial" : out_path;
+    res.summary_file = summary_path;
+    res.checkpoint_file = chk_path;
+    if (interrupted) {
+      say("hdz: interrupted at step " + std::to_string(step) +
+          (g_signal ? " by signal " + std::to_string(g_signal.load()) : "") + "; resume with: hdz run " +
+          scene.name() + " --resume");
+      res.exit_code = 130;
+    } else {
+      say("hdz: finished: " + res.output_file);
+    }
+    std::snprintf(buf, sizeof buf,
+                  "hdz: %lld steps, %.4g s simulated in %.1f s wall (%.3g grain-steps/s); state hash %s",
+                  res.steps, res.simulated_s, res.wall_s,
+                  steps_this_segment * double(dem->n_grains()) / std::max(since(t_start), 1e-9),
+                  res.state_hash.c_str());
+    say(buf);
+    return res;
+  }
+
+  std::string state_hash() const {
+    auto h = dem->save().grains;
+    std::uint64_t x = 1469598103934665603ull;
+    auto mix = [&](const void* p, size_t n) {
+      auto c = static_cast<const unsigned char*>(p);
+      for (size_t i = 0; i < n; ++i) x = (x ^ c[i]) * 1099511628211ull;
+    };
+    for (int i = 0; i < h.n_owned; ++i) {
+      mix(&h.gid(i), sizeof(std::int64_t));
+      for (int k = 0; k < 3; ++k) {
+        mix(&h.x(i, k), 8);
+        mix(&h.v(i, k), 8);
+        mix(&h.w(i, k), 8);
+      }
+    }
+    char buf[20];
+    std::snprintf(buf, sizeof buf, "%016llx", static_cast<unsigned long long>(x));
+    return buf;
+  }
+
+  void write_summary(const RunResult& r, bool interrupted) {
+    std::ostringstream js;
+    const double gs = r.wall_s > 0 ? double(r.steps - 0) * dem->n_grains() / r.wall_s : 0;
+    js << "{\n";
+    js << "  \"scene\": \"" << scene.name() << "\",\n";
+    js << "  \"scene_hash\": \"" << scene.hash() << "\",\n";
+    js << "  \"status\": \"" << (interrupted ? "interrupted" : "completed") << "\",\n";
+    js << "  \"version\": \"" << HDZ_VERSION << " " << HDZ_GIT_VERSION << "\",\n";
+    js << "  \"backend\": \"" << HDZ_BACKEND << "\",\n";
+    js << "  \"threads\": " << ExecSpace().concurrency() << ",\n";
+    js << "  \"steps\": " << r.steps << ",\n";
+    js << "  \"simulated_s\": " << json_number(r.simulated_s) << ",\n";
+    js << "  \"wall_s\": " << json_number(r.wall_s) << ",\n";
+    js << "  \"grain_steps_per_s\": " << json_number(gs) << ",\n";
+    js << "  \"n_grains\": " << dem->n_grains() << ",\n";
+    js << "  \"grains_removed\": " << dem->outflow().grains_removed << ",\n";
+    js << "  \"mass_removed_kg\": " << json_number(dem->outflow().mass_removed) << ",\n";
+    {
+      std::lock_guard<std::mutex> lock(head_mutex);
+      for (auto& [k, v] : headline) js << "  \"" << k << "\": " << json_number(v) << ",\n";
+    }
+    js << "  \"state_hash\": \"" << r.state_hash << "\"\n}\n";
+    write_atomic(summary_path, js.str());
+  }
+};
+
+Simulation::Simulation(Scene scene, RunOptions options) : impl_(std::make_unique<Impl>()) {
+  impl_->scene = std::move(scene);
+  impl_->opt = std::move(options);
+  impl_->setup();
+}
+Simulation::~Simulation() = default;
+RunResult Simulation::run() { return impl_->run(); }
+
+}  // namespace hdz

@@ -1,0 +1,51 @@
+// One run of a scene: sets up the solvers from the scene, declares the stages of the task graph,
+// and drives them with progress, thermo log, HDF5 output, checkpoints and signal handling.
+#pragma once
+
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "src/io/scene.hpp"
+#include "src/run/derived.hpp"
+
+namespace hdz {
+
+struct RunOptions {
+  std::string output_dir;  ///< overrides run.output_dir/<name> when not empty
+  bool resume = false;     ///< continue from the run's checkpoint
+  int progress = -1;       ///< 1 on, 0 off, -1: when stderr is a terminal
+  bool quiet = false;      ///< no thermo lines on stdout
+  long long stop_after_steps =
+      0;  ///< stop (checkpoint, as on a signal) after this many steps of this segment
+};
+
+/// What a finished (or interrupted) run reports; also written to summary.json.
+struct RunResult {
+  int exit_code = 0;
+  bool completed = false;  ///< reached the end time (not interrupted)
+  long long steps = 0;
+  double simulated_s = 0, wall_s = 0;
+  std::string output_file, summary_file, checkpoint_file;
+  std::string state_hash;  ///< hash of the final grain state, for determinism checks
+};
+
+class Simulation {
+ public:
+  Simulation(Scene scene, RunOptions options);
+  ~Simulation();
+  RunResult run();
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+/// Install SIGINT/SIGTERM handlers that ask the running simulation to checkpoint and stop.
+void install_signal_handlers();
+/// True once a stop was requested (signal, or request_stop()).
+bool stop_requested();
+void request_stop();
+void clear_stop_request();
+
+}  // namespace hdz

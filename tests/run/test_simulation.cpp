@@ -1,0 +1,156 @@
+// Whole runs: checkpoint/resume ends bit for bit where an uninterrupted run ends; a signal
+// leaves a checkpoint, a .partial output and an "interrupted" summary; bad scenes stop the driver
+// before any work with one clear line.
+#include <gtest/gtest.h>
+#include <signal.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+
+#include "src/io/h5file.hpp"
+#include "src/run/simulation.hpp"
+
+namespace fs = std::filesystem;
+using hdz::RunOptions;
+using hdz::Scene;
+using hdz::Simulation;
+
+namespace {
+// A small, fast, dynamic scene: 216 grains of soft material collapsing from a lattice, re-sorted
+// often so that history is carried across sorts and rebuilds.
+const char* kScene = R"(
+[scene]
+name = "tiny"
+[grains]
+count = 216
+youngs_modulus = 7e7
+[geometry]
+sample_length = 0.048
+width = 0.048
+barrier_x = 0.2
+outflow_length = 0.1
+[dem]
+timestep = 1e-5
+sort_interval = 50
+[run]
+end_time = 0.02
+thermo_interval = 100
+checkpoint_interval = 0
+)";
+
+std::string tmpdir(const std::string& name) {
+  auto d = fs::temp_directory_path() / ("hdz_test_" + name + "_" + std::to_string(getpid()));
+  fs::remove_all(d);
+  fs::create_directories(d);
+  return d.string();
+}
+
+std::string slurp(const std::string& path) {
+  std::ifstream in(path);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+}  // namespace
+
+TEST(Simulation, ResumeFromCheckpointIsBitForBit) {
+  RunOptions o;
+  o.progress = 0;
+  o.quiet = true;
+  o.output_dir = tmpdir("full");
+  auto full = Simulation(Scene::from_string(kScene, "tiny.toml"), o).run();
+  ASSERT_TRUE(full.completed);
+  ASSERT_EQ(full.steps, 2000);
+
+  o.output_dir = tmpdir("split");
+  o.stop_after_steps = 777;  // not a multiple of anything the run does periodically
+  auto first = Simulation(Scene::from_string(kScene, "tiny.toml"), o).run();
+  EXPECT_FALSE(first.completed);
+  EXPECT_EQ(first.steps, 777);
+  EXPECT_TRUE(fs::exists(o.output_dir + "/tiny.h5.partial"));
+  EXPECT_FALSE(fs::exists(o.output_dir + "/tiny.h5"));
+
+  o.stop_after_steps = 0;
+  o.resume = true;
+  auto second = Simulation(Scene::from_string(kScene, "tiny.toml"), o).run();
+  ASSERT_TRUE(second.completed);
+  EXPECT_EQ(second.steps, 2000);
+  EXPECT_EQ(second.state_hash, full.state_hash) << "resumed run differs from the uninterrupted one";
+  EXPECT_NE(first.state_hash, full.state_hash);  // the grains did move in between
+  // The resumed output holds each thermo row once, as the uninterrupted one does.
+  hdz::io::H5File a(full.output_file, hdz::io::H5File::Mode::read);
+  hdz::io::H5File b(second.output_file, hdz::io::H5File::Mode::read);
+  EXPECT_EQ(a.read_doubles("/thermo/step"), b.read_doubles("/thermo/step"));
+  EXPECT_EQ(a.read_doubles("/thermo/E_kt"), b.read_doubles("/thermo/E_kt"));
+}
+
+TEST(Simulation, ResumeRefusesOtherPhysics) {
+  RunOptions o;
+  o.progress = 0;
+  o.quiet = true;
+  o.output_dir = tmpdir("other");
+  o.stop_after_steps = 10;
+  Simulation(Scene::from_string(kScene, "tiny.toml"), o).run();
+  o.resume = true;
+  auto other = Scene::from_string(kScene, "tiny.toml");
+  other.set("grains.friction", "0.3");
+  EXPECT_THROW(Simulation(other, o), std::runtime_error);
+  auto longer = Scene::from_string(kScene, "tiny.toml");
+  longer.set("run.end_time", "0.03");  // run control may change
+  EXPECT_NO_THROW(Simulation(longer, o));
+}
+
+TEST(Driver, SignalWritesCheckpointAndLeavesPartialOutput) {
+  const std::string dir = tmpdir("signal");
+  const std::string scene = dir + "/tiny.toml";
+  {
+    std::ofstream f(scene);
+    f << kScene;
+  }
+  pid_t pid = fork();
+  ASSERT_GE(pid, 0);
+  if (pid == 0) {
+    // A run far longer than the test waits.
+    execl(HDZ_DRIVER_PATH, HDZ_DRIVER_PATH, "run", scene.c_str(), "--set", "run.end_time=100", "--out",
+          dir.c_str(), "--no-progress", "--quiet", static_cast<char*>(nullptr));
+    _exit(127);
+  }
+  // Wait until the run has started writing, then interrupt it.
+  for (int i = 0; i < 600 && !fs::exists(dir + "/tiny.h5.partial"); ++i) usleep(50000);
+  usleep(500000);
+  kill(pid, SIGTERM);
+  int status = 0;
+  waitpid(pid, &status, 0);
+  ASSERT_TRUE(WIFEXITED(status));
+  EXPECT_EQ(WEXITSTATUS(status), 130);
+  EXPECT_TRUE(fs::exists(dir + "/checkpoint.h5"));
+  EXPECT_FALSE(fs::exists(dir + "/checkpoint.h5.partial"));
+  EXPECT_TRUE(fs::exists(dir + "/tiny.h5.partial"));
+  EXPECT_FALSE(fs::exists(dir + "/tiny.h5"));
+  EXPECT_NE(slurp(dir + "/summary.json").find("\"status\": \"interrupted\""), std::string::npos);
+  // The interrupted file is readable and closed cleanly.
+  hdz::io::H5File f(dir + "/tiny.h5", hdz::io::H5File::Mode::read);
+  EXPECT_EQ(f.read_attr_string("/scene", "hash").size(), 16u);
+}
+
+TEST(Driver, BadSceneFailsBeforeAnyWorkWithOneLine) {
+  const std::string dir = tmpdir("bad");
+  const std::string scene = dir + "/bad.toml";
+  {
+    std::ofstream f(scene);
+    f << "[dem]\ntimestep = 1e-6\nskn = 0.001\n";
+  }
+  const std::string cmd = std::string(HDZ_DRIVER_PATH) + " check " + scene + " 2>" + dir + "/err.txt";
+  int rc = std::system(cmd.c_str());
+  EXPECT_EQ(WEXITSTATUS(rc), 2);
+  auto err = slurp(dir + "/err.txt");
+  EXPECT_NE(err.find("bad.toml:3: unknown key 'dem.skn'; did you mean 'dem.skin'?"), std::string::npos)
+      << err;
+  const std::string cmd2 =
+      std::string(HDZ_DRIVER_PATH) + " run " + dir + "/missing.toml 2>" + dir + "/err2.txt";
+  EXPECT_EQ(WEXITSTATUS(std::system(cmd2.c_str())), 2);
+  EXPECT_NE(slurp(dir + "/err2.txt").find("cannot open scene file"), std::string::npos);
+}
