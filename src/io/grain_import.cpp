@@ -658,10 +658,11 @@ struct Columns {
   int x[3] = {-1, -1, -1}, xu[3] = {-1, -1, -1}, xs[3] = {-1, -1, -1};
   int v[3] = {-1, -1, -1}, w[3] = {-1, -1, -1};
   std::size_t count = 0;
+  std::vector<std::pair<int, int>> repeats;  ///< (first, repeated) columns of one quantity
 };
 
 /// Map header names (case-insensitive) to column indices; unknown names are ignored (forces,
-/// computes), a known name twice is an error.
+/// computes), a known quantity twice must carry the same text in every line (check_repeats).
 Columns map_columns(const LineReader& rd, int line, const std::vector<Tok>& names) {
   Columns c;
   c.count = names.size();
@@ -682,11 +683,12 @@ Columns map_columns(const LineReader& rd, int line, const std::vector<Tok>& name
     if (n.empty()) rd.fail(line, names[k].col, "empty column name", "");
     for (auto& [name, slot] : table)
       if (n == name) {
+        // LIGGGHTS inputs often dump "id type type x y z ..." (the second type for a viewer): a
+        // repeated quantity is accepted if every line repeats the same text (checked per line).
         if (*slot >= 0)
-          rd.fail(line, names[k],
-                  "column '" + names[k].text + "' given twice (first is column " + std::to_string(*slot + 1) +
-                      ")");
-        *slot = static_cast<int>(k);
+          c.repeats.push_back({*slot, static_cast<int>(k)});
+        else
+          *slot = static_cast<int>(k);
       }
   }
   return c;
@@ -714,6 +716,17 @@ void require_columns(const LineReader& rd, int line, const Tok& where, const Col
     missing("angular velocity needs all of omegax omegay omegaz (or none, meaning zero)");
   has_v = nv == 3;
   has_w = nw == 3;
+}
+
+void check_repeats(const LineReader& rd, int line, const Columns& c, const std::vector<Tok>& t,
+                   const std::vector<Tok>& names) {
+  for (const auto& [a, b] : c.repeats)
+    if (t[static_cast<std::size_t>(a)].text != t[static_cast<std::size_t>(b)].text)
+      rd.fail(line, t[static_cast<std::size_t>(b)],
+              "column " + std::to_string(b + 1) + " ('" + names[static_cast<std::size_t>(b)].text +
+                  "') repeats column " + std::to_string(a + 1) + " ('" +
+                  names[static_cast<std::size_t>(a)].text + "') with a different value '" +
+                  t[static_cast<std::size_t>(a)].text + "'");
 }
 
 GrainFields fields_of(const Columns& c, const std::vector<Tok>& t) {
@@ -867,6 +880,7 @@ void read_dump(LineReader& rd, const GrainImportOptions& opt, ImportedGrains& ou
     if (t.size() != c.count)
       fail_column_count(rd, rd.lineno(), line, t, c.count,
                         "ITEM: ATOMS line " + std::to_string(s.atoms_line));
+    check_repeats(rd, rd.lineno(), c, t, names);
     col.add(rd.lineno(), fields_of(c, t));
   }
   out.timestep = s.timestep;
@@ -904,6 +918,7 @@ void read_csv(LineReader& rd, const GrainImportOptions& opt, ImportedGrains& out
                   std::to_string(header_line) + ") names " + std::to_string(c.count),
               tl);
     }
+    check_repeats(rd, rd.lineno(), c, t, names);
     col.add(rd.lineno(), fields_of(c, t));
   }
   if (col.size() == 0) rd.fail_eof("CSV file has a header but no grains");

@@ -210,6 +210,20 @@ TEST(GrainImport, MissingVelocityColumnsMeanZero) {
   EXPECT_NE(g.log.find("velocities zero"), std::string::npos) << g.log;
 }
 
+TEST(GrainImport, DumpRepeatedTypeColumn) {
+  const std::string dump =
+      "ITEM: TIMESTEP\n7\nITEM: NUMBER OF ATOMS\n1\nITEM: BOX BOUNDS ff ff ff\n0 1.6\n0 0.1\n0 0.6\n"
+      "ITEM: ATOMS id type type x y z ix iy iz vx vy vz fx fy fz omegax omegay omegaz radius mass\n"
+      "5 2 2 0.2 0.05 0.1 0 0 0 1 2 3 0 0 0 4 5 6 0.004 0.0007\n";
+  std::istringstream in(dump);
+  auto g = hdz::io::import_grains(in, "case.txt", channel_options());
+  ASSERT_EQ(g.size(), 1);
+  EXPECT_EQ(g.type[0], 2);
+  EXPECT_EQ(g.material[0], 1);
+  EXPECT_EQ(g.v[0][2], 3.0);
+  EXPECT_EQ(g.w[0][0], 4.0);
+}
+
 TEST(GrainImport, DataFileWithoutVelocitiesAndImageFlags) {
   const std::string data =
       "title\n\n1 atoms\n1 atom types\n0 1.6 xlo xhi\n0 0.1 ylo yhi\n0 0.6 zlo zhi\n\nAtoms\n\n"
@@ -457,8 +471,11 @@ TEST(GrainImportErrors, DumpMissingColumns) {
   expect_error(t, channel_options(), 9, 1, "missing column: radius or diameter");
   t = kDumpHead + "ITEM: ATOMS id type x y z vx vz radius mass\n" + two;
   expect_error(t, channel_options(), 9, 1, "velocity needs all of vx vy vz");
-  t = kDumpHead + "ITEM: ATOMS id type x y z x radius mass\n" + two;
-  expect_error(t, channel_options(), 9, 27, "column 'x' given twice", "x");
+  // A repeated column ("id type type x y z ...", common in LIGGGHTS inputs) must repeat the value.
+  t = kDumpHead + "ITEM: ATOMS id type x y z x radius mass\n" +
+      "1 1 0.1 0.05 0.1 0.1 0.004 0.0007\n2 1 0.2 0.05 0.1 0.25 0.004 0.0007\n";
+  expect_error(t, channel_options(), 11, 18,
+               "column 6 ('x') repeats column 3 ('x') with a different value '0.2'", "0.25");
   t = kDumpHead + "ITEM: ATOMS type x y z vx vy vz radius mass\n" + two;
   expect_error(t, channel_options(), 9, 1, "missing column: id");
 }
