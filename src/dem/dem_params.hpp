@@ -1,0 +1,99 @@
+// Plain parameters of the DEM (SPEC §2): materials, pair table inputs, walls, step, neighbour
+// skin, sorting. Filled by the scene parser; `DemParams::reference()` gives SPEC's values.
+#pragma once
+
+#include <limits>
+#include <string>
+#include <vector>
+
+#include "kernels/dem/hertz_mindlin.hpp"
+#include "kernels/dem/wall_geometry.hpp"
+
+namespace hdz {
+namespace dem {
+
+struct Material {
+  double E = 70e9;    ///< Young's modulus [Pa]
+  double nu = 0.3;    ///< Poisson's ratio
+  double rho = 2650;  ///< density [kg/m^3] (used for the Rayleigh time; walls: unused)
+  bool is_wall = false;
+};
+
+/// A rigid wall, its material and (for the gate) the time it is removed (< 0: never).
+struct WallSpec {
+  std::string name;
+  WallGeom geom;
+  int mat = 1;
+  double t_remove = -1;
+
+  static WallSpec plane(const std::string& name, Vec3 p, Vec3 n, int mat = 1) {
+    WallSpec w;
+    w.name = name;
+    w.geom.kind = WallKind::plane;
+    w.geom.p = p;
+    w.geom.n = (1.0 / norm(n)) * n;
+    w.mat = mat;
+    return w;
+  }
+  static WallSpec box(const std::string& name, Vec3 lo, Vec3 hi, int mat = 1, double t_remove = -1) {
+    WallSpec w;
+    w.name = name;
+    w.geom.kind = WallKind::box;
+    w.geom.lo = lo;
+    w.geom.hi = hi;
+    w.mat = mat;
+    w.t_remove = t_remove;
+    return w;
+  }
+};
+
+struct DemParams {
+  std::vector<Material> materials;       ///< grain and wall materials
+  std::vector<double> restitution;       ///< n_mat x n_mat, row-major
+  std::vector<double> friction;          ///< n_mat x n_mat
+  std::vector<double> rolling_friction;  ///< n_mat x n_mat
+  double dt = 5e-7;
+  Vec3 gravity{9.81 * 0.30901699437494745, 0.0, -9.81 * 0.95105651629515353};  ///< 18° slope
+  RollingModel rolling = RollingModel::cdt;
+  double skin = 0.002;       ///< Verlet skin [m]; rebuild when a grain moved more than skin/2
+  int sort_interval = 2000;  ///< re-sort grains in cell order at the first rebuild after this
+                             ///< many steps (0: never)
+  double x_end = std::numeric_limits<double>::infinity();  ///< outflow plane, grains x > x_end removed
+  std::vector<WallSpec> walls;
+  bool track_dissipation = true;  ///< accumulate the dissipated energies every step
+  bool force_dt = false;          ///< accept dt above dt_refuse * Rayleigh time
+  double dt_warn = 0.2;           ///< warn above this fraction of the Rayleigh time
+  double dt_refuse = 0.5;         ///< refuse above this fraction (Hertzian contacts of the
+                                  ///< smallest grain resolved by < ~10 steps; see docs/dem.md)
+
+  int n_materials() const { return static_cast<int>(materials.size()); }
+  void set_pair(int a, int b, double e, double mu, double mu_r) {
+    const int n = n_materials();
+    restitution.resize(n * n, 0.4);
+    friction.resize(n * n, 0.5);
+    rolling_friction.resize(n * n, 0.0);
+    restitution[a * n + b] = restitution[b * n + a] = e;
+    friction[a * n + b] = friction[b * n + a] = mu;
+    rolling_friction[a * n + b] = rolling_friction[b * n + a] = mu_r;
+  }
+
+  /// SPEC §2: material 0 = grains (70 GPa), material 1 = walls (700 GPa); e = 0.4,
+  /// mu_pp = 0.7, mu_pw = 0.5, mu_r = 0.15, no walls.
+  static DemParams reference() {
+    DemParams p;
+    p.materials = {Material{70e9, 0.3, 2650, false}, Material{700e9, 0.3, 2650, true}};
+    p.set_pair(0, 0, 0.4, 0.7, 0.15);
+    p.set_pair(0, 1, 0.4, 0.5, 0.15);
+    p.set_pair(1, 1, 0.4, 0.5, 0.15);
+    return p;
+  }
+};
+
+/// Rayleigh time of a sphere of radius r (SPEC §2).
+inline double rayleigh_time(double r, double rho, double E, double nu) {
+  const double G = E / (2 * (1 + nu));
+  return M_PI * r * std::sqrt(rho / G) / (0.1631 * nu + 0.8766);
+}
+
+}  // namespace dem
+}  // namespace hdz

@@ -1,0 +1,641 @@
+// DemSolver implementation: LIGGGHTS nve/sphere velocity Verlet, the contact loop over the
+// Verlet half list and the walls, neighbour maintenance (outflow, re-sort, rebuild), reductions
+// and checkpoints.
+#include "src/dem/dem_solver.hpp"
+
+#include <cstdio>
+#include <stdexcept>
+
+#include "kernels/dem/hertz_mindlin.hpp"
+#include "kernels/dem/wall_geometry.hpp"
+
+namespace hdz {
+namespace dem {
+namespace detail {
+/// Three sums in one reduction (Kokkos 3.4 needs the volatile join).
+struct Sum3 {
+  double v[3];
+  KOKKOS_INLINE_FUNCTION Sum3() { v[0] = v[1] = v[2] = 0; }
+  KOKKOS_INLINE_FUNCTION Sum3& operator+=(const Sum3& o) {
+    v[0] += o.v[0];
+    v[1] += o.v[1];
+    v[2] += o.v[2];
+    return *this;
+  }
+  KOKKOS_INLINE_FUNCTION void operator+=(const volatile Sum3& o) volatile {
+    v[0] += o.v[0];
+    v[1] += o.v[1];
+    v[2] += o.v[2];
+  }
+};
+}  // namespace detail
+}  // namespace dem
+}  // namespace hdz
+
+namespace Kokkos {
+template <>
+struct reduction_identity<hdz::dem::detail::Sum3> {
+  KOKKOS_FORCEINLINE_FUNCTION static hdz::dem::detail::Sum3 sum() { return hdz::dem::detail::Sum3(); }
+};
+}  // namespace Kokkos
+
+namespace hdz {
+namespace dem {
+using detail::Sum3;
+
+namespace {
+template <class V>
+Kokkos::View<typename V::non_const_data_type, HostSpace> host_copy(const V& v) {
+  Kokkos::View<typename V::non_const_data_type, HostSpace> h(v.label(), v.layout());
+  Kokkos::deep_copy(h, v);
+  return h;
+}
+template <class V>
+Kokkos::View<typename V::non_const_data_type, MemSpace> device_copy(const V& h) {
+  Kokkos::View<typename V::non_const_data_type, MemSpace> d(h.label(), h.layout());
+  Kokkos::deep_copy(d, h);
+  return d;
+}
+}  // namespace
+
+DemSolver::DemSolver(const DemParams& params, const HostGrains& grains) : params_(params) {
+  if (params_.walls.size() > 30) throw std::runtime_error("hdz::dem: at most 30 walls");
+  setup_tables();
+  set_grains(grains);
+}
+
+void DemSolver::setup_tables() {
+  const int nm = params_.n_materials();
+  if (nm == 0) throw std::runtime_error("hdz::dem: no materials");
+  auto ch = Kokkos::create_mirror_view(
+      coeff_ = Kokkos::View<PairCoeff**, MemSpace>("hdz::dem::pair_coeff", nm, nm));
+  for (int a = 0; a < nm; ++a)
+    for (int b = 0; b < nm; ++b) {
+      const Material& A = params_.materials[a];
+      const Material& B = params_.materials[b];
+      PairCoeff c;
+      c.E_eff = mixed_E(A.E, A.nu, B.E, B.nu);
+      c.G_eff = mixed_G(A.E, A.nu, B.E, B.nu);
+      c.beta = restitution_beta(params_.restitution.at(a * nm + b));
+      c.mu = params_.friction.at(a * nm + b);
+      c.mu_r = params_.rolling_friction.at(a * nm + b);
+      ch(a, b) = c;
+    }
+  Kokkos::deep_copy(coeff_, ch);
+  const int nw = static_cast<int>(params_.walls.size());
+  walls_ = Kokkos::View<WallGeom*, MemSpace>("hdz::dem::walls", nw);
+  wall_mat_ = IntView<>("hdz::dem::wall_mat", nw);
+  auto wh = Kokkos::create_mirror_view(walls_);
+  auto mh = Kokkos::create_mirror_view(wall_mat_);
+  for (int w = 0; w < nw; ++w) {
+    wh(w) = params_.walls[w].geom;
+    mh(w) = params_.walls[w].mat;
+  }
+  Kokkos::deep_copy(walls_, wh);
+  Kokkos::deep_copy(wall_mat_, mh);
+}
+
+void DemSolver::set_grains(const HostGrains& hg) {
+  const int cap = hg.capacity();
+  g_ = Grains(cap, "hdz::dem::grains");
+  g_tmp_ = Grains(cap, "hdz::dem::grains_tmp");
+  deep_copy_grains(g_, hg);
+  const int nw = static_cast<int>(params_.walls.size());
+  wall_hist_ = Kokkos::View<double**, MemSpace>("hdz::dem::wall_history", cap, 6 * nw);
+  wall_hist_tmp_ = Kokkos::View<double**, MemSpace>("hdz::dem::wall_history_tmp", cap, 6 * nw);
+  wall_touch_ = IntView<>("hdz::dem::wall_touch", cap);
+  wall_touch_tmp_ = IntView<>("hdz::dem::wall_touch_tmp", cap);
+  x_ref_ = Vec3View<>("hdz::dem::x_ref", cap);
+  f_pair_ = Vec3View<>("hdz::dem::f_pair", cap);
+  t_pair_ = Vec3View<>("hdz::dem::t_pair", cap);
+  f_scatter_ = Scatter3(f_pair_);
+  t_scatter_ = Scatter3(t_pair_);
+  list_ = NeighborList();
+  step_ = 0;
+  last_sort_step_ = 0;
+  check_time_step();
+  update_wall_mask();
+  rebuild(false);
+  // Initial forces, as LIGGGHTS' setup: the springs are not advanced.
+  compute_forces_impl(false);
+}
+
+void DemSolver::check_time_step() {
+  auto hr = host_copy(g_.r);
+  auto hm = host_copy(g_.mat);
+  dt_rayleigh_ = 0;
+  for (int i = 0; i < g_.n_owned; ++i) {
+    const Material& M = params_.materials.at(hm(i));
+    const double t = dem::rayleigh_time(hr(i), M.rho, M.E, M.nu);
+    if (dt_rayleigh_ == 0 || t < dt_rayleigh_) dt_rayleigh_ = t;
+  }
+  if (dt_rayleigh_ == 0) return;
+  const double ratio = params_.dt / dt_rayleigh_;
+  if (ratio > params_.dt_refuse && !params_.force_dt) {
+    char msg[256];
+    std::snprintf(msg, sizeof msg,
+                  "hdz::dem: dt = %.3e s is %.3f of the Rayleigh time %.3e s (limit %.2f); "
+                  "set force_dt to run anyway",
+                  params_.dt, ratio, dt_rayleigh_, params_.dt_refuse);
+    throw std::runtime_error(msg);
+  }
+  if (ratio > params_.dt_warn)
+    std::fprintf(stderr, "hdz::dem: warning: dt = %.3e s is %.3f of the Rayleigh time %.3e s (> %.2f)\n",
+                 params_.dt, ratio, dt_rayleigh_, params_.dt_warn);
+}
+
+void DemSolver::update_wall_mask() {
+  std::uint32_t mask = 0;
+  const double t = time();
+  for (std::size_t w = 0; w < params_.walls.size(); ++w) {
+    const double tr = params_.walls[w].t_remove;
+    if (tr < 0 || t < tr) mask |= (1u << w);
+  }
+  const std::uint32_t removed = wall_mask_ & ~mask;
+  if (removed && step_ > 0) {
+    // A removed wall leaves no history behind.
+    auto wh = wall_hist_;
+    auto wt = wall_touch_;
+    const int nw = static_cast<int>(params_.walls.size());
+    Kokkos::parallel_for(
+        "hdz::dem::clear_wall_history", Kokkos::RangePolicy<ExecSpace>(0, g_.n_owned), KOKKOS_LAMBDA(int i) {
+          for (int w = 0; w < nw; ++w)
+            if ((removed >> w) & 1u) {
+              for (int k = 0; k < 6; ++k) wh(i, 6 * w + k) = 0;
+              wt(i) &= ~(1 << w);
+            }
+        });
+  }
+  wall_mask_ = mask;
+}
+
+void DemSolver::integrate_initial() {
+  Kokkos::Profiling::pushRegion("hdz::dem::integrate_initial");
+  auto x = g_.x;
+  auto v = g_.v;
+  auto w = g_.w;
+  auto f = g_.f;
+  auto t = g_.t;
+  auto m = g_.m;
+  auto r = g_.r;
+  auto xr = x_ref_;
+  const double dt = params_.dt, dtf = 0.5 * params_.dt;
+  const double x_end = params_.x_end;
+  double d2max = 0;
+  // LIGGGHTS fix nve/sphere initial_integrate; the displacement since the last build rides along.
+  Kokkos::parallel_reduce(
+      "hdz::dem::integrate_initial", Kokkos::RangePolicy<ExecSpace>(0, g_.n_owned),
+      KOKKOS_LAMBDA(int i, double& mx) {
+        const double dtfm = dtf / m(i);
+        const double dtirotate = dtf / (0.4 * r(i) * r(i) * m(i));
+        double d2 = 0;
+        for (int d = 0; d < 3; ++d) {
+          v(i, d) += dtfm * f(i, d);
+          x(i, d) += dt * v(i, d);
+          w(i, d) += dtirotate * t(i, d);
+          const double dd = x(i, d) - xr(i, d);
+          d2 += dd * dd;
+        }
+        if (x(i, 0) > x_end) d2 = 1e300;  // a grain past the outflow forces the removal pass
+        mx = math::fmax(mx, d2);
+      },
+      Kokkos::Max<double>(d2max));
+  max_disp2_ = d2max;
+  Kokkos::Profiling::popRegion();
+}
+
+void DemSolver::integrate_final() {
+  Kokkos::Profiling::pushRegion("hdz::dem::integrate_final");
+  auto v = g_.v;
+  auto w = g_.w;
+  auto f = g_.f;
+  auto t = g_.t;
+  auto m = g_.m;
+  auto r = g_.r;
+  const double dtf = 0.5 * params_.dt;
+  Kokkos::parallel_for(
+      "hdz::dem::integrate_final", Kokkos::RangePolicy<ExecSpace>(0, g_.n_owned), KOKKOS_LAMBDA(int i) {
+        const double dtfm = dtf / m(i);
+        const double dtirotate = dtf / (0.4 * r(i) * r(i) * m(i));
+        for (int d = 0; d < 3; ++d) {
+          v(i, d) += dtfm * f(i, d);
+          w(i, d) += dtirotate * t(i, d);
+        }
+      });
+  ++step_;
+  Kokkos::Profiling::popRegion();
+}
+
+void DemSolver::neighbour_update() {
+  Kokkos::Profiling::pushRegion("hdz::dem::neighbour_update");
+  update_wall_mask();
+  const double half = 0.5 * params_.skin;
+  if (rebuild_requested_ || max_disp2_ > half * half) rebuild(true);
+  Kokkos::Profiling::popRegion();
+}
+
+void DemSolver::apply_order(const IntView<>& old_index, int n_new) {
+  auto s = g_;
+  auto d = g_tmp_;
+  auto wh = wall_hist_;
+  auto wh2 = wall_hist_tmp_;
+  auto wt = wall_touch_;
+  auto wt2 = wall_touch_tmp_;
+  const int ncol = static_cast<int>(wall_hist_.extent(1));
+  Kokkos::parallel_for(
+      "hdz::dem::gather_grains", Kokkos::RangePolicy<ExecSpace>(0, n_new), KOKKOS_LAMBDA(int i) {
+        const int o = old_index(i);
+        for (int k = 0; k < 3; ++k) {
+          d.x(i, k) = s.x(o, k);
+          d.v(i, k) = s.v(o, k);
+          d.w(i, k) = s.w(o, k);
+          d.f(i, k) = s.f(o, k);
+          d.t(i, k) = s.t(o, k);
+          d.f_fluid(i, k) = s.f_fluid(o, k);
+        }
+        d.r(i) = s.r(o);
+        d.m(i) = s.m(o);
+        d.mat(i) = s.mat(o);
+        d.gid(i) = s.gid(o);
+        for (int k = 0; k < ncol; ++k) wh2(i, k) = wh(o, k);
+        wt2(i) = wt(o);
+      });
+  g_tmp_.n_owned = n_new;
+  g_tmp_.n_ghost = 0;
+  std::swap(g_, g_tmp_);
+  std::swap(wall_hist_, wall_hist_tmp_);
+  std::swap(wall_touch_, wall_touch_tmp_);
+  g_tmp_.n_owned = 0;
+}
+
+void DemSolver::rebuild(bool allow_sort) {
+  Kokkos::Profiling::pushRegion("hdz::dem::rebuild");
+  const int n0 = g_.n_owned;
+  IntView<> old_index("hdz::dem::old_index", n0);
+  Kokkos::parallel_for(
+      "hdz::dem::identity", Kokkos::RangePolicy<ExecSpace>(0, n0),
+      KOKKOS_LAMBDA(int i) { old_index(i) = i; });
+  int n = n0;
+
+  // 1. Outflow: grains past x_end leave, counted with their mass; survivors keep their order.
+  if (params_.x_end < std::numeric_limits<double>::infinity() && n0 > 0) {
+    auto x = g_.x;
+    auto m = g_.m;
+    const double x_end = params_.x_end;
+    int n_out = 0;
+    double m_out = 0;
+    Kokkos::parallel_reduce(
+        "hdz::dem::outflow_count", Kokkos::RangePolicy<ExecSpace>(0, n0),
+        KOKKOS_LAMBDA(int i, int& c) { c += x(i, 0) > x_end ? 1 : 0; }, n_out);
+    if (n_out > 0) {
+      Kokkos::parallel_reduce(
+          "hdz::dem::outflow_mass", Kokkos::RangePolicy<ExecSpace>(0, n0),
+          KOKKOS_LAMBDA(int i, double& s) { s += x(i, 0) > x_end ? m(i) : 0.0; }, m_out);
+      IntView<> keep("hdz::dem::keep_index", n0 - n_out);
+      Kokkos::parallel_scan(
+          "hdz::dem::outflow_compact", Kokkos::RangePolicy<ExecSpace>(0, n0),
+          KOKKOS_LAMBDA(int i, int& upd, bool fin) {
+            if (x(i, 0) <= x_end) {
+              if (fin) keep(upd) = i;
+              ++upd;
+            }
+          });
+      apply_order(keep, n0 - n_out);
+      old_index = keep;  // composed with the identity
+      n = n0 - n_out;
+      outflow_.grains_removed += n_out;
+      outflow_.mass_removed += m_out;
+    }
+  }
+
+  // 2. Periodic re-sort into cell order for locality.
+  bin_grains(g_.x, g_.r, n, params_.skin, bins_);
+  if (allow_sort && params_.sort_interval > 0 && step_ - last_sort_step_ >= params_.sort_interval) {
+    IntView<> perm("hdz::dem::sort_perm", n);
+    Kokkos::deep_copy(perm, Kokkos::subview(bins_.order, std::make_pair(0, n)));
+    apply_order(perm, n);
+    IntView<> composed("hdz::dem::old_index", n);
+    auto prev = old_index;
+    Kokkos::parallel_for(
+        "hdz::dem::compose_order", Kokkos::RangePolicy<ExecSpace>(0, n),
+        KOKKOS_LAMBDA(int i) { composed(i) = prev(perm(i)); });
+    old_index = composed;
+    last_sort_step_ = step_;
+    bin_grains(g_.x, g_.r, n, params_.skin, bins_);
+  }
+
+  // 3. The list, and the history of every pair still listed.
+  const bool with_roll = params_.rolling == RollingModel::epsd2;
+  NeighborList fresh;
+  build_half_list(g_.x, g_.r, n, params_.skin, bins_, fresh, with_roll);
+  carry_history(list_, old_index, fresh, with_roll);
+  list_ = fresh;
+  Kokkos::deep_copy(x_ref_, g_.x);
+  max_disp2_ = 0;
+  rebuild_requested_ = false;
+  ++n_rebuilds_;
+  Kokkos::Profiling::popRegion();
+}
+
+void DemSolver::compute_forces() { compute_forces_impl(true); }
+
+void DemSolver::compute_forces_impl(bool update_history) {
+  Kokkos::Profiling::pushRegion("hdz::dem::compute_forces");
+  auto x = g_.x;
+  auto v = g_.v;
+  auto w = g_.w;
+  auto f = g_.f;
+  auto t = g_.t;
+  auto ff = g_.f_fluid;
+  auto r = g_.r;
+  auto m = g_.m;
+  auto mat = g_.mat;
+  auto offsets = list_.offsets;
+  auto nb = list_.neighbors;
+  auto shear = list_.shear;
+  auto roll = list_.roll;
+  auto overlap = list_.overlap;
+  auto coeff = coeff_;
+  auto walls = walls_;
+  auto wall_mat = wall_mat_;
+  auto wh = wall_hist_;
+  auto wt = wall_touch_;
+  auto fs = f_scatter_;
+  auto ts = t_scatter_;
+  const int nw = static_cast<int>(params_.walls.size());
+  const std::uint32_t mask = wall_mask_;
+  const double dt = params_.dt;
+  const Vec3 g = params_.gravity;
+  const RollingModel rolling = params_.rolling;
+  const bool with_roll = rolling == RollingModel::epsd2;
+  f_scatter_.reset();
+  t_scatter_.reset();
+  Sum3 diss;
+  Kokkos::parallel_reduce(
+      "hdz::dem::contact_forces", Kokkos::RangePolicy<ExecSpace>(0, g_.n_owned),
+      KOKKOS_LAMBDA(int i, Sum3& acc) {
+        auto fa = fs.access();
+        auto ta = ts.access();
+        const Vec3 xi = load3(x, i);
+        const Vec3 vi = load3(v, i);
+        const Vec3 wi = load3(w, i);
+        const double ri = r(i), mi = m(i);
+        const int mati = mat(i);
+        Vec3 Fi = mi * g + load3(ff, i);
+        Vec3 Ti{};
+        for (int s = offsets(i); s < offsets(i + 1); ++s) {
+          const int j = nb(s);
+          const Vec3 d = xi - load3(x, j);
+          const double rj = r(j);
+          const double radsum = ri + rj;
+          const double rsq = dot(d, d);
+          if (rsq >= radsum * radsum) {
+            // Out of touch: the springs of this pair start afresh at the next contact.
+            if (update_history && overlap(s) != 0.0) {
+              overlap(s) = 0.0;
+              store3(shear, s, Vec3{});
+              if (with_roll) store3(roll, s, Vec3{});
+            }
+            continue;
+          }
+          const double rr = math::sqrt(rsq);
+          const double mj = m(j);
+          ContactState st;
+          st.en = (1.0 / rr) * d;
+          st.delta = radsum - rr;
+          st.reff = ri * rj / radsum;
+          st.meff = mi * mj / (mi + mj);
+          st.ri = ri;
+          st.rj = rj;
+          st.vi = vi;
+          st.vj = load3(v, j);
+          st.wi = wi;
+          st.wj = load3(w, j);
+          Vec3 sh = load3(shear, s);
+          Vec3 ro = with_roll ? load3(roll, s) : Vec3{};
+          const ContactResult c = hertz_mindlin(coeff(mati, mat(j)), st, dt, rolling, sh, ro);
+          if (update_history) {
+            store3(shear, s, sh);
+            if (with_roll) store3(roll, s, ro);
+            overlap(s) = st.delta;
+            acc.v[0] += c.diss.normal;
+            acc.v[1] += c.diss.sliding;
+            acc.v[2] += c.diss.rolling;
+          }
+          Fi = Fi + c.F;
+          Ti = Ti + c.Ti;
+          fa(j, 0) -= c.F.x;
+          fa(j, 1) -= c.F.y;
+          fa(j, 2) -= c.F.z;
+          ta(j, 0) += c.Tj.x;
+          ta(j, 1) += c.Tj.y;
+          ta(j, 2) += c.Tj.z;
+        }
+        // Walls: the same law with j of infinite radius and mass, at rest.
+        int touch = wt(i);
+        for (int q = 0; q < nw; ++q) {
+          if (!((mask >> q) & 1u)) continue;
+          Vec3 en;
+          const double delta = wall_overlap(walls(q), xi, ri, en);
+          if (delta <= 0.0) {
+            if (update_history && ((touch >> q) & 1)) {
+              for (int k = 0; k < 6; ++k) wh(i, 6 * q + k) = 0.0;
+              touch &= ~(1 << q);
+            }
+            continue;
+          }
+          ContactState st;
+          st.en = en;
+          st.delta = delta;
+          st.reff = ri;
+          st.meff = mi;
+          st.ri = ri;
+          st.rj = 0.0;
+          st.vi = vi;
+          st.vj = Vec3{};
+          st.wi = wi;
+          st.wj = Vec3{};
+          Vec3 sh{wh(i, 6 * q), wh(i, 6 * q + 1), wh(i, 6 * q + 2)};
+          Vec3 ro{wh(i, 6 * q + 3), wh(i, 6 * q + 4), wh(i, 6 * q + 5)};
+          const ContactResult c = hertz_mindlin(coeff(mati, wall_mat(q)), st, dt, rolling, sh, ro);
+          if (update_history) {
+            wh(i, 6 * q) = sh.x;
+            wh(i, 6 * q + 1) = sh.y;
+            wh(i, 6 * q + 2) = sh.z;
+            wh(i, 6 * q + 3) = ro.x;
+            wh(i, 6 * q + 4) = ro.y;
+            wh(i, 6 * q + 5) = ro.z;
+            touch |= (1 << q);
+            acc.v[0] += c.diss.normal;
+            acc.v[1] += c.diss.sliding;
+            acc.v[2] += c.diss.rolling;
+          }
+          Fi = Fi + c.F;
+          Ti = Ti + c.Ti;
+        }
+        if (update_history) wt(i) = touch;
+        store3(f, i, Fi);
+        store3(t, i, Ti);
+      },
+      Kokkos::Sum<Sum3>(diss));
+  // j-side contributions, summed per thread copy in a fixed order (deterministic).
+  Kokkos::Experimental::contribute(f, f_scatter_);
+  Kokkos::Experimental::contribute(t, t_scatter_);
+  if (update_history && params_.track_dissipation)
+    for (int k = 0; k < 3; ++k) dissipated_[k] += diss.v[k];
+  Kokkos::Profiling::popRegion();
+}
+
+void DemSolver::step() {
+  integrate_initial();
+  neighbour_update();
+  compute_forces();
+  integrate_final();
+}
+
+void DemSolver::run(int n_steps) {
+  for (int k = 0; k < n_steps; ++k) step();
+}
+
+Energies DemSolver::energies() const {
+  auto x = g_.x;
+  auto v = g_.v;
+  auto w = g_.w;
+  auto m = g_.m;
+  auto r = g_.r;
+  const Vec3 g = params_.gravity;
+  Sum3 s;
+  Kokkos::parallel_reduce(
+      "hdz::dem::energies", Kokkos::RangePolicy<ExecSpace>(0, g_.n_owned),
+      KOKKOS_LAMBDA(int i, Sum3& a) {
+        const Vec3 vi = load3(v, i), wi = load3(w, i);
+        a.v[0] += 0.5 * m(i) * dot(vi, vi);
+        a.v[1] += 0.5 * 0.4 * m(i) * r(i) * r(i) * dot(wi, wi);
+        a.v[2] -= m(i) * dot(g, load3(x, i));
+      },
+      Kokkos::Sum<Sum3>(s));
+  return Energies{s.v[0], s.v[1], s.v[2]};
+}
+
+Vec3 DemSolver::momentum() const {
+  auto v = g_.v;
+  auto m = g_.m;
+  Sum3 s;
+  Kokkos::parallel_reduce(
+      "hdz::dem::momentum", Kokkos::RangePolicy<ExecSpace>(0, g_.n_owned),
+      KOKKOS_LAMBDA(int i, Sum3& a) {
+        for (int d = 0; d < 3; ++d) a.v[d] += m(i) * v(i, d);
+      },
+      Kokkos::Sum<Sum3>(s));
+  return Vec3{s.v[0], s.v[1], s.v[2]};
+}
+
+double DemSolver::max_overlap_ratio() const {
+  auto x = g_.x;
+  auto r = g_.r;
+  auto offsets = list_.offsets;
+  auto nb = list_.neighbors;
+  auto overlap = list_.overlap;
+  auto walls = walls_;
+  const int nw = static_cast<int>(params_.walls.size());
+  const std::uint32_t mask = wall_mask_;
+  double mx = 0;
+  Kokkos::parallel_reduce(
+      "hdz::dem::max_overlap", Kokkos::RangePolicy<ExecSpace>(0, g_.n_owned),
+      KOKKOS_LAMBDA(int i, double& a) {
+        for (int s = offsets(i); s < offsets(i + 1); ++s)
+          if (overlap(s) > 0) a = math::fmax(a, overlap(s) / math::fmin(r(i), r(nb(s))));
+        for (int q = 0; q < nw; ++q) {
+          if (!((mask >> q) & 1u)) continue;
+          Vec3 en;
+          const double d = wall_overlap(walls(q), load3(x, i), r(i), en);
+          if (d > 0) a = math::fmax(a, d / r(i));
+        }
+      },
+      Kokkos::Max<double>(mx));
+  return mx;
+}
+
+int DemSolver::n_contacts() const {
+  auto overlap = list_.overlap;
+  int c = 0;
+  Kokkos::parallel_reduce(
+      "hdz::dem::count_contacts", Kokkos::RangePolicy<ExecSpace>(0, list_.n_slots),
+      KOKKOS_LAMBDA(int s, int& a) { a += overlap(s) > 0 ? 1 : 0; }, c);
+  return c;
+}
+
+int DemSolver::n_wall_contacts() const {
+  auto wt = wall_touch_;
+  int c = 0;
+  Kokkos::parallel_reduce(
+      "hdz::dem::count_wall_contacts", Kokkos::RangePolicy<ExecSpace>(0, g_.n_owned),
+      KOKKOS_LAMBDA(int i, int& a) {
+        for (int b = wt(i); b; b &= b - 1) ++a;
+      },
+      c);
+  return c;
+}
+
+Dissipation DemSolver::dissipated() const {
+  return Dissipation{dissipated_[0], dissipated_[1], dissipated_[2]};
+}
+
+ContactList DemSolver::contacts() const {
+  return ContactList{list_.offsets, list_.neighbors, list_.overlap, g_.n_owned};
+}
+
+DemCheckpoint DemSolver::save() const {
+  Kokkos::fence();
+  DemCheckpoint c;
+  c.grains = HostGrains(g_.capacity(), "hdz::dem::checkpoint");
+  deep_copy_grains(c.grains, g_);
+  c.offsets = host_copy(list_.offsets);
+  c.neighbors = host_copy(list_.neighbors);
+  c.shear = host_copy(list_.shear);
+  c.roll = host_copy(list_.roll);
+  c.overlap = host_copy(list_.overlap);
+  c.wall_history = host_copy(wall_hist_);
+  c.wall_touch = host_copy(wall_touch_);
+  c.x_ref = host_copy(x_ref_);
+  c.step = step_;
+  c.last_sort_step = last_sort_step_;
+  for (int k = 0; k < 3; ++k) c.dissipated[k] = dissipated_[k];
+  c.outflow = outflow_;
+  return c;
+}
+
+void DemSolver::restore(const DemCheckpoint& c) {
+  const int cap = c.grains.capacity();
+  g_ = Grains(cap, "hdz::dem::grains");
+  g_tmp_ = Grains(cap, "hdz::dem::grains_tmp");
+  deep_copy_grains(g_, c.grains);
+  list_ = NeighborList();
+  list_.offsets = device_copy(c.offsets);
+  list_.neighbors = device_copy(c.neighbors);
+  list_.shear = device_copy(c.shear);
+  list_.roll = device_copy(c.roll);
+  list_.overlap = device_copy(c.overlap);
+  list_.n = static_cast<int>(c.offsets.extent(0)) - 1;
+  list_.n_slots = static_cast<int>(c.neighbors.extent(0));
+  wall_hist_ = device_copy(c.wall_history);
+  wall_hist_tmp_ = Kokkos::View<double**, MemSpace>("hdz::dem::wall_history_tmp", cap, wall_hist_.extent(1));
+  wall_touch_ = device_copy(c.wall_touch);
+  wall_touch_tmp_ = IntView<>("hdz::dem::wall_touch_tmp", cap);
+  x_ref_ = device_copy(c.x_ref);
+  f_pair_ = Vec3View<>("hdz::dem::f_pair", cap);
+  t_pair_ = Vec3View<>("hdz::dem::t_pair", cap);
+  f_scatter_ = Scatter3(f_pair_);
+  t_scatter_ = Scatter3(t_pair_);
+  step_ = c.step;
+  last_sort_step_ = c.last_sort_step;
+  for (int k = 0; k < 3; ++k) dissipated_[k] = c.dissipated[k];
+  outflow_ = c.outflow;
+  rebuild_requested_ = false;
+  max_disp2_ = 0;
+  wall_mask_ = 0;
+  update_wall_mask();
+}
+
+}  // namespace dem
+}  // namespace hdz

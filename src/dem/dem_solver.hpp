@@ -1,0 +1,137 @@
+// DemSolver: the grain solver the run loop drives stage by stage (LIGGGHTS nve/sphere
+// velocity Verlet, Hertz-Mindlin contacts, walls, neighbour list, outflow, checkpoints).
+#pragma once
+
+#include <Kokkos_ScatterView.hpp>
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "src/dem/dem_params.hpp"
+#include "src/dem/grains.hpp"
+#include "src/dem/neighbor_list.hpp"
+
+namespace hdz {
+namespace dem {
+
+struct Energies {
+  double kinetic_translational = 0;  ///< sum m v^2 / 2 [J]
+  double kinetic_rotational = 0;     ///< sum I w^2 / 2 [J]
+  double potential = 0;              ///< -sum m g.x [J] (zero at the origin)
+};
+
+struct OutflowStats {
+  std::int64_t grains_removed = 0;
+  double mass_removed = 0;  ///< [kg]
+};
+
+/// Grain-grain contacts for the analysis: row i of the CSR half list holds slots
+/// [offsets(i), offsets(i+1)); slot s pairs i with neighbors(s) and is a contact when
+/// overlap(s) > 0; the normal is (x_i - x_j)/|x_i - x_j|.
+struct ContactList {
+  IntView<> offsets, neighbors;
+  ScalarView<> overlap;
+  int n_grains = 0;
+};
+
+/// The complete state on the host, enough to resume bit for bit.
+struct DemCheckpoint {
+  HostGrains grains;
+  Kokkos::View<int*, HostSpace> offsets, neighbors;
+  Kokkos::View<double*[3], HostSpace> shear, roll;
+  Kokkos::View<double*, HostSpace> overlap;
+  Kokkos::View<double**, HostSpace> wall_history;  ///< n x (6 n_walls): shear(3), roll(3)
+  Kokkos::View<int*, HostSpace> wall_touch;        ///< bit w: in contact with wall w
+  Kokkos::View<double* [3], HostSpace> x_ref;      ///< positions at the last list build
+  std::int64_t step = 0;
+  std::int64_t last_sort_step = 0;
+  double dissipated[3] = {0, 0, 0};  ///< normal damping, sliding, rolling [J]
+  OutflowStats outflow;
+};
+
+class DemSolver {
+ public:
+  /// Takes the grains (host), checks dt against the Rayleigh time (throws above
+  /// dt_refuse * dt_R unless params.force_dt), builds the list and the initial forces.
+  DemSolver(const DemParams& params, const HostGrains& grains);
+
+  // --- stages of one step, in order (what `step()` does) ---
+  /// v += dt/2 f/m, x += dt v, w += dt/2 t/I; records the largest displacement since the
+  /// last list build. Reads f, t; writes x, v, w.
+  void integrate_initial();
+  /// Removes the gate when its time has come; when a grain moved more than skin/2 or left
+  /// past x_end: removes outflow grains, re-sorts (every sort_interval steps), rebuilds the
+  /// list and carries the history. Reads x; may re-order all grain arrays.
+  void neighbour_update();
+  /// f = m g + f_fluid + contacts (grains, walls); t likewise. Reads x, v, w, f_fluid;
+  /// writes f, t, the history and (if tracked) the dissipation.
+  void compute_forces();
+  /// v += dt/2 f/m, w += dt/2 t/I; advances the step counter.
+  void integrate_final();
+  void step();
+  void run(int n_steps);
+
+  /// Rebuild at the next neighbour_update regardless of displacement.
+  void request_rebuild() { rebuild_requested_ = true; }
+
+  // --- reductions (each a device reduction; fences) ---
+  Energies energies() const;
+  double max_overlap_ratio() const;  ///< largest delta / min(r_i, r_j) over pairs and walls
+  int n_contacts() const;            ///< grain-grain contacts
+  int n_wall_contacts() const;
+  Dissipation dissipated() const;  ///< accumulated since the start [J]
+  OutflowStats outflow() const { return outflow_; }
+  Vec3 momentum() const;
+
+  ContactList contacts() const;
+  DemCheckpoint save() const;
+  void restore(const DemCheckpoint& c);
+
+  Grains& grains() { return g_; }
+  const Grains& grains() const { return g_; }
+  int n_grains() const { return g_.n_owned; }
+  double time() const { return static_cast<double>(step_) * params_.dt; }
+  std::int64_t step_count() const { return step_; }
+  int n_rebuilds() const { return n_rebuilds_; }
+  const DemParams& params() const { return params_; }
+  const NeighborList& neighbor_list() const { return list_; }
+  double rayleigh_time() const { return dt_rayleigh_; }
+  bool wall_active(int w) const { return (wall_mask_ >> w) & 1u; }
+
+  /// Replace the grains (e.g. after a scene edit); rebuilds everything, history lost.
+  void set_grains(const HostGrains& grains);
+
+ private:
+  void setup_tables();
+  void check_time_step();
+  void rebuild(bool allow_sort);
+  void apply_order(const IntView<>& old_index, int n_new);  // gather grains + wall history
+  void update_wall_mask();
+  void compute_forces_impl(bool update_history);
+
+  DemParams params_;
+  Grains g_, g_tmp_;
+  NeighborList list_;
+  CellBins bins_;
+  Kokkos::View<PairCoeff**, MemSpace> coeff_;
+  Kokkos::View<WallGeom*, MemSpace> walls_;
+  IntView<> wall_mat_;
+  IntView<> wall_touch_, wall_touch_tmp_;
+  Kokkos::View<double**, MemSpace> wall_hist_, wall_hist_tmp_;
+  Vec3View<> x_ref_;
+  Vec3View<> f_pair_, t_pair_;  // scatter targets of the j-side contributions
+  using Scatter3 =
+      Kokkos::Experimental::ScatterView<double* [3], typename Vec3View<>::array_layout, ExecSpace>;
+  Scatter3 f_scatter_, t_scatter_;
+  std::uint32_t wall_mask_ = 0;
+  double max_disp2_ = 0;
+  bool rebuild_requested_ = true;
+  std::int64_t step_ = 0, last_sort_step_ = 0;
+  int n_rebuilds_ = 0;
+  double dissipated_[3] = {0, 0, 0};
+  OutflowStats outflow_;
+  double dt_rayleigh_ = 0;
+};
+
+}  // namespace dem
+}  // namespace hdz

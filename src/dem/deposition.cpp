@@ -1,0 +1,200 @@
+// Sample generation: random sequential insertion in a column, then settling under gravity with
+// the DEM itself (reduced stiffness, strong damping) until the sample is at rest.
+#include "src/dem/deposition.hpp"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <random>
+#include <stdexcept>
+#include <unordered_map>
+
+#include "src/dem/dem_solver.hpp"
+
+namespace hdz {
+namespace dem {
+namespace {
+// Uniform double in [0, 1) from the 53 top bits: identical on every standard library.
+double uniform01(std::mt19937_64& g) { return static_cast<double>(g() >> 11) * (1.0 / 9007199254740992.0); }
+}  // namespace
+
+HostGrains random_insertion(const DepositionParams& p, double z_top) {
+  const int ns = static_cast<int>(p.radii.size());
+  if (ns == 0 || p.mass_fractions.size() != p.radii.size())
+    throw std::runtime_error("hdz::dem::deposition: radii and mass fractions differ in length");
+  // Counts from the mass fractions (same density: volume fractions).
+  std::vector<int> count(ns);
+  double wsum = 0;
+  for (double w : p.mass_fractions) wsum += w;
+  if (p.n_grains > 0) {
+    // Number fractions from mass fractions: n_k ~ w_k / r_k^3.
+    double s = 0;
+    for (int k = 0; k < ns; ++k) s += p.mass_fractions[k] / std::pow(p.radii[k], 3);
+    int tot = 0;
+    for (int k = 0; k < ns; ++k) {
+      count[k] =
+          static_cast<int>(std::lround(p.n_grains * p.mass_fractions[k] / std::pow(p.radii[k], 3) / s));
+      tot += count[k];
+    }
+    count[ns - 1] += p.n_grains - tot;
+  } else {
+    for (int k = 0; k < ns; ++k)
+      count[k] = static_cast<int>(std::lround(p.solid_volume * p.mass_fractions[k] / wsum /
+                                              (4.0 / 3.0 * M_PI * std::pow(p.radii[k], 3))));
+  }
+  std::vector<double> rad;
+  for (int k = 0; k < ns; ++k) rad.insert(rad.end(), count[k], p.radii[k]);
+  std::mt19937_64 rng(p.seed);
+  // Shuffle (Fisher-Yates with our own uniform), then insert larger grains first inside each
+  // layer so that they find room; layers fill the column from the bed up.
+  for (std::size_t i = rad.size(); i > 1; --i)
+    std::swap(rad[i - 1], rad[static_cast<std::size_t>(uniform01(rng) * i)]);
+  const int n = static_cast<int>(rad.size());
+  double rmax = 0;
+  for (double r : rad) rmax = std::max(rmax, r);
+  const double Lx = p.hi.x - p.lo.x, Ly = p.hi.y - p.lo.y;
+  const double h = 2 * rmax;
+  const int nx = std::max(1, static_cast<int>(Lx / h)), ny = std::max(1, static_cast<int>(Ly / h));
+  auto key = [&](int cx, int cy, int cz) { return (static_cast<long long>(cz) * ny + cy) * nx + cx; };
+  std::unordered_map<long long, std::vector<int>> grid;
+  std::vector<Vec3> pos(n);
+  std::vector<double> rr(n);
+  // Layer k spans [z0, z0 + dz]: grains are assigned to layers in order of the shuffled list.
+  const double height = z_top - p.lo.z;
+  const int n_layers = std::max(1, static_cast<int>(height / (4 * rmax)));
+  int placed = 0;
+  for (int L = 0; L < n_layers; ++L) {
+    const int b = static_cast<int>(static_cast<long long>(n) * L / n_layers);
+    const int e = static_cast<int>(static_cast<long long>(n) * (L + 1) / n_layers);
+    std::sort(rad.begin() + b, rad.begin() + e, [](double a, double c) { return a > c; });
+    for (int q = b; q < e; ++q) {
+      const double r = rad[q];
+      double zlo = p.lo.z + height * L / n_layers, zhi = p.lo.z + height * (L + 1) / n_layers;
+      bool ok = false;
+      for (int attempt = 0; attempt < 20000 && !ok; ++attempt) {
+        if (attempt > 0 && attempt % 2000 == 0) zhi += 2 * rmax;  // crowded layer: let it grow
+        const Vec3 c{p.lo.x + r + uniform01(rng) * (Lx - 2 * r), p.lo.y + r + uniform01(rng) * (Ly - 2 * r),
+                     std::max(zlo, p.lo.z + r) + uniform01(rng) * (zhi - std::max(zlo, p.lo.z + r))};
+        const int cx = std::min(nx - 1, static_cast<int>((c.x - p.lo.x) / h));
+        const int cy = std::min(ny - 1, static_cast<int>((c.y - p.lo.y) / h));
+        const int cz = static_cast<int>((c.z - p.lo.z) / h);
+        ok = true;
+        for (int dz = -1; dz <= 1 && ok; ++dz)
+          for (int dy = -1; dy <= 1 && ok; ++dy)
+            for (int dx = -1; dx <= 1 && ok; ++dx) {
+              auto it = grid.find(key(cx + dx, cy + dy, cz + dz));
+              if (it == grid.end()) continue;
+              for (int o : it->second) {
+                const Vec3 d = c - pos[o];
+                const double s = r + rr[o];
+                if (dot(d, d) < s * s) {
+                  ok = false;
+                  break;
+                }
+              }
+            }
+        if (ok) {
+          pos[placed] = c;
+          rr[placed] = r;
+          grid[key(cx, cy, cz)].push_back(placed);
+          ++placed;
+        }
+      }
+      if (!ok) throw std::runtime_error("hdz::dem::deposition: insertion failed (phi_insert too high)");
+    }
+  }
+  HostGrains g(n, "hdz::dem::deposition");
+  g.n_owned = n;
+  for (int i = 0; i < n; ++i) {
+    g.x(i, 0) = pos[i].x;
+    g.x(i, 1) = pos[i].y;
+    g.x(i, 2) = pos[i].z;
+    g.r(i) = rr[i];
+    g.m(i) = p.density * 4.0 / 3.0 * M_PI * rr[i] * rr[i] * rr[i];
+    g.mat(i) = p.material;
+    g.gid(i) = i;
+  }
+  return g;
+}
+
+HostGrains generate_deposition(const DepositionParams& p, DepositionReport* report) {
+  const auto t0 = std::chrono::steady_clock::now();
+  double vol = p.solid_volume;
+  if (p.n_grains > 0) {
+    double s = 0, sv = 0;
+    for (std::size_t k = 0; k < p.radii.size(); ++k) s += p.mass_fractions[k] / std::pow(p.radii[k], 3);
+    for (std::size_t k = 0; k < p.radii.size(); ++k)
+      sv += p.n_grains * p.mass_fractions[k] / std::pow(p.radii[k], 3) / s * 4.0 / 3.0 * M_PI *
+            std::pow(p.radii[k], 3);
+    vol = sv;
+  }
+  const double area = (p.hi.x - p.lo.x) * (p.hi.y - p.lo.y);
+  const double z_top = p.lo.z + vol / (p.phi_insert * area);
+  HostGrains g = random_insertion(p, z_top);
+
+  DemParams dp;
+  dp.materials = {Material{p.E_settle, 0.3, p.density, false},
+                  Material{10 * p.E_settle, 0.3, p.density, true}};
+  dp.set_pair(0, 0, p.restitution, p.friction, p.rolling_friction);
+  dp.set_pair(0, 1, p.restitution, p.friction, p.rolling_friction);
+  dp.set_pair(1, 1, p.restitution, p.friction, p.rolling_friction);
+  dp.gravity = p.gravity;
+  dp.rolling = RollingModel::cdt;
+  double rmin = 1e30, rmax = 0;
+  for (int i = 0; i < g.n_owned; ++i) {
+    rmin = std::min(rmin, g.r(i));
+    rmax = std::max(rmax, g.r(i));
+  }
+  dp.skin = 0.5 * rmin;
+  dp.sort_interval = 500;
+  dp.dt = p.dt_fraction * rayleigh_time(rmin, p.density, p.E_settle, 0.3);
+  dp.force_dt = true;
+  dp.dt_warn = 1.0;
+  dp.track_dissipation = false;
+  dp.walls = {WallSpec::plane("bed", p.lo, Vec3{0, 0, 1}), WallSpec::plane("x0", p.lo, Vec3{1, 0, 0}),
+              WallSpec::plane("x1", p.hi, Vec3{-1, 0, 0}), WallSpec::plane("y0", p.lo, Vec3{0, 1, 0}),
+              WallSpec::plane("y1", p.hi, Vec3{0, -1, 0})};
+  // Material index 0 inside the settling run; restored below.
+  for (int i = 0; i < g.n_owned; ++i) g.mat(i) = 0;
+  DemSolver solver(dp, g);
+  const int chunk = 200;
+  const int max_steps = static_cast<int>(p.max_time / dp.dt);
+  // Do not stop before the top of the column could have fallen to the bed.
+  const int min_steps = static_cast<int>(std::sqrt(2 * (z_top - p.lo.z) / std::fabs(p.gravity.z)) / dp.dt);
+  int steps = 0;
+  while (steps < max_steps) {
+    solver.run(chunk);
+    steps += chunk;
+    if (steps < min_steps) continue;
+    const Energies e = solver.energies();
+    if ((e.kinetic_translational + e.kinetic_rotational) / solver.n_grains() < p.ke_stop) break;
+  }
+  HostGrains out(solver.grains().capacity(), "hdz::dem::deposition");
+  deep_copy_grains(out, solver.grains());
+  double top = 0;
+  for (int i = 0; i < out.n_owned; ++i) top = std::max(top, out.x(i, 2) + out.r(i));
+  if (report) {
+    report->n_grains = out.n_owned;
+    report->count_per_radius.assign(p.radii.size(), 0);
+    double vs = 0;
+    for (int i = 0; i < out.n_owned; ++i) {
+      for (std::size_t k = 0; k < p.radii.size(); ++k)
+        if (out.r(i) == p.radii[k]) report->count_per_radius[k]++;
+      if (out.x(i, 2) < p.lo.z + 0.9 * (top - p.lo.z)) vs += 4.0 / 3.0 * M_PI * std::pow(out.r(i), 3);
+    }
+    report->settle_time = steps * dp.dt;
+    report->steps = steps;
+    report->height = top - p.lo.z;
+    report->solid_fraction = vs / (area * 0.9 * (top - p.lo.z));
+    report->max_overlap = solver.max_overlap_ratio();
+    report->wall_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  }
+  for (int i = 0; i < out.n_owned; ++i) {
+    out.mat(i) = p.material;
+    for (int d = 0; d < 3; ++d) out.v(i, d) = out.w(i, d) = out.f(i, d) = out.t(i, d) = out.f_fluid(i, d) = 0;
+  }
+  return out;
+}
+
+}  // namespace dem
+}  // namespace hdz

@@ -1,0 +1,2 @@
+hdz_add_test_suite(test_dem LIBS hdz::dem
+  SOURCES test_contact_law.cpp test_impacts.cpp)
