@@ -165,6 +165,11 @@ class LineReader {
   int lineno_ = 0;
 };
 
+/// The column just past the last token (where a missing field would start).
+int past_end(const std::vector<Tok>& t) {
+  return t.empty() ? 1 : t.back().col + static_cast<int>(t.back().text.size());
+}
+
 double parse_double(const LineReader& rd, int line, const Tok& t, const std::string& what) {
   double v = 0;
   const char* b = t.text.data();
@@ -596,9 +601,7 @@ void read_data(LineReader& rd, const GrainImportOptions& opt, ImportedGrains& ou
       if (keyword == "Atoms") {
         // id type diameter density x y z [ix iy iz]
         if (t.size() != 7 && t.size() != 10) {
-          const int c = t.size() > 10  ? t[10].col
-                        : t.size() > 7 ? t[7].col
-                                       : static_cast<int>(line.size()) + 1;
+          const int c = t.size() > 10 ? t[10].col : t.size() > 7 ? t[7].col : past_end(t);
           rd.fail(ln, c,
                   "Atoms line has " + std::to_string(t.size()) +
                       " columns; atom_style granular needs 7 (id type diameter density x y z) or 10 (with "
@@ -618,7 +621,7 @@ void read_data(LineReader& rd, const GrainImportOptions& opt, ImportedGrains& ou
       } else if (keyword == "Velocities") {
         // id vx vy vz wx wy wz
         if (t.size() != 7) {
-          const int c = t.size() > 7 ? t[7].col : static_cast<int>(line.size()) + 1;
+          const int c = t.size() > 7 ? t[7].col : past_end(t);
           rd.fail(ln, c,
                   "Velocities line has " + std::to_string(t.size()) +
                       " columns; atom_style granular needs 7 (id vx vy vz wx wy wz)",
@@ -752,7 +755,7 @@ GrainFields fields_of(const Columns& c, const std::vector<Tok>& t) {
 
 [[noreturn]] void fail_column_count(const LineReader& rd, int line, const std::string& text,
                                     const std::vector<Tok>& t, std::size_t want, const std::string& what) {
-  const int c = t.size() > want ? t[want].col : static_cast<int>(text.size()) + 1;
+  const int c = t.size() > want ? t[want].col : past_end(t);
   rd.fail(line, c,
           "line has " + std::to_string(t.size()) + " columns, the " + what + " names " + std::to_string(want),
           trim(text));
@@ -912,7 +915,7 @@ void read_csv(LineReader& rd, const GrainImportOptions& opt, ImportedGrains& out
     if (tl.empty() || tl[0] == '#') continue;
     auto t = split_csv(line);
     if (t.size() != c.count) {
-      const int cc = t.size() > c.count ? t[c.count].col : static_cast<int>(line.size()) + 1;
+      const int cc = t.size() > c.count ? t[c.count].col : past_end(t);
       rd.fail(rd.lineno(), cc,
               "line has " + std::to_string(t.size()) + " columns, the header (line " +
                   std::to_string(header_line) + ") names " + std::to_string(c.count),

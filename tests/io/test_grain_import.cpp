@@ -374,6 +374,8 @@ TEST(GrainImportErrors, DataMissingAtomsSection) {
 TEST(GrainImportErrors, DataWrongColumnCount) {
   std::string t = kHeader + "Atoms\n\n1 1 0.008 2650 0.1 0.05\n";
   expect_error(t, channel_options(), 11, 24, "Atoms line has 6 columns");  // column after the line's end
+  t = kHeader + "Atoms\n\n1 1 0.008 2650 0.1 0.05   # z forgotten\n";
+  expect_error(t, channel_options(), 11, 24, "Atoms line has 6 columns");  // just past the last field
   t = kHeader + "Atoms\n\n1 1 0.008 2650 0.1 0.05 0.1 0 0 0 7\n";
   expect_error(t, channel_options(), 11, 35, "Atoms line has 11 columns");  // the first extra column
 }
