@@ -9,6 +9,7 @@
 #include <cmath>
 #include <cstdio>
 #include <fstream>
+#include <limits>
 #include <numeric>
 #include <regex>
 #include <sstream>
@@ -224,6 +225,10 @@ class Collector {
       if (!(n > 0)) throw ImportError(rd.name(), 0, 0, "wall plane '" + p.name + "' has a zero normal", "");
       unit_normals_.push_back({p.normal[0] / n, p.normal[1] / n, p.normal[2] / n});
     }
+    for (const auto& b : opt.blocks)
+      for (int d = 0; d < 3; ++d)
+        if (!(b.box.hi[d] > b.box.lo[d]))
+          throw ImportError(rd.name(), 0, 0, "wall block '" + b.name + "' has an empty extent", "");
     if (!(opt.max_wall_overlap_fraction >= 0))
       throw ImportError(rd.name(), 0, 0, "max_wall_overlap_fraction must be >= 0", "");
   }
@@ -335,6 +340,31 @@ class Collector {
                  "grain " + std::to_string(g.id) + " overlaps wall '" + p.name + "' by " + fmt(overlap) +
                      " m = " + fmt(overlap / g.radius) + " of its radius " + fmt(g.radius) + " m (allowed " +
                      fmt(opt_.max_wall_overlap_fraction) + ")");
+    }
+    for (const auto& b : opt_.blocks) {
+      // Sphere against a solid box: outside, overlap = r - (distance to the box); inside,
+      // overlap = r + (depth below the nearest face), which always exceeds r.
+      double d2 = 0, depth = std::numeric_limits<double>::max();
+      bool inside = true;
+      for (int d = 0; d < 3; ++d) {
+        const double lo = b.box.lo[d], hi = b.box.hi[d], c = g.x[d];
+        if (c < lo) {
+          d2 += (lo - c) * (lo - c);
+          inside = false;
+        } else if (c > hi) {
+          d2 += (c - hi) * (c - hi);
+          inside = false;
+        } else {
+          depth = std::min(depth, std::min(c - lo, hi - c));
+        }
+      }
+      const double overlap = inside ? g.radius + depth : g.radius - std::sqrt(d2);
+      max_wall_overlap = std::max(max_wall_overlap, overlap / g.radius);
+      if (overlap > opt_.max_wall_overlap_fraction * g.radius)
+        rd_.fail(line, where(),
+                 "grain " + std::to_string(g.id) + (inside ? " lies inside block '" : " overlaps block '") +
+                     b.name + "' by " + fmt(overlap) + " m = " + fmt(overlap / g.radius) + " of its radius " +
+                     fmt(g.radius) + " m (allowed " + fmt(opt_.max_wall_overlap_fraction) + ")");
     }
     grains_.push_back(g);
     lines_.push_back(line);
@@ -945,8 +975,8 @@ std::string make_log(const ImportedGrains& g, const GrainImportOptions& opt) {
     e.first = g.material[k];
     ++e.second;
   }
-  if (opt.walls.empty())
-    s << "; no wall planes checked";
+  if (opt.walls.empty() && opt.blocks.empty())
+    s << "; no walls checked";
   else
     s << "; largest wall overlap " << fmt(g.max_wall_overlap) << " of a radius (allowed "
       << fmt(opt.max_wall_overlap_fraction) << ")";

@@ -58,6 +58,12 @@ struct WallPlane {
   std::array<double, 3> normal{0, 0, 1};
 };
 
+/// A rigid block (the barrier), as an axis-aligned solid box.
+struct WallBlock {
+  std::string name;
+  AxisBox box;
+};
+
 /// Plausibility limits for SI input: a file outside them was almost surely written in other
 /// units (mm, cm, g/cm^3) or is not a grain file of this problem class.
 struct SiLimits {
@@ -72,8 +78,10 @@ struct GrainImportOptions {
   std::map<int, int> type_to_material;
   /// If set, every grain centre must lie inside (boundary included).
   std::optional<AxisBox> domain;
-  /// Each grain may overlap each plane by at most max_wall_overlap_fraction of its radius.
+  /// Each grain may overlap each plane (and block) by at most max_wall_overlap_fraction of its radius.
   std::vector<WallPlane> walls;
+  /// Solid blocks (the barrier): same rule; a centre inside a block always fails.
+  std::vector<WallBlock> blocks;
   double max_wall_overlap_fraction = 0.05;
   /// Dump files: the snapshot with this timestep; unset means the last snapshot in the file.
   std::optional<std::int64_t> dump_timestep;
@@ -95,7 +103,7 @@ struct ImportedGrains {
   std::optional<AxisBox> file_box;      ///< box of the data/dump file, if it has one
   bool has_velocities = false;          ///< false: all v were set to zero
   bool has_angular_velocities = false;  ///< false: all w were set to zero
-  double max_wall_overlap = 0;          ///< largest overlap / radius with any wall plane (0: none)
+  double max_wall_overlap = 0;          ///< largest overlap / radius with any wall plane or block (0: none)
   /// Summary for the run log; says that contact history starts empty.
   std::string log;
 

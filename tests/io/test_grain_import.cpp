@@ -348,6 +348,33 @@ TEST(GrainImport, WallOverlapThreshold) {
   EXPECT_NO_THROW(hdz::io::import_grains(ok2, "case.txt", o));
 }
 
+// The barrier as a solid block: face at x = 1.6 - 0.3 - 0.045 = 1.255 m, 0.12 m high.
+TEST(GrainImport, BarrierBlockOverlap) {
+  auto o = channel_options();
+  o.blocks = {{"barrier", hdz::io::AxisBox{{1.255, 0, 0}, {1.3, 0.1, 0.12}}}};
+  auto csv = [](double x, double z) {
+    std::ostringstream s;
+    s << "id,type,x,y,z,radius,density\n1,1," << x << ",0.05," << z << ",0.004,2650\n";
+    return s.str();
+  };
+  // Against the upstream face: 2.5 % of r overlap accepted, 7.5 % refused.
+  std::istringstream ok(csv(1.2511, 0.06));
+  auto g = hdz::io::import_grains(ok, "case.txt", o);
+  EXPECT_NEAR(g.max_wall_overlap, 0.025, 1e-9);  // 1.2511 is not exact in binary: 1e-9 covers it
+  expect_error(csv(1.2513, 0.06), o, 2, 5, "overlaps block 'barrier' by 0.0003 m");
+  // Above the crest: distance to the top face; on the corner edge: the Euclidean distance.
+  std::istringstream ok2(csv(1.27, 0.1239));
+  EXPECT_NO_THROW(hdz::io::import_grains(ok2, "case.txt", o));
+  expect_error(csv(1.27, 0.1237), o, 2, 5, "overlaps block 'barrier'");
+  // Corner (x, z) = (1.255, 0.12): centre 3 mm before and 3 mm above it is 4.24 mm away: free;
+  // 2 mm and 2 mm is 2.83 mm away: refused.
+  std::istringstream ok3(csv(1.252, 0.123));
+  EXPECT_NO_THROW(hdz::io::import_grains(ok3, "case.txt", o));
+  expect_error(csv(1.253, 0.122), o, 2, 5, "overlaps block 'barrier'");
+  // Centre inside the block.
+  expect_error(csv(1.27, 0.06), o, 2, 5, "lies inside block 'barrier'");
+}
+
 // --- malformed data files --------------------------------------------------------------------
 
 const std::string kHeader =
