@@ -368,6 +368,7 @@ class Collector {
     }
     grains_.push_back(g);
     lines_.push_back(line);
+    xcols_.push_back(xt.col);
   }
 
   /// Data files: the Velocities line for an id read earlier from Atoms.
@@ -394,8 +395,77 @@ class Collector {
   std::size_t size() const { return grains_.size(); }
 
   /// Sorted by id, moved into the result.
+  /// Largest grain-grain overlap delta / min(r_i, r_j); throws for the pair found first in
+  /// file order if it exceeds the caller's limit. Cell list of edge >= 2 r_max, so every
+  /// overlapping pair shares a cell or is in a neighbouring one.
+  double check_grain_overlaps() const {
+    const std::size_t n = grains_.size();
+    if (n < 2) return 0;
+    double rmax = 0, lo[3], hi[3];
+    for (int d = 0; d < 3; ++d) lo[d] = hi[d] = grains_[0].x[d];
+    for (const auto& g : grains_) {
+      rmax = std::max(rmax, g.radius);
+      for (int d = 0; d < 3; ++d) {
+        lo[d] = std::min(lo[d], g.x[d]);
+        hi[d] = std::max(hi[d], g.x[d]);
+      }
+    }
+    // At most 2^20 cells per axis so that three indices pack into one 64-bit key.
+    double cell = 2 * rmax;
+    for (int d = 0; d < 3; ++d) cell = std::max(cell, (hi[d] - lo[d]) / 1048000.0);
+    auto index = [&](const RawGrain& g, int d) { return static_cast<std::int64_t>((g.x[d] - lo[d]) / cell); };
+    auto key = [](std::int64_t i, std::int64_t j, std::int64_t k) { return (i << 42) | (j << 21) | k; };
+    std::vector<std::pair<std::int64_t, int>> keyed(n);
+    for (std::size_t a = 0; a < n; ++a)
+      keyed[a] = {key(index(grains_[a], 0), index(grains_[a], 1), index(grains_[a], 2)), static_cast<int>(a)};
+    std::sort(keyed.begin(), keyed.end());
+    double worst = 0;
+    int bad_a = -1, bad_b = -1;  // the violating pair whose later line comes first
+    for (std::size_t a = 0; a < n; ++a) {
+      const RawGrain& ga = grains_[a];
+      const std::int64_t c[3] = {index(ga, 0), index(ga, 1), index(ga, 2)};
+      for (std::int64_t di = -1; di <= 1; ++di)
+        for (std::int64_t dj = -1; dj <= 1; ++dj)
+          for (std::int64_t dk = -1; dk <= 1; ++dk) {
+            if (c[0] + di < 0 || c[1] + dj < 0 || c[2] + dk < 0) continue;
+            const std::int64_t kk = key(c[0] + di, c[1] + dj, c[2] + dk);
+            auto it = std::lower_bound(keyed.begin(), keyed.end(), std::make_pair(kk, -1));
+            for (; it != keyed.end() && it->first == kk; ++it) {
+              const std::size_t b = static_cast<std::size_t>(it->second);
+              if (b <= a) continue;  // each pair once
+              const RawGrain& gb = grains_[b];
+              const double dx = ga.x[0] - gb.x[0], dy = ga.x[1] - gb.x[1], dz = ga.x[2] - gb.x[2];
+              const double delta = ga.radius + gb.radius - std::sqrt(dx * dx + dy * dy + dz * dz);
+              if (delta <= 0) continue;
+              const double frac = delta / std::min(ga.radius, gb.radius);
+              worst = std::max(worst, frac);
+              if (opt_.max_grain_overlap_fraction && frac > *opt_.max_grain_overlap_fraction &&
+                  (bad_b < 0 || static_cast<int>(b) < bad_b ||
+                   (static_cast<int>(b) == bad_b && static_cast<int>(a) < bad_a))) {
+                bad_a = static_cast<int>(a);
+                bad_b = static_cast<int>(b);
+              }
+            }
+          }
+    }
+    if (bad_b >= 0) {
+      const RawGrain& ga = grains_[static_cast<std::size_t>(bad_a)];
+      const RawGrain& gb = grains_[static_cast<std::size_t>(bad_b)];
+      const double dx = ga.x[0] - gb.x[0], dy = ga.x[1] - gb.x[1], dz = ga.x[2] - gb.x[2];
+      const double delta = ga.radius + gb.radius - std::sqrt(dx * dx + dy * dy + dz * dz);
+      rd_.fail(lines_[static_cast<std::size_t>(bad_b)], xcols_[static_cast<std::size_t>(bad_b)],
+               "grain " + std::to_string(gb.id) + " overlaps grain " + std::to_string(ga.id) + " (line " +
+                   std::to_string(lines_[static_cast<std::size_t>(bad_a)]) + ") by " + fmt(delta) +
+                   " m = " + fmt(delta / std::min(ga.radius, gb.radius)) +
+                   " of the smaller radius (allowed " + fmt(*opt_.max_grain_overlap_fraction) + ")",
+               fmt(gb.x[0]) + " " + fmt(gb.x[1]) + " " + fmt(gb.x[2]));
+    }
+    return worst;
+  }
+
   void finish(ImportedGrains& out) {
     out.max_wall_overlap = max_wall_overlap;
+    out.max_grain_overlap = check_grain_overlaps();
     std::vector<std::size_t> order(grains_.size());
     std::iota(order.begin(), order.end(), std::size_t(0));
     std::sort(order.begin(), order.end(),
@@ -428,6 +498,7 @@ class Collector {
   std::vector<std::array<double, 3>> unit_normals_;
   std::vector<RawGrain> grains_;
   std::vector<int> lines_;     ///< line of each grain, for duplicate-id messages
+  std::vector<int> xcols_;     ///< column of each grain's x field, for overlap messages
   std::vector<int> vel_line_;  ///< line of each grain's Velocities entry (0: none yet)
   std::unordered_map<std::int64_t, int> index_;
 };
@@ -980,6 +1051,8 @@ std::string make_log(const ImportedGrains& g, const GrainImportOptions& opt) {
   else
     s << "; largest wall overlap " << fmt(g.max_wall_overlap) << " of a radius (allowed "
       << fmt(opt.max_wall_overlap_fraction) << ")";
+  s << "; largest grain-grain overlap " << fmt(g.max_grain_overlap) << " of the smaller radius";
+  if (opt.max_grain_overlap_fraction) s << " (allowed " << fmt(*opt.max_grain_overlap_fraction) << ")";
   s << "; atom type -> material:";
   for (const auto& [t, e] : per_type) s << ' ' << t << "->" << e.first << " (" << e.second << " grains)";
   s << "; velocities " << (g.has_velocities ? "from the file" : "zero (none in the file)");

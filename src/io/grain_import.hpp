@@ -83,6 +83,9 @@ struct GrainImportOptions {
   /// Solid blocks (the barrier): same rule; a centre inside a block always fails.
   std::vector<WallBlock> blocks;
   double max_wall_overlap_fraction = 0.05;
+  /// If set, two grains may overlap by at most this fraction of the smaller radius. Unset: not
+  /// enforced (a packing at rest has small overlaps), but the largest is always reported.
+  std::optional<double> max_grain_overlap_fraction;
   /// Dump files: the snapshot with this timestep; unset means the last snapshot in the file.
   std::optional<std::int64_t> dump_timestep;
   SiLimits limits;
@@ -103,6 +106,7 @@ struct ImportedGrains {
   std::optional<AxisBox> file_box;      ///< box of the data/dump file, if it has one
   bool has_velocities = false;          ///< false: all v were set to zero
   bool has_angular_velocities = false;  ///< false: all w were set to zero
+  double max_grain_overlap = 0;         ///< largest grain-grain overlap / smaller radius (0: none)
   double max_wall_overlap = 0;          ///< largest overlap / radius with any wall plane or block (0: none)
   /// Summary for the run log; says that contact history starts empty.
   std::string log;

@@ -304,6 +304,7 @@ TEST(GrainImport, RandomPackingRoundTrip) {
     data += "\n";
   }
   auto o = channel_options();
+  o.max_wall_overlap_fraction = 0;  // generated clear of the walls
   std::istringstream a(data), b(dump), c(csv);
   auto ga = hdz::io::import_grains(a, "random.data", o);
   auto gb = hdz::io::import_grains(b, "random.dump", o);
@@ -326,6 +327,35 @@ TEST(GrainImport, RandomPackingRoundTrip) {
       ASSERT_NEAR(i->mass[k], m, 1e-14 * m);  // rounding only (see expect_known)
     }
   }
+  // The cell-list search for the largest grain-grain overlap against all pairs (same formula,
+  // so equal to a few ulps); random placement overlaps many pairs, so the value is not trivial.
+  double worst = 0;
+  for (int i = 0; i < n; ++i)
+    for (int j = i + 1; j < n; ++j) {
+      const double dx = gs[i].x[0] - gs[j].x[0], dy = gs[i].x[1] - gs[j].x[1], dz = gs[i].x[2] - gs[j].x[2];
+      const double delta = gs[i].r + gs[j].r - std::sqrt(dx * dx + dy * dy + dz * dz);
+      if (delta > 0) worst = std::max(worst, delta / std::min(gs[i].r, gs[j].r));
+    }
+  EXPECT_GT(worst, 0.1);
+  for (const ImportedGrains* i : {&ga, &gb, &gc}) EXPECT_DOUBLE_EQ(i->max_grain_overlap, worst);
+}
+
+TEST(GrainImport, GrainGrainOverlap) {
+  const std::string csv =
+      "id,type,x,y,z,radius,density\n"
+      "1,1,0.1,0.05,0.1,0.004,2650\n"
+      "2,1,0.1079,0.05,0.1,0.004,2650\n"   // overlaps 1 by 0.1 mm = 2.5 % of r
+      "3,1,0.1,0.05,0.1076,0.004,2650\n";  // overlaps 1 by 0.4 mm = 10 %
+  auto o = channel_options();
+  std::istringstream in(csv);
+  auto g = hdz::io::import_grains(in, "case.txt", o);  // not enforced by default
+  EXPECT_NEAR(g.max_grain_overlap, 0.1, 1e-9);         // decimal inputs: rounding of 1e-13 m
+  EXPECT_NE(g.log.find("largest grain-grain overlap 0.1 of the smaller radius"), std::string::npos) << g.log;
+  o.max_grain_overlap_fraction = 0.05;
+  expect_error(csv, o, 4, 5, "grain 3 overlaps grain 1 (line 2) by 0.0004 m = 0.1 of the smaller radius");
+  o.max_grain_overlap_fraction = 0.2;
+  std::istringstream in2(csv);
+  EXPECT_NO_THROW(hdz::io::import_grains(in2, "case.txt", o));
 }
 
 // --- wall overlap: the threshold is the stated fraction of the radius ------------------------
