@@ -1,0 +1,332 @@
+#!/usr/bin/env python3
+"""hdz plot: PNG figures of the in-situ HDZ analysis from a run's HDF5 file.
+
+    hdz_plot.py RUN.h5 [--out DIR] [--figures maps,profile,...]
+
+Works on a complete file and on one that is still being written (RUN.h5.partial): the file is
+opened read-only without HDF5 file locking, and copied first if that fails. Whatever a file does
+not hold yet (no maps, no fits, no tracers) is skipped with a note.
+"""
+import argparse
+import os
+import shutil
+import sys
+import tempfile
+
+os.environ.setdefault("HDF5_USE_FILE_LOCKING", "FALSE")  # read while the run writes
+
+import matplotlib  # noqa: E402
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import h5py  # noqa: E402
+import numpy as np  # noqa: E402
+
+
+def _lookup3(data):
+    """Bob Jenkins' lookup3 hashlittle (initval 0), the checksum of HDF5 superblocks v2/v3."""
+    M = 0xFFFFFFFF
+
+    def rot(x, k):
+        return ((x << k) | (x >> (32 - k))) & M
+
+    n = len(data)
+    a = b = c = (0xDEADBEEF + n) & M
+    k = 0
+    while n > 12:
+        a = (a + int.from_bytes(data[k:k + 4], "little")) & M
+        b = (b + int.from_bytes(data[k + 4:k + 8], "little")) & M
+        c = (c + int.from_bytes(data[k + 8:k + 12], "little")) & M
+        a = (a - c) & M; a ^= rot(c, 4); c = (c + b) & M
+        b = (b - a) & M; b ^= rot(a, 6); a = (a + c) & M
+        c = (c - b) & M; c ^= rot(b, 8); b = (b + a) & M
+        a = (a - c) & M; a ^= rot(c, 16); c = (c + b) & M
+        b = (b - a) & M; b ^= rot(a, 19); a = (a + c) & M
+        c = (c - b) & M; c ^= rot(b, 4); b = (b + a) & M
+        n -= 12
+        k += 12
+    if n == 0:
+        return c
+    tail = data[k:k + n] + bytes(12 - n)
+    a = (a + int.from_bytes(tail[0:4], "little")) & M
+    b = (b + int.from_bytes(tail[4:8], "little")) & M
+    c = (c + int.from_bytes(tail[8:12], "little")) & M
+    c ^= b; c = (c - rot(b, 14)) & M
+    a ^= c; a = (a - rot(c, 11)) & M
+    b ^= a; b = (b - rot(a, 25)) & M
+    c ^= b; c = (c - rot(b, 16)) & M
+    a ^= c; a = (a - rot(c, 4)) & M
+    b ^= a; b = (b - rot(a, 14)) & M
+    c ^= b; c = (c - rot(b, 24)) & M
+    return c
+
+
+def _clear_write_flag(path):
+    """A copy of a file that a writer holds open still says "open for write" in its superblock
+    (v2/v3: byte 11), which makes HDF5 refuse it; clear the flag and fix the checksum, as
+    h5clear -s does. Returns False if the superblock is not the expected kind."""
+    with open(path, "r+b") as fh:
+        sb = bytearray(fh.read(64))
+        if sb[:8] != b"\x89HDF\r\n\x1a\n" or sb[8] not in (2, 3):
+            return False
+        size = 12 + 4 * sb[9]
+        if _lookup3(bytes(sb[:size])) != int.from_bytes(sb[size:size + 4], "little"):
+            return False
+        sb[11] = 0
+        sb[size:size + 4] = _lookup3(bytes(sb[:size])).to_bytes(4, "little")
+        fh.seek(0)
+        fh.write(sb[:size + 4])
+    return True
+
+
+def open_run(path):
+    """Open read-only. A file that the run still holds open for writing (RUN.h5.partial,
+    flushed after every frame) is copied, its write flag cleared, and the copy opened."""
+    if not os.path.exists(path) and os.path.exists(path + ".partial"):
+        path = path + ".partial"
+    try:
+        return h5py.File(path, "r"), None
+    except OSError:
+        tmp = tempfile.NamedTemporaryFile(suffix=".h5", delete=False)
+        tmp.close()
+        shutil.copyfile(path, tmp.name)
+        if not _clear_write_flag(tmp.name):
+            note("could not clear the write flag of the copy of " + path)
+        try:
+            return h5py.File(tmp.name, "r"), tmp.name
+        except OSError:
+            os.unlink(tmp.name)
+            raise
+
+
+def get(f, name):
+    return np.asarray(f[name]) if name in f else None
+
+
+def note(msg):
+    print("hdz plot: " + msg, file=sys.stderr)
+
+
+def savefig(fig, out, name):
+    path = os.path.join(out, name)
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    print(path)
+
+
+def fig_maps(f, out):
+    if "fields" not in f:
+        note("no /fields: no maps")
+        return
+    thr = f["analysis"].attrs.get("hdz_threshold", 1e-3) if "analysis" in f else 1e-3
+    x_B = f["analysis"].attrs.get("x_B", np.nan) if "analysis" in f else np.nan
+    H_B = f["analysis"].attrs.get("H_B", np.nan) if "analysis" in f else np.nan
+    for step in sorted(f["fields"].keys(), key=lambda s: int(s) if s.isdigit() else 0):
+        g = f["fields"][step]
+        if "x" not in g or "z" not in g:
+            continue
+        x, z = np.asarray(g["x"]), np.asarray(g["z"])
+        panels = [("T_sN", "hdz_s", r"$T_s^N$"), ("T_tN", "hdz_t", r"$T_t^N$"), ("T_rN", "hdz_r", r"$T_r^N$"),
+                  ("phi", None, "solid fraction")]
+        panels = [p for p in panels if p[0] in g]
+        if not panels:
+            continue
+        fig, axes = plt.subplots(len(panels), 1, figsize=(10, 2.2 * len(panels)), sharex=True, squeeze=False)
+        for ax, (name, mask, label) in zip(axes[:, 0], panels):
+            data = np.asarray(g[name], dtype=float)
+            if name.endswith("N"):
+                with np.errstate(divide="ignore", invalid="ignore"):
+                    img = np.log10(np.where(data > 0, data, 1e-12))
+                img = np.where(np.isfinite(data), img, np.nan)
+                im = ax.pcolormesh(x, z, img, shading="nearest", cmap="viridis", vmin=-6, vmax=0)
+                fig.colorbar(im, ax=ax, label="log10 " + label)
+                ax.contour(x, z, np.nan_to_num(data, nan=1.0), levels=[thr], colors="w", linewidths=0.6)
+                if mask and mask in g and np.any(np.asarray(g[mask]) > 0):
+                    ax.contour(x, z, np.asarray(g[mask], dtype=float), levels=[0.5], colors="r", linewidths=1.2)
+            else:
+                im = ax.pcolormesh(x, z, data, shading="nearest", cmap="cividis")
+                fig.colorbar(im, ax=ax, label=label)
+            if np.isfinite(x_B) and np.isfinite(H_B):
+                ax.axvline(x_B, color="k", lw=0.8)
+                ax.plot([x_B, x_B], [0, H_B], color="k", lw=3)
+            ax.set_ylabel("z [m]")
+            ax.set_aspect("equal", adjustable="box")
+        t = g.attrs.get("time", np.nan)
+        axes[0, 0].set_title("step %s, t = %.4g s (red: HDZ, white: T^N = %g)" % (step, t, thr))
+        axes[-1, 0].set_xlabel("x [m]")
+        fig.tight_layout()
+        savefig(fig, out, "maps_%s.png" % step)
+
+
+def fig_profile(f, out):
+    if "fields" not in f:
+        return
+    for step in f["fields"].keys():
+        g = f["fields"][step]
+        if "profile_x" not in g:
+            continue
+        x, y = np.asarray(g["profile_x"]), np.asarray(g["profile_Ts"])
+        fig, ax = plt.subplots(figsize=(8, 4))
+        ax.plot(x, y, ".", ms=3, label=r"$T_s$ (bottom layer)")
+        if "profile_fit" in g and np.any(np.isfinite(g["profile_fit"])):
+            ax.plot(x, np.asarray(g["profile_fit"]), "-", label="Boltzmann fit")
+        ax.set_xlabel("x [m]")
+        ax.set_ylabel(r"$T_s$")
+        if "profile_grad" in g and np.any(np.isfinite(g["profile_grad"])):
+            ax2 = ax.twinx()
+            ax2.plot(x, np.asarray(g["profile_grad"]), "r--", label=r"$|\nabla T_s|$ (fit)")
+            ax2.set_ylabel(r"$|\partial T_s/\partial x|$", color="r")
+        ax.legend(loc="upper left")
+        ax.set_title("transition profile, step %s" % step)
+        fig.tight_layout()
+        savefig(fig, out, "profile_%s.png" % step)
+
+
+def fig_timeseries(f, out):
+    t = get(f, "timeseries/time")
+    if t is None or len(t) == 0:
+        note("no /timeseries: no time series")
+        return
+    fig, axes = plt.subplots(2, 2, figsize=(10, 6), sharex=True)
+    for ax, (name, label) in zip(axes.flat, [("L_d", r"$L_d$ [m]"), ("alpha", r"$\alpha$ [deg]"),
+                                             ("N_Fr", r"$N_{Fr}$"), ("h", "h [m]")]):
+        y = get(f, "timeseries/" + name)
+        if y is not None:
+            n = min(len(t), len(y))
+            ax.plot(t[:n], y[:n])
+        ax.set_ylabel(label)
+    for ax in axes[-1]:
+        ax.set_xlabel("t [s]")
+    fig.tight_layout()
+    savefig(fig, out, "timeseries_Ld_alpha.png")
+
+
+def fig_roses(f, out):
+    xi = get(f, "timeseries/xi_c")
+    t = get(f, "timeseries/time")
+    if xi is None or xi.ndim != 2 or xi.shape[0] == 0:
+        note("no /timeseries/xi_c: no roses")
+        return
+    rows = [k for k in range(xi.shape[0]) if np.nansum(xi[k]) > 0]
+    if not rows:
+        note("xi_c is empty (no contacts in the zone yet): no roses")
+        return
+    stages = sorted(set(rows[int(round(q * (len(rows) - 1)))] for q in (0, 1 / 3, 2 / 3, 1)))
+    fig, axes = plt.subplots(1, len(stages), subplot_kw={"projection": "polar"}, figsize=(3.2 * len(stages), 3.4))
+    axes = np.atleast_1d(axes)
+    width = np.pi / xi.shape[1]
+    for ax, k in zip(axes, stages):
+        theta = (np.arange(xi.shape[1]) + 0.5) * width
+        counts = xi[k] / max(np.nansum(xi[k]), 1)
+        ax.bar(np.concatenate([theta, theta + np.pi]), np.concatenate([counts, counts]), width=width, alpha=0.8)
+        ax.set_title("t = %.3g s" % (t[k] if t is not None and k < len(t) else k), fontsize=9)
+        ax.set_yticklabels([])
+    fig.suptitle(r"contact fabric $\xi_c$ in the statistical zone")
+    fig.tight_layout()
+    savefig(fig, out, "xi_c_roses.png")
+
+
+def fig_monitored(f, out):
+    t = get(f, "timeseries/time")
+    ts = get(f, "timeseries/Ts_monitored")
+    if t is None or ts is None or ts.ndim != 2:
+        note("no monitored windows")
+        return
+    mon = get(f, "analysis/monitored")
+    fig, ax = plt.subplots(figsize=(8, 4))
+    n = min(len(t), ts.shape[0])
+    for k in range(ts.shape[1]):
+        lab = "window %d" % k if mon is None else "(x-x_B)/H_B=%.3g, z/H_B=%.3g" % tuple(mon[k])
+        line, = ax.plot(t[:n], ts[:n, k], ".", ms=3, label=lab)
+        p = get(f, "fits/time/%d/params" % k)
+        if p is not None and np.all(np.isfinite(p)):
+            tt = np.linspace(t[0], t[n - 1], 400)
+            ax.plot(tt, p[0] + (p[1] - p[0]) / (1 + np.exp(-(tt - p[2]) / p[3])), "-", color=line.get_color())
+    ax.set_yscale("log")
+    ax.set_xlabel("t [s]")
+    ax.set_ylabel(r"$T_s$")
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    savefig(fig, out, "Ts_monitored.png")
+
+
+def fig_tracers(f, out):
+    if "tracers" not in f or len(f["tracers"].keys()) == 0:
+        note("no /tracers")
+        return
+    names = list(f["tracers"].keys())
+    fig, axes = plt.subplots(len(names), 1, figsize=(8, 3 * len(names)), squeeze=False)
+    for ax, name in zip(axes[:, 0], names):
+        g = f["tracers"][name]
+        t = np.asarray(g["time"]) if "time" in g else None
+        if t is None:
+            continue
+        for key, label in [("E_kt", r"$E_k^t$"), ("E_kr", r"$E_k^r$"), ("dE_p", r"$\Delta E_p$"),
+                           ("E_d_accumulated", r"$E_d$")]:
+            if key in g:
+                y = np.asarray(g[key])
+                n = min(len(t), len(y))
+                ax.plot(t[:n], y[:n], label=label)
+        ax.set_title("tracked group '%s' (equivalent grain)" % name)
+        ax.set_xlabel("t [s]")
+        ax.set_ylabel("J")
+        ax.legend(fontsize=8)
+    fig.tight_layout()
+    savefig(fig, out, "tracers.png")
+
+
+def fig_energy(f, out):
+    t = get(f, "timeseries/time")
+    if t is None or "timeseries/E_kt" not in f:
+        note("no energy budget")
+        return
+    fig, (ax, ax2) = plt.subplots(2, 1, figsize=(8, 6), sharex=True)
+    n = len(t)
+    for key, label in [("E_kt", r"$E_k^t$"), ("E_kr", r"$E_k^r$"), ("E_p", r"$E_p - E_p(0)$"),
+                       ("E_dissipated", "dissipated"), ("W_fluid", "work of fluid forces")]:
+        y = get(f, "timeseries/" + key)
+        if y is None:
+            continue
+        m = min(n, len(y))
+        y = y[:m] - (y[0] if key == "E_p" and m else 0)
+        ax.plot(t[:m], y, label=label)
+    ax.set_ylabel("J")
+    ax.legend(fontsize=8)
+    c = get(f, "timeseries/energy_closure_rel")
+    if c is not None:
+        m = min(n, len(c))
+        ax2.plot(t[:m], c[:m])
+    ax2.set_ylabel("closure error (relative)")
+    ax2.set_xlabel("t [s]")
+    fig.tight_layout()
+    savefig(fig, out, "energy_budget.png")
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("run", help="run file (RUN.h5 or RUN.h5.partial)")
+    ap.add_argument("--out", default=None, help="output folder (default: RUN_plots next to the file)")
+    ap.add_argument("--figures", default="all",
+                    help="comma-separated subset of: maps,profile,timeseries,roses,monitored,tracers,energy")
+    a = ap.parse_args(argv)
+    out = a.out or os.path.splitext(a.run.replace(".partial", ""))[0] + "_plots"
+    os.makedirs(out, exist_ok=True)
+    f, tmp = open_run(a.run)
+    try:
+        figures = {"maps": fig_maps, "profile": fig_profile, "timeseries": fig_timeseries, "roses": fig_roses,
+                   "monitored": fig_monitored, "tracers": fig_tracers, "energy": fig_energy}
+        wanted = list(figures) if a.figures == "all" else [w.strip() for w in a.figures.split(",")]
+        for fn in (figures[w] for w in wanted if w in figures):
+            try:
+                fn(f, out)
+            except Exception as e:  # one broken figure must not cost the others
+                note("%s skipped: %s" % (fn.__name__, e))
+    finally:
+        f.close()
+        if tmp:
+            os.unlink(tmp)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

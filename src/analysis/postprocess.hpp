@@ -1,0 +1,100 @@
+// The host phase of the in-situ HDZ analysis: normalization, zonation (L_d, alpha), fabric
+// statistics, incoming flow and its pre-impact values, rotational share, sigmoid fits and
+// transition metrics, tracked-group histories, the energy budget; HDF5 output and summary.
+// No Kokkos calls: finalize() and write() may run on a background thread while the DEM steps.
+#pragma once
+
+#include <map>
+#include <string>
+#include <vector>
+
+#include "src/analysis/analysis_types.hpp"
+#include "src/analysis/sigmoid_fit.hpp"
+#include "src/io/h5file.hpp"
+
+namespace hdz::analysis {
+
+/// Zonation of one map (docs/analysis.md): windows with T^N < threshold, connected (4-neighbour)
+/// to the windows that touch the barrier's upstream face below its crest. `depth` bounds the
+/// boundary points used for alpha (z of the window centre <= depth).
+Zone zonate(const WindowGrid& grid, const std::vector<double>& TN, double x_B, double H_B, double threshold,
+            double depth);
+
+/// T / max T over the non-empty windows (NaN stays NaN; an all-zero map gives zeros).
+std::vector<double> normalize_map(const std::vector<double>& T);
+
+/// Fabric of the contacts in the statistical zone x_B - L_d <= x <= x_B, 0 <= z <= H_B, from the
+/// per-column histograms of a frame (the zone edge is rounded to the column width).
+FabricStats fabric_in_zone(const AnalysisFrame& frame, double L_d);
+
+/// Gauge flow depth h, depth-averaged velocity v (mass-weighted mean of v_x in the flowing body).
+void gauge_flow(const AnalysisFrame& frame, double phi_min, double& h, double& v);
+
+/// Flowing-layer regime of a tracked group from the signs of dE_kt/dt and dE_kr/dt:
+/// 0 unclassified, 1 impact-up, 2 roll-up, 3 heap-up, 4 overflow (SPEC.md section 5).
+std::vector<int> tracer_regimes(const std::vector<double>& t, const std::vector<double>& E_kt,
+                                const std::vector<double>& E_kr, int span);
+
+class AnalysisPost {
+ public:
+  /// Same geometry and parameters as the InSituAnalysis that makes the frames (its geometry()
+  /// and params() after defaults were resolved).
+  AnalysisPost(const AnalysisGeometry& geometry, const AnalysisParams& params);
+
+  /// Names of the tracked groups, in the order of AnalysisFrame::tracers.
+  void set_tracer_names(const std::vector<std::string>& names) { tracer_names_ = names; }
+
+  /// Fills the derived part of `frame` and appends to the run histories. Frames must be
+  /// finalized one at a time, in time order.
+  void finalize(AnalysisFrame& frame);
+
+  /// Static description of the analysis (attributes of /analysis); once per file.
+  void write_header(io::H5File& file) const;
+  /// Appends the frame to /timeseries, /fits/space and /tracers; maps under /fields/<step>/
+  /// when `fields` is true.
+  void write(const AnalysisFrame& frame, io::H5File& file, bool fields) const;
+  /// End of run: fits in time at the monitored windows (/fits/time), pre-impact values, tracer
+  /// dE_p relative to t_sel (NaN: the last frame) and regimes.
+  void write_run_end(io::H5File& file, double t_sel = nan) const;
+
+  /// Headline figures for summary.json.
+  std::map<std::string, double> summary() const;
+  /// One line for the progress display: L_d, alpha, N_Fr.
+  static std::string progress(const AnalysisFrame& frame);
+
+  /// Fit of T_s(t) at monitored window k over the frames so far.
+  SigmoidFit fit_monitored(int k) const;
+
+  // Run state (read-only views for tests and the run loop).
+  double impact_time() const { return t_impact_; }
+  double pre_impact_h() const { return pre_h_; }
+  double pre_impact_v() const { return pre_v_; }
+  double pre_impact_N_Fr() const { return pre_fr_; }
+  const std::vector<double>& times() const { return times_; }
+
+ private:
+  AnalysisGeometry geom_;
+  AnalysisParams params_;
+  std::vector<std::string> tracer_names_;
+  double cos_t_ = 1;
+
+  // histories
+  std::vector<double> times_;
+  std::vector<std::vector<double>> monitored_;  // [k][frame]
+  std::vector<std::vector<TracerSample>> tracer_hist_;
+  std::vector<double> tracer_times_;
+  // pre-impact state
+  struct GaugeSample {
+    double t, h, v;
+  };
+  std::vector<GaugeSample> recent_;
+  double t_impact_ = nan, pre_h_ = nan, pre_v_ = nan, pre_fr_ = nan;
+  // energy reference
+  bool have_ref_ = false;
+  double ref_budget_ = 0, energy_scale_ = 0, max_closure_rel_ = 0;
+  // last values, for the summary
+  AnalysisFrame last_;  // only the scalars are kept (maps cleared)
+  double L_d_max_ = 0;
+};
+
+}  // namespace hdz::analysis
