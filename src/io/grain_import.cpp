@@ -881,7 +881,24 @@ void read_dump(LineReader& rd, const GrainImportOptions& opt, ImportedGrains& ou
   bool have_line = rd.next(line);
   while (have_line && is_blank(line)) have_line = rd.next(line);
   if (!have_line) rd.fail_eof("empty dump file");
+  // ITEM: UNITS (dump_modify units yes: anything but SI is refused, not converted) and ITEM: TIME
+  // (dump_modify time yes) come before ITEM: TIMESTEP in what LAMMPS writes.
+  auto read_units_or_time = [&](const std::string& item) {
+    if (!rd.next(line)) rd.fail_eof("missing value after '" + item + "'");
+    auto t = split_ws(line, false);
+    if (item == "ITEM: UNITS" && (t.size() != 1 || lower(t[0].text) != "si"))
+      rd.fail(rd.lineno(), t.empty() ? 1 : t[0].col,
+              "dump written in units '" + trim(line) + "'; hdz reads SI only", trim(line));
+    if (item == "ITEM: TIME") {
+      if (t.size() != 1) fail_column_count(rd, rd.lineno(), line, t, 1, "ITEM: TIME");
+      parse_double(rd, rd.lineno(), t[0], "time");
+    }
+  };
   while (have_line) {
+    while (trim(line) == "ITEM: UNITS" || trim(line) == "ITEM: TIME") {
+      read_units_or_time(trim(line));
+      if (!rd.next(line)) rd.fail_eof("expected 'ITEM: TIMESTEP' after '" + trim(line) + "'");
+    }
     if (trim(line) != "ITEM: TIMESTEP")
       rd.fail(rd.lineno(), 1, "expected 'ITEM: TIMESTEP' (start of a dump snapshot)", trim(line));
     Snapshot s;
@@ -917,15 +934,8 @@ void read_dump(LineReader& rd, const GrainImportOptions& opt, ImportedGrains& ou
         }
         if (tri) rd.fail(rd.lineno() - 3, 1, "triclinic dump boxes are not supported", item);
         have_box = true;
-      } else if (item == "ITEM: UNITS") {
-        // Written by dump_modify units yes: anything but SI is refused, not converted.
-        if (!rd.next(line)) rd.fail_eof("missing value after 'ITEM: UNITS'");
-        auto t = split_ws(line, false);
-        if (t.size() != 1 || lower(t[0].text) != "si")
-          rd.fail(rd.lineno(), t.empty() ? 1 : t[0].col,
-                  "dump written in units '" + trim(line) + "'; hdz reads SI only", trim(line));
-      } else if (item == "ITEM: TIME") {
-        if (!rd.next(line)) rd.fail_eof("missing value after 'ITEM: TIME'");
+      } else if (item == "ITEM: UNITS" || item == "ITEM: TIME") {
+        read_units_or_time(item);
       } else if (item.rfind("ITEM: ATOMS", 0) == 0) {
         if (!have_n) rd.fail(rd.lineno(), 1, "missing 'ITEM: NUMBER OF ATOMS' before 'ITEM: ATOMS'", item);
         if (!have_box) rd.fail(rd.lineno(), 1, "missing 'ITEM: BOX BOUNDS' before 'ITEM: ATOMS'", item);

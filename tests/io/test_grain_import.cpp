@@ -210,6 +210,22 @@ TEST(GrainImport, MissingVelocityColumnsMeanZero) {
   EXPECT_NE(g.log.find("velocities zero"), std::string::npos) << g.log;
 }
 
+TEST(GrainImport, DumpWithUnitsAndTimeItems) {
+  // As LAMMPS writes with dump_modify units yes time yes: UNITS once, TIME in every snapshot.
+  const std::string snap =
+      "ITEM: NUMBER OF ATOMS\n1\nITEM: BOX BOUNDS ff ff ff\n0.0000000000000000e+00 1.6000000000000001e+00\n"
+      "0.0000000000000000e+00 1.0000000000000001e-01\n0.0000000000000000e+00 5.9999999999999998e-01\n"
+      "ITEM: ATOMS id type x y z radius mass\n";
+  const std::string dump = "ITEM: UNITS\nsi\nITEM: TIME\n0\nITEM: TIMESTEP\n0\n" + snap +
+                           "5 1 0.2 0.05 0.1 0.004 0.0007\nITEM: TIME\n0.0005\nITEM: TIMESTEP\n1000\n" +
+                           snap + "5 1 0.3 0.05 0.1 0.004 0.0007\n";
+  std::istringstream in(dump);
+  auto g = hdz::io::import_grains(in, "case.txt", channel_options());
+  EXPECT_EQ(g.timestep, 1000);
+  ASSERT_EQ(g.size(), 1);
+  EXPECT_EQ(g.x[0][0], 0.3);
+}
+
 TEST(GrainImport, DumpRepeatedTypeColumn) {
   const std::string dump =
       "ITEM: TIMESTEP\n7\nITEM: NUMBER OF ATOMS\n1\nITEM: BOX BOUNDS ff ff ff\n0 1.6\n0 0.1\n0 0.6\n"
@@ -552,7 +568,13 @@ TEST(GrainImportErrors, DumpWrongColumnCountAndNonNumeric) {
 TEST(GrainImportErrors, DumpTruncatedAndUnits) {
   const std::string h = kDumpHead + "ITEM: ATOMS id type x y z radius mass\n";
   expect_error(h + "1 1 0.1 0.05 0.1 0.004 0.0007\n", channel_options(), 11, 1, "ends after 1 of 2 lines");
-  expect_error("ITEM: UNITS\nlj\n" + kDumpHead, channel_options(), 1, 1, "expected 'ITEM: TIMESTEP'");
+  // LAMMPS writes ITEM: UNITS (first snapshot) and ITEM: TIME before ITEM: TIMESTEP.
+  expect_error("ITEM: UNITS\nlj\n" + kDumpHead, channel_options(), 2, 1,
+               "dump written in units 'lj'; hdz reads SI only", "lj");
+  expect_error("ITEM: UNITS\nsi\nITEM: TIME\n0.5s\n" + kDumpHead, channel_options(), 4, 1,
+               "non-numeric value for time", "0.5s");
+  expect_error("ITEM: UNITS\nsi\nITEM: NUMBER OF ATOMS\n2\n", channel_options(), 3, 1,
+               "expected 'ITEM: TIMESTEP'");
   std::string u = "ITEM: TIMESTEP\n100\nITEM: UNITS\nlj\n";
   expect_error(u, channel_options(), 4, 1, "dump written in units 'lj'; hdz reads SI only", "lj");
   // Mass in grams with an SI radius: density 2650e3 kg/m^3.
