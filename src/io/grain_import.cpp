@@ -254,7 +254,7 @@ class Collector {
                    std::to_string(lines_[it->second]) + ")");
 
     std::int64_t type = parse_int(rd_, line, *f.type, "type");
-    if (type < 1 || (max_type > 0 && type > max_type))
+    if (type < 1 || type > std::numeric_limits<int>::max() || (max_type > 0 && type > max_type))
       rd_.fail(
           line, *f.type,
           "atom type " + std::to_string(type) + " outside 1.." +
