@@ -3,9 +3,11 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <filesystem>
 #include <random>
 
+#include "src/dem/deposition.hpp"
 #include "src/io/grain_import.hpp"
 
 namespace hdz {
@@ -64,6 +66,33 @@ HostGrains make_sample(const Scene& s, const SceneDerived& d, std::string& log) 
     return io::to_host_grains(imported);
   }
   return make_deposited_sample(s, d, log);
+}
+
+HostGrains make_deposited_sample(const Scene& s, const SceneDerived& d, std::string& log) {
+  dem::DepositionParams p;
+  p.lo = {0, 0, 0};
+  p.hi = {s.real("geometry.sample_length"), s.real("geometry.width"), s.real("geometry.sample_height")};
+  p.radii = d.radii;
+  p.mass_fractions = s.reals("grains.mass_fractions");
+  p.n_grains = static_cast<int>(d.n_grains);
+  p.density = s.real("grains.density");
+  p.seed = static_cast<std::uint64_t>(s.integer("scene.seed"));
+  p.E_settle = s.is_set("sample.settle_youngs_modulus")
+                   ? s.real("sample.settle_youngs_modulus")
+                   : std::min(s.real("grains.youngs_modulus"), p.E_settle);
+  if (s.is_set("sample.settle_time")) p.max_time = s.real("sample.settle_time");
+  p.gravity = {0, 0, -s.real("geometry.gravity")};
+  dem::DepositionReport rep;
+  HostGrains g = dem::generate_deposition(p, &rep);
+  char buf[320];
+  std::snprintf(
+      buf, sizeof buf,
+      "hdz: sample: %d grains deposited (seed %llu): %d steps, %.3f s settled, height %.4f m, solid fraction "
+      "%.3f, largest overlap %.2e r, %.1f s wall",
+      rep.n_grains, static_cast<unsigned long long>(p.seed), rep.steps, rep.settle_time, rep.height,
+      rep.solid_fraction, rep.max_overlap, rep.wall_seconds);
+  log = buf;
+  return g;
 }
 
 }  // namespace hdz

@@ -14,12 +14,17 @@
 #include <filesystem>
 #include <fstream>
 #include <mutex>
+#include <set>
 #include <sstream>
 
 #include "hdz/config.hpp"
+#include "src/analysis/in_situ_analysis.hpp"
+#include "src/analysis/postprocess.hpp"
 #include "src/dem/dem_solver.hpp"
 #include "src/io/h5file.hpp"
 #include "src/run/checkpoint.hpp"
+#include "src/run/contact_snapshot.hpp"
+#include "src/run/particle_output.hpp"
 #include "src/run/sample.hpp"
 #include "src/run/scene_setup.hpp"
 #include "src/run/task_graph.hpp"
@@ -96,6 +101,14 @@ struct Simulation::Impl {
   bool progress = false;
   std::ostringstream log_text;
 
+  // in-situ analysis: device phase (sync) and host phase (async)
+  std::unique_ptr<analysis::InSituAnalysis> ana;
+  std::unique_ptr<analysis::AnalysisPost> post;
+  analysis::ContactSnapshot contacts;
+  std::set<long long> field_steps;
+  long long analysis_interval = 10;
+  bool analysis_header_written = false;
+
   // headline values shared with the progress line
   std::mutex head_mutex;
   std::map<std::string, double> headline;
@@ -145,8 +158,80 @@ struct Simulation::Impl {
       out = io::H5File(out_path, io::H5File::Mode::create);
       write_header();
     }
+    setup_analysis();
     declare_stages();
   }
+
+  void setup_analysis() {
+    if (!scene.boolean("analysis.enabled")) return;
+    analysis::AnalysisGeometry geom;
+    geom.x_B = scene.real("geometry.barrier_x");
+    geom.H_B = scene.real("geometry.barrier_height");
+    geom.W_B = scene.real("geometry.barrier_thickness");
+    geom.W = scene.real("geometry.width");
+    geom.theta_deg = scene.real("geometry.slope_deg");
+    geom.g = scene.real("geometry.gravity");
+    geom.x_gauge = d.gauge_x;
+    analysis::AnalysisParams ap;
+    ap.window = d.window;
+    ap.cells_per_window = std::max(1, static_cast<int>(std::lround(d.window / d.stride)));
+    ap.normalization = scene.string("analysis.normalization") == "per_mass"
+                           ? analysis::Normalization::per_mass
+                           : analysis::Normalization::spec;
+    ap.hdz_threshold = scene.real("analysis.hdz_threshold");
+    ap.min_grains = static_cast<int>(scene.integer("analysis.min_grains"));
+    ana = std::make_unique<analysis::InSituAnalysis>(geom, ap, d.window);
+    post = std::make_unique<analysis::AnalysisPost>(ana->geometry(), ana->params());
+    analysis_interval = scene.integer("analysis.interval");
+    const double dt = scene.real("dem.timestep");
+    for (double t : scene.reals("analysis.field_times")) {
+      long long st = std::llround(t / dt / analysis_interval) * analysis_interval;
+      field_steps.insert(std::max(analysis_interval, st));
+    }
+    if (!opt.resume) {
+      post->write_header(out);
+      out.flush();
+    }
+  }
+
+  // Device phase: contacts and window sums of the current state; host phase on the worker.
+  void analysis_sync(long long step) {
+    gather_contacts(dem->contacts(), dem->grains(), contacts);
+    auto frame =
+        std::make_shared<analysis::AnalysisFrame>(ana->compute(dem->grains(), contacts, dem->time(), step));
+    auto diss = dem->dissipated();
+    frame->energy_in.dissipated_normal = diss.normal;
+    frame->energy_in.dissipated_sliding = diss.sliding;
+    frame->energy_in.dissipated_rolling = diss.rolling;
+    const bool fields = field_steps.count(step) > 0;
+    std::shared_ptr<HostGrains> particles;
+    if (fields) {
+      particles = std::make_shared<HostGrains>();
+      deep_copy_grains(*particles, dem->grains());
+    }
+    pending_frame = frame;
+    pending_particles = particles;
+    pending_fields = fields;
+  }
+  void analysis_async(long long step) {
+    auto frame = pending_frame;
+    auto particles = pending_particles;
+    const bool fields = pending_fields;
+    post->finalize(*frame);
+    {
+      std::lock_guard<std::mutex> lock(out_mutex);
+      post->write(*frame, out, fields);
+      if (particles) write_particles(out, *particles, step, frame->time, out_path);
+      out.flush();
+    }
+    std::lock_guard<std::mutex> lock(head_mutex);
+    headline["L_d"] = frame->zone_s.L_d;
+    headline["alpha"] = frame->zone_s.alpha_deg;
+    headline["N_Fr"] = frame->N_Fr;
+  }
+  std::shared_ptr<analysis::AnalysisFrame> pending_frame;
+  std::shared_ptr<HostGrains> pending_particles;
+  bool pending_fields = false;
 
   void write_header() {
     out.write_string("/scene/source", scene.source());
@@ -189,6 +274,19 @@ struct Simulation::Impl {
                nullptr,
                [s](long long) { s->integrate_final(); },
                nullptr});
+    if (ana) {
+      // The frame handed from the sync part to the async part is copied into the closure
+      // when the async part starts (pending_* are read by run_async before the next sync part).
+      const long long na = analysis_interval;
+      graph.add({"analysis",
+                 {"grains.x", "grains.v", "neighbours"},
+                 {"analysis.frame"},
+                 [na](long long st) { return (st + 1) % na == 0; },
+                 [this](long long st) { analysis_sync(st + 1); },
+                 [this](long long st) { analysis_async(st + 1); },
+                 {"analysis.frame"},
+                 {"output", "analysis.state"}});
+    }
     const long long ti = thermo_interval;
     graph.add({"thermo",
                {"grains.x", "grains.v"},
@@ -310,6 +408,12 @@ struct Simulation::Impl {
     res.wall_s = wall_before + since(t_start);
     res.completed = !interrupted;
     res.state_hash = state_hash();
+    if (post) {
+      std::lock_guard<std::mutex> lock(out_mutex);
+      post->write_run_end(out);
+      std::lock_guard<std::mutex> lock2(head_mutex);
+      for (auto& [k, v] : post->summary()) headline[k] = v;
+    }
     // Always leave a checkpoint: an interrupted run resumes from it, a finished one can be extended.
     write_checkpoint();
     say("hdz: checkpoint " + chk_path);

@@ -70,8 +70,8 @@ void TaskGraph::execute(long long step) {
     if (s.run_async) {
       auto fn = s.run_async;
       InFlight f;
-      f.writes = s.writes;
-      f.reads = s.reads;
+      f.writes = s.async_writes;
+      f.reads = s.async_reads;
       f.done = std::async(std::launch::async, [fn, step]() {
         auto t0 = clock_type::now();
         fn(step);
@@ -97,6 +97,8 @@ std::vector<std::tuple<std::string, std::string, std::string>> TaskGraph::edges(
         if (b.reads.count(r) || b.writes.count(r)) out.emplace_back(a.name, b.name, r);
       for (auto& r : a.reads)
         if (b.writes.count(r) && !a.writes.count(r)) out.emplace_back(a.name, b.name, r);
+      for (auto& r : a.async_writes)
+        if (b.reads.count(r) || b.writes.count(r)) out.emplace_back(a.name + "(async)", b.name, r);
     }
   return out;
 }

@@ -25,6 +25,9 @@ struct Stage {
   std::function<void(long long)> run;
   /// Optional asynchronous host part, started after `run`; must not call Kokkos.
   std::function<void(long long)> run_async;
+  /// What the asynchronous part reads and writes while in flight (the synchronous part's are
+  /// `reads`/`writes`); a later stage that conflicts with these waits for it.
+  std::set<std::string> async_reads, async_writes;
 };
 
 struct StageStats {

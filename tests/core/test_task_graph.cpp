@@ -12,19 +12,21 @@ using hdz::TaskGraph;
 TEST(TaskGraph, RunsDueStagesInOrder) {
   TaskGraph g;
   std::vector<std::string> log;
-  g.add({"a", {}, {"x"}, nullptr, [&](long long) { log.push_back("a"); }, nullptr});
+  g.add({"a", {}, {"x"}, nullptr, [&](long long) { log.push_back("a"); }, nullptr, {}, {}});
   g.add({"b",
          {"x"},
          {"y"},
          [](long long s) { return s % 2 == 0; },
          [&](long long) { log.push_back("b"); },
-         nullptr});
+         nullptr,
+         {},
+         {}});
   for (long long s = 0; s < 3; ++s) g.execute(s);
   EXPECT_EQ(log, (std::vector<std::string>{"a", "b", "a", "a", "b"}));
   auto e = g.edges();
   ASSERT_EQ(e.size(), 1u);
   EXPECT_EQ(std::get<2>(e[0]), "x");
-  EXPECT_THROW(g.add({"a", {}, {}, nullptr, [](long long) {}, nullptr}), std::logic_error);
+  EXPECT_THROW(g.add({"a", {}, {}, nullptr, [](long long) {}, nullptr, {}, {}}), std::logic_error);
 }
 
 TEST(TaskGraph, AsyncPartOverlapsUnrelatedStagesAndBlocksConflictingOnes) {
@@ -40,19 +42,25 @@ TEST(TaskGraph, AsyncPartOverlapsUnrelatedStagesAndBlocksConflictingOnes) {
          [&](long long) {
            std::this_thread::sleep_for(std::chrono::milliseconds(50));
            written = 1;
-         }});
+         },
+         {"snapshot"},
+         {"file"}});
   g.add({"work",
          {},
          {"state"},
          nullptr,
          [](long long) { std::this_thread::sleep_for(std::chrono::milliseconds(20)); },
-         nullptr});
+         nullptr,
+         {},
+         {}});
   g.add({"reader",
          {"file"},
          {},
          [](long long s) { return s == 2; },
          [&](long long) { seen_by_reader = written; },
-         nullptr});
+         nullptr,
+         {},
+         {}});
   for (long long s = 0; s < 3; ++s) g.execute(s);
   g.drain();
   EXPECT_EQ(seen_by_reader, 1);  // the reader waited for the asynchronous writer
@@ -64,7 +72,8 @@ TEST(TaskGraph, AsyncPartOverlapsUnrelatedStagesAndBlocksConflictingOnes) {
 
 TEST(TaskGraph, ExceptionInAsyncPartSurfaces) {
   TaskGraph g;
-  g.add({"bad", {}, {"f"}, nullptr, nullptr, [](long long) { throw std::runtime_error("disk full"); }});
+  g.add(
+      {"bad", {}, {}, nullptr, nullptr, [](long long) { throw std::runtime_error("disk full"); }, {}, {"f"}});
   g.execute(0);
   EXPECT_THROW(g.drain(), std::runtime_error);
 }
