@@ -48,7 +48,13 @@ int run_main(int argc, char** argv) {
   check->add_option("scene", scene_path, "scene file (TOML); none: the default scene");
   check->add_option("--set", sets, "override a scene key");
 
+  auto* schema = app.add_subcommand("schema", "print every scene key (type, default, range, unit) as Markdown");
+
   CLI11_PARSE(app, argc, argv);
+  if (*schema) {
+    std::fputs(hdz::schema_markdown().c_str(), stdout);
+    return 0;
+  }
 
   int rank = 0, size = 1;
 #if HDZ_ENABLE_MPI

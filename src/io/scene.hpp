@@ -73,6 +73,9 @@ class Scene {
 /// The embedded default scene ("./hdz run" with no argument).
 const char* default_scene_text();
 
+/// The schema as a Markdown reference (docs/scenes.md is generated from it).
+std::string schema_markdown();
+
 /// Levenshtein distance, for did-you-mean suggestions.
 int edit_distance(const std::string& a, const std::string& b);
 
