@@ -415,7 +415,8 @@ void InSituAnalysis::gauge(const Grains& grains, AnalysisFrame& frame) {
     frame.gauge_phi[b] = hs(b, 0) / vol_bin;
     frame.gauge_mass[b] = hs(b, 1);
     frame.gauge_mvx[b] = hs(b, 2);
-    frame.gauge_top[b] = ht(b);
+    // An atomic (GPU) ScatterMax resets its target to the lowest double; an empty bin has top 0.
+    frame.gauge_top[b] = hs(b, 1) > 0 ? ht(b) : 0.0;
   }
   Kokkos::Profiling::popRegion();
 }

@@ -46,6 +46,13 @@ class InSituAnalysis {
   AnalysisFrame compute(const Grains& grains, const ContactSnapshot& contacts, double time,
                         std::int64_t step);
 
+  // The stages of compute(), each filling its part of the frame. Public only because CUDA
+  // forbids extended device lambdas in private member functions; call compute().
+  void window_maps(const Grains& grains, AnalysisFrame& frame);
+  void fabric(const Grains& grains, const ContactSnapshot& contacts, AnalysisFrame& frame);
+  void gauge(const Grains& grains, AnalysisFrame& frame);
+  void sums(const Grains& grains, AnalysisFrame& frame);
+
  private:
   using MomentView = Kokkos::View<double**, Kokkos::LayoutRight, MemSpace>;
   using CountView = Kokkos::View<int**, Kokkos::LayoutRight, MemSpace>;
@@ -53,11 +60,6 @@ class InSituAnalysis {
   using CountScatter = Kokkos::Experimental::ScatterView<int**, Kokkos::LayoutRight, ExecSpace>;
   using MaxScatter = Kokkos::Experimental::ScatterView<double*, Kokkos::LayoutRight, ExecSpace,
                                                        Kokkos::Experimental::ScatterMax>;
-
-  void window_maps(const Grains& grains, AnalysisFrame& frame);
-  void fabric(const Grains& grains, const ContactSnapshot& contacts, AnalysisFrame& frame);
-  void gauge(const Grains& grains, AnalysisFrame& frame);
-  void sums(const Grains& grains, AnalysisFrame& frame);
 
   AnalysisGeometry geom_;
   AnalysisParams params_;

@@ -361,9 +361,9 @@ std::map<std::string, double> AnalysisPost::summary() const {
 }
 
 std::string AnalysisPost::progress(const AnalysisFrame& f) {
-  char buf[160];
-  std::snprintf(buf, sizeof buf, "L_d=%.3f m alpha=%.1f deg N_Fr=%.2f h=%.3f m", f.zone_s.L_d,
-                f.zone_s.alpha_deg, f.N_Fr, f.h);
+  char buf[200];
+  std::snprintf(buf, sizeof buf, "L_d=%.3f m alpha=%.1f deg N_Fr=%.2f h=%.3f m closure=%.1e", f.zone_s.L_d,
+                f.zone_s.alpha_deg, f.N_Fr, f.h, f.energy_closure_rel);
   return buf;
 }
 

@@ -59,7 +59,7 @@ class AnalysisPost {
 
   /// Headline figures for summary.json.
   std::map<std::string, double> summary() const;
-  /// One line for the progress display: L_d, alpha, N_Fr.
+  /// One line for the progress display: L_d, alpha, N_Fr, h and the relative energy closure.
   static std::string progress(const AnalysisFrame& frame);
 
   /// Fit of T_s(t) at monitored window k over the frames so far.

@@ -129,5 +129,8 @@ TEST(AnalysisOutput, FixedNamesAndPlotScript) {
   } else {
     std::printf("python3 with h5py/matplotlib not available: plot script not exercised\n");
   }
-  fs::remove_all(dir);
+  if (std::getenv("HDZ_TEST_KEEP_OUTPUT"))
+    std::printf("kept %s\n", dir.string().c_str());  // to look at the figures
+  else
+    fs::remove_all(dir);
 }

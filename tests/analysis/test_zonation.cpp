@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdio>
 
 #include "tests/analysis/synthetic.hpp"
 
@@ -72,6 +73,9 @@ TEST(Zonation, PlantedWedgeRecoversLdAndAlpha) {
     const double tol = pl.alpha_deg - std::atan(dz / (dz / ta + window)) * 180 / M_PI;
     EXPECT_NEAR(f.zone_s.alpha_deg, pl.alpha_deg, tol) << "planted alpha = " << pl.alpha_deg;
     EXPECT_GE(f.zone_s.boundary_x.size(), 10u);
+    std::printf(
+        "planted L_d = %.3f m, alpha = %.1f deg: recovered %.4f m, %.2f deg (tolerance %.3f m, %.2f deg)\n",
+        pl.L, pl.alpha_deg, f.zone_s.L_d, f.zone_s.alpha_deg, window, tol);
     // The dead windows are exactly 0; T_t and T_r zonations see the same wedge here.
     EXPECT_NEAR(f.zone_t.L_d, pl.L, window);
     EXPECT_NEAR(f.zone_r.L_d, pl.L, window);

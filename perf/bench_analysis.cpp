@@ -1,0 +1,114 @@
+// Cost of the in-situ HDZ analysis per call on an M-sized synthetic bed (44,088 grains of
+// r = 4 mm, ~3 contacts per grain): the device phase (compute) and the host phase (finalize),
+// to set against the DEM's wall time for 10 steps. HDZ_BENCH_SMOKE=1 uses 2,000 grains.
+#include <benchmark/benchmark.h>
+
+#include <cmath>
+#include <cstdlib>
+#include <random>
+
+#include "src/analysis/in_situ_analysis.hpp"
+#include "src/analysis/postprocess.hpp"
+
+namespace {
+
+using namespace hdz;
+using namespace hdz::analysis;
+
+int bed_size() { return std::getenv("HDZ_BENCH_SMOKE") ? 2000 : 44088; }
+
+struct Bed {
+  Grains grains;
+  ContactSnapshot contacts;
+  AnalysisGeometry geom;
+};
+
+// Grains spread over the last metre upstream of the barrier up to a 0.15 m deep layer (the
+// packing fraction of a flowing bed), a dead wedge against the face, random velocities above.
+Bed make_bed(int n) {
+  Bed b;
+  b.geom.x_B = 1.6;
+  std::mt19937_64 rng(42);
+  std::uniform_real_distribution<double> U(0.0, 1.0);
+  HostGrains h(n, "bench::host_grains");
+  const double r = 0.004, m = 2650.0 * 4.0 / 3.0 * M_PI * r * r * r;
+  for (int p = 0; p < n; ++p) {
+    const double x = b.geom.x_B - 1.0 * U(rng), y = r + (b.geom.W - 2 * r) * U(rng), z = r + 0.15 * U(rng);
+    h.x(p, 0) = x;
+    h.x(p, 1) = y;
+    h.x(p, 2) = z;
+    const bool dead = z < 0.6 * (x - (b.geom.x_B - 0.2));
+    for (int d = 0; d < 3; ++d) {
+      h.v(p, d) = dead ? 0.0 : (d == 0 ? 2.0 : 0.0) + 0.3 * (U(rng) - 0.5);
+      h.w(p, d) = dead ? 0.0 : 40.0 * (U(rng) - 0.5);
+      h.f_fluid(p, d) = 0.0;
+    }
+    h.r(p) = r;
+    h.m(p) = m;
+    h.gid(p) = p;
+  }
+  h.n_owned = n;
+  b.grains = Grains(n, "bench::grains");
+  deep_copy_grains(b.grains, h);
+  const int nc = 3 * n;
+  b.contacts.n = nc;
+  b.contacts.pair = Kokkos::View<int* [2], MemSpace>("bench::pair", nc);
+  b.contacts.normal = Kokkos::View<double* [3], MemSpace>("bench::normal", nc);
+  auto hp = Kokkos::create_mirror_view(b.contacts.pair);
+  auto hn = Kokkos::create_mirror_view(b.contacts.normal);
+  for (int c = 0; c < nc; ++c) {
+    hp(c, 0) = c / 3;
+    hp(c, 1) = (c / 3 + 1 + c % 3) % n;
+    const double a = M_PI * U(rng), e = 0.3 * (U(rng) - 0.5);
+    hn(c, 0) = std::cos(a) * std::cos(e);
+    hn(c, 1) = std::sin(e);
+    hn(c, 2) = std::sin(a) * std::cos(e);
+  }
+  Kokkos::deep_copy(b.contacts.pair, hp);
+  Kokkos::deep_copy(b.contacts.normal, hn);
+  return b;
+}
+
+void BM_AnalysisCompute(benchmark::State& state) {
+  const int n = bed_size();
+  Bed b = make_bed(n);
+  InSituAnalysis an(b.geom, AnalysisParams{}, max_grain_diameter(b.grains));
+  an.set_tracer_groups({{"crest", {1, 2, 3, 4, 5, 6, 7, 8, 9, 10}}});
+  Kokkos::fence();
+  for (auto _ : state) {
+    auto frame = an.compute(b.grains, b.contacts, 0.0, 0);  // fences: it copies results to the host
+    benchmark::DoNotOptimize(frame.E_kt);
+  }
+  state.counters["grains"] = n;
+  state.counters["windows"] = an.grid().n_windows();
+  state.counters["grains_per_s"] =
+      benchmark::Counter(static_cast<double>(n), benchmark::Counter::kIsIterationInvariantRate);
+}
+
+void BM_AnalysisFinalize(benchmark::State& state) {
+  const int n = bed_size();
+  Bed b = make_bed(n);
+  InSituAnalysis an(b.geom, AnalysisParams{}, max_grain_diameter(b.grains));
+  const AnalysisFrame raw = an.compute(b.grains, b.contacts, 0.0, 0);
+  AnalysisPost post(an.geometry(), an.params());
+  for (auto _ : state) {
+    AnalysisFrame f = raw;  // the copy is part of the host phase's cost in the run loop too
+    post.finalize(f);
+    benchmark::DoNotOptimize(f.zone_s.L_d);
+  }
+  state.counters["windows"] = an.grid().n_windows();
+}
+
+BENCHMARK(BM_AnalysisCompute)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_AnalysisFinalize)->Unit(benchmark::kMillisecond)->UseRealTime();
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  Kokkos::ScopeGuard kokkos(argc, argv);
+  benchmark::Initialize(&argc, argv);
+  if (benchmark::ReportUnrecognizedArguments(argc, argv)) return 1;
+  benchmark::RunSpecifiedBenchmarks();
+  benchmark::Shutdown();
+  return 0;
+}
