@@ -158,6 +158,16 @@ def fig_maps(f, out):
         savefig(fig, out, "maps_%s.png" % step)
 
 
+def _space_fit_at(f, t):
+    """The /fits/space parameters (T_HDZ, T_DGI, x_i, d) of the frame at time t, or None."""
+    ft, fp = get(f, "fits/space/time"), get(f, "fits/space/params")
+    if ft is None or fp is None or len(ft) == 0:
+        return None
+    k = int(np.argmin(np.abs(ft[:len(fp)] - t)))
+    p = fp[k]
+    return p if abs(ft[k] - t) < 1e-12 + 1e-9 * abs(t) and np.all(np.isfinite(p)) and p[3] != 0 else None
+
+
 def fig_profile(f, out):
     if "fields" not in f:
         return
@@ -168,16 +178,28 @@ def fig_profile(f, out):
         x, y = np.asarray(g["profile_x"]), np.asarray(g["profile_Ts"])
         fig, ax = plt.subplots(figsize=(8, 4))
         ax.plot(x, y, ".", ms=3, label=r"$T_s$ (bottom layer)")
-        if "profile_fit" in g and np.any(np.isfinite(g["profile_fit"])):
-            ax.plot(x, np.asarray(g["profile_fit"]), "-", label="Boltzmann fit")
         ax.set_xlabel("x [m]")
         ax.set_ylabel(r"$T_s$")
-        if "profile_grad" in g and np.any(np.isfinite(g["profile_grad"])):
+        p = _space_fit_at(f, g.attrs.get("time", np.nan))
+        if p is not None and len(x) > 1:
+            # The fit and its slope on a fine grid: a sharp transition falls between windows.
+            xx = np.linspace(x.min(), x.max(), 2000)
+            with np.errstate(over="ignore"):
+                s = 1 / (1 + np.exp(-(xx - p[2]) / p[3]))
+            ax.plot(xx, p[0] + (p[1] - p[0]) * s, "-", label="Boltzmann fit")
             ax2 = ax.twinx()
-            ax2.plot(x, np.asarray(g["profile_grad"]), "r--", label=r"$|\nabla T_s|$ (fit)")
-            ax2.set_ylabel(r"$|\partial T_s/\partial x|$", color="r")
+            ax2.plot(xx, np.abs((p[1] - p[0]) * s * (1 - s) / p[3]), "r--")
+            ax2.set_ylabel(r"$|\partial T_s/\partial x|$ of the fit", color="r")
+            lim = get(f, "fits/space/limits")
+            if lim is not None:
+                ft = get(f, "fits/space/time")
+                k = int(np.argmin(np.abs(ft[:len(lim)] - g.attrs.get("time", np.nan))))
+                for xv, lab in zip(lim[k], ("x_DGI", "x*", "x_HDZ")):
+                    if np.isfinite(xv):
+                        ax.axvline(xv, color="gray", lw=0.7, ls=":")
+                        ax.text(xv, ax.get_ylim()[1], lab, fontsize=7, ha="center", va="bottom")
         ax.legend(loc="upper left")
-        ax.set_title("transition profile, step %s" % step)
+        ax.set_title("transition profile, step %s" % step, pad=14)
         fig.tight_layout()
         savefig(fig, out, "profile_%s.png" % step)
 
