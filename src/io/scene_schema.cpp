@@ -230,8 +230,6 @@ const std::vector<SchemaKey>& scene_schema() {
       {"analysis.min_grains", K::integer, "3", 1, 1e6, {}, "", "fewer grains in a window: empty"},
       {"analysis.gauge_x", K::real, "auto", -inf, inf, {}, "m", "incoming-flow gauge (auto: x_B − 4 H_B)"},
       {"analysis.field_times", K::real_array, "[]", 0, 1e6, {}, "s", "times at which maps are written"},
-       "steps",
-       "time-series output interval (auto: every analysis)"},
   };
   return schema;
 }
