@@ -61,8 +61,7 @@ HostGrains make_sample(const Scene& s, const SceneDerived& d, std::string& log) 
     std::filesystem::path file = s.string("sample.file");
     if (file.is_relative()) file = std::filesystem::path(s.name()).parent_path() / file;
     auto imported = io::import_grains(file.string(), o);
-    log = "hdz: sample: imported " + std::to_string(imported.id.size()) + " grains from " + file.string() +
-          "; contact history starts empty for imported grains";
+    log = "hdz: sample: " + imported.log;
     return io::to_host_grains(imported);
   }
   return make_deposited_sample(s, d, log);
