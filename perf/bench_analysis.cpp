@@ -85,6 +85,35 @@ void BM_AnalysisCompute(benchmark::State& state) {
       benchmark::Counter(static_cast<double>(n), benchmark::Counter::kIsIterationInvariantRate);
 }
 
+// The stages of compute() alone (0 window maps, 1 fabric, 2 gauge, 3 energy/tracer sums), to
+// show where the device phase spends its time.
+void BM_AnalysisStage(benchmark::State& state) {
+  const int n = bed_size();
+  Bed b = make_bed(n);
+  InSituAnalysis an(b.geom, AnalysisParams{}, max_grain_diameter(b.grains));
+  an.set_tracer_groups({{"crest", {1, 2, 3, 4, 5, 6, 7, 8, 9, 10}}});
+  AnalysisFrame frame;
+  const int stage = static_cast<int>(state.range(0));
+  for (auto _ : state) {
+    switch (stage) {
+      case 0:
+        an.window_maps(b.grains, frame);
+        break;
+      case 1:
+        an.fabric(b.grains, b.contacts, frame);
+        break;
+      case 2:
+        an.gauge(b.grains, frame);
+        break;
+      default:
+        an.sums(b.grains, frame);
+        break;
+    }
+    Kokkos::fence();
+  }
+  state.SetLabel(stage == 0 ? "window_maps" : stage == 1 ? "fabric" : stage == 2 ? "gauge" : "sums");
+}
+
 void BM_AnalysisFinalize(benchmark::State& state) {
   const int n = bed_size();
   Bed b = make_bed(n);
@@ -100,6 +129,7 @@ void BM_AnalysisFinalize(benchmark::State& state) {
 }
 
 BENCHMARK(BM_AnalysisCompute)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_AnalysisStage)->DenseRange(0, 3)->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK(BM_AnalysisFinalize)->Unit(benchmark::kMillisecond)->UseRealTime();
 
 }  // namespace
