@@ -124,6 +124,7 @@ Zone zonate(const WindowGrid& grid, const std::vector<double>& TN, double x_B, d
 
 FabricStats fabric_in_zone(const AnalysisFrame& frame, double L_d) {
   FabricStats fs;
+  if (!(frame.fabric_dx > 0) || !std::isfinite(L_d)) return fs;
   const int ncol = std::min(frame.fabric_cols, static_cast<int>(std::lround(L_d / frame.fabric_dx)));
   fs.zone_x_min = -ncol * frame.fabric_dx;  // relative to x_B
   double t00 = 0, t01 = 0, t11 = 0;
