@@ -73,6 +73,62 @@ KOKKOS_INLINE_FUNCTION double viscous_divergence(const MacGrid& g, const FaceSet
   return div;
 }
 
+/// The same div(2 mu D(x)) for a face whose whole stencil is interior (every face and cell it
+/// touches is fluid and in range without wrapping): direct differences, no ghost logic.
+KOKKOS_INLINE_FUNCTION double viscous_divergence_interior(const MacGrid& g, const FaceSet<>& X,
+                                                          const Field3<>& mu, int D, int i, int j, int k) {
+  int o[3][3] = {{1, 0, 0}, {0, 1, 0}, {0, 0, 1}};
+  const int* eD = o[D];
+  const auto& q = X.c[D];
+  const double ihD = 1.0 / g.h[D];
+  const double mu0 = mu(i, j, k), mum = mu(i - eD[0], j - eD[1], k - eD[2]);
+  const double q0 = q(i, j, k);
+  double div =
+      2.0 * ihD * ihD *
+      (mu0 * (q(i + eD[0], j + eD[1], k + eD[2]) - q0) - mum * (q0 - q(i - eD[0], j - eD[1], k - eD[2])));
+  for (int E = 0; E < 3; ++E) {
+    if (E == D || g.flat(E)) continue;
+    const int* eE = o[E];
+    const auto& w = X.c[E];
+    const double ihE = 1.0 / g.h[E];
+    const double mu_up = 0.25 * (mu0 + mum + mu(i + eE[0], j + eE[1], k + eE[2]) +
+                                 mu(i - eD[0] + eE[0], j - eD[1] + eE[1], k - eD[2] + eE[2]));
+    const double mu_dn = 0.25 * (mu0 + mum + mu(i - eE[0], j - eE[1], k - eE[2]) +
+                                 mu(i - eD[0] - eE[0], j - eD[1] - eE[1], k - eD[2] - eE[2]));
+    const double s_up =
+        (q(i + eE[0], j + eE[1], k + eE[2]) - q0) * ihE +
+        (w(i + eE[0], j + eE[1], k + eE[2]) - w(i + eE[0] - eD[0], j + eE[1] - eD[1], k + eE[2] - eD[2])) *
+            ihD;
+    const double s_dn = (q0 - q(i - eE[0], j - eE[1], k - eE[2])) * ihE +
+                        (w(i, j, k) - w(i - eD[0], j - eD[1], k - eD[2])) * ihD;
+    div += (mu_up * s_up - mu_dn * s_dn) * ihE;
+  }
+  return div;
+}
+
+/// True where the face (D; I) may take viscous_divergence_interior: cells I + o with o_D in
+/// [-2, 1] and o_E in [-1, 1] (non-flat E) are all in range and fluid, and the face is below the
+/// top row (the free-surface edges are boundary edges).
+template <class FlagView>
+KOKKOS_INLINE_FUNCTION bool viscous_interior(const MacGrid& g, const FlagView& solid, int D, const int* I) {
+  if (g.flat(D)) return false;
+  int lo[3], hi[3];
+  for (int e = 0; e < 3; ++e) {
+    if (g.flat(e)) {
+      lo[e] = hi[e] = 0;
+      continue;
+    }
+    lo[e] = e == D ? -2 : -1;
+    hi[e] = 1;
+    if (I[e] + lo[e] < 0 || I[e] + hi[e] >= g.n[e]) return false;
+  }
+  for (int a = lo[0]; a <= hi[0]; ++a)
+    for (int b = lo[1]; b <= hi[1]; ++b)
+      for (int c = lo[2]; c <= hi[2]; ++c)
+        if (solid(I[0] + a, I[1] + b, I[2] + c)) return false;
+  return true;
+}
+
 /// Jacobi estimate of the diagonal of (rho/dt) - div(2 mu D) at the face (D; I).
 template <class FlagView>
 KOKKOS_INLINE_FUNCTION double viscous_diagonal(const MacGrid& g, const Field3<>& mu, const FlagView& solid,

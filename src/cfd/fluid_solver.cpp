@@ -8,17 +8,14 @@
 #include "kernels/cfd/thinc.hpp"
 #include "kernels/cfd/upwind_tvd.hpp"
 #include "kernels/cfd/viscous_stress.hpp"
+#include "src/cfd/launch.hpp"
 
 namespace hdz::cfd {
 
 namespace {
 
-using Policy3 = Kokkos::MDRangePolicy<ExecSpace, Kokkos::Rank<3>>;
-
-Policy3 face_policy(const MacGrid& g, int d) {
-  return Policy3({0, 0, 0}, {g.nface(d, 0), g.nface(d, 1), g.nface(d, 2)});
-}
-Policy3 cell_policy(const MacGrid& g) { return Policy3({0, 0, 0}, {g.n[0], g.n[1], g.n[2]}); }
+Ext3 face_policy(const MacGrid& g, int d) { return Ext3{{g.nface(d, 0), g.nface(d, 1), g.nface(d, 2)}}; }
+Ext3 cell_policy(const MacGrid& g) { return Ext3{{g.n[0], g.n[1], g.n[2]}}; }
 
 // Density of the face (D; I): mean of the two cells (the open top face: the cell below).
 KOKKOS_INLINE_FUNCTION double face_density(const MacGrid& g, const Field3<>& rho, int D, const int* I) {
@@ -98,8 +95,13 @@ void FluidSolver::build_masks() {
   const Flag3<> solid = solid_;
   for (int d = 0; d < 3; ++d) {
     const Flag3<> m = mask_[d];
+    interior_[d] = Flag3<>("hdz::cfd::viscous_interior", m.extent(0), m.extent(1), m.extent(2));
+    const Flag3<> interior = interior_[d];
     const int D = d;
-    Kokkos::parallel_for(
+    // A component along a flat axis (one periodic cell) with no forcing along it stays zero:
+    // its equation decouples (every derivative along d vanishes), so it is not solved for.
+    const bool dead = g.flat(d) && prm_.gravity[d] == 0.0 && g.lid[d] == 0.0;
+    for3(
         "hdz::cfd::build_masks", face_policy(g, d), KOKKOS_LAMBDA(int i, int j, int k) {
           int L[3] = {i, j, k};
           L[D] -= 1;
@@ -107,12 +109,15 @@ void FluidSolver::build_masks() {
           const bool fr = cell_fluid(g, solid, i, j, k);
           const bool fl = cell_fluid(g, solid, L[0], L[1], L[2]);
           int v = face_wall;
-          if (D == 2 && I[2] == g.n[2]) {
+          if (dead) {
+            v = face_wall;
+          } else if (D == 2 && I[2] == g.n[2]) {
             v = (g.top_open && fl) ? face_known : face_wall;
           } else if (fl && fr) {
             v = face_unknown;
           }
           m(i, j, k) = v;
+          interior(i, j, k) = (v == face_unknown && viscous_interior(g, solid, D, I)) ? 1 : 0;
         });
   }
 }
@@ -123,7 +128,7 @@ void FluidSolver::void_fraction_changed() {
   for (int d = 0; d < 3; ++d) {
     const Field3<> ef = eps_face_.c[d];
     const int D = d;
-    Kokkos::parallel_for(
+    for3(
         "hdz::cfd::eps_face", face_policy(g, d), KOKKOS_LAMBDA(int i, int j, int k) {
           const int I[3] = {i, j, k};
           ef(i, j, k) = face_density(g, eps, D, I);  // the same two-cell mean as the density
@@ -164,7 +169,7 @@ void FluidSolver::fill_slurry() {
 void FluidSolver::update_density() {
   const Field3<> a = alpha_, rho = rho_;
   const double rl = prm_.rho_slurry, rg = prm_.rho_air;
-  Kokkos::parallel_for(
+  for3(
       "hdz::cfd::density", cell_policy(g_),
       KOKKOS_LAMBDA(int i, int j, int k) { rho(i, j, k) = a(i, j, k) * rl + (1.0 - a(i, j, k)) * rg; });
 }
@@ -178,7 +183,7 @@ void FluidSolver::update_viscosity() {
   const Flag3<> solid = solid_;
   const HerschelBulkley hb = prm_.slurry;
   const double mu_air = prm_.mu_air;
-  Kokkos::parallel_for(
+  for3(
       "hdz::cfd::viscosity", cell_policy(g), KOKKOS_LAMBDA(int i, int j, int k) {
         if (solid(i, j, k)) {
           mu(i, j, k) = 0.0;
@@ -222,7 +227,7 @@ void FluidSolver::advect_vof(double dt) {
   // Weymouth & Yue (2010): the divergence term of each split sweep is weighted by the fixed
   // indicator H(alpha^n - 1/2), so the three sweeps together conserve volume exactly when
   // div(eps u) = 0, and full / empty cells stay exactly full / empty.
-  Kokkos::parallel_for(
+  for3(
       "hdz::cfd::vof_init", cell_policy(g), KOKKOS_LAMBDA(int i, int j, int k) {
         wy(i, j, k) = a(i, j, k) > 0.5 ? 1.0 : 0.0;
         q(i, j, k) = eps(i, j, k) * a(i, j, k);
@@ -233,7 +238,7 @@ void FluidSolver::advect_vof(double dt) {
     const int D = order[s];
     if (g.flat(D)) continue;
     const Field3<> Fd = F.c[D];
-    Kokkos::parallel_for(
+    for3(
         "hdz::cfd::vof_flux", face_policy(g, D), KOKKOS_LAMBDA(int i, int j, int k) {
           if (M.c[D](i, j, k) == face_wall) {
             Fd(i, j, k) = 0.0;
@@ -265,7 +270,7 @@ void FluidSolver::advect_vof(double dt) {
           // Slurry volume per face area crossing in +D direction.
           Fd(i, j, k) = (vel > 0.0 ? 1.0 : -1.0) * ec * g.h[D] * frac;
         });
-    Kokkos::parallel_for(
+    for3(
         "hdz::cfd::vof_update", cell_policy(g), KOKKOS_LAMBDA(int i, int j, int k) {
           if (solid(i, j, k)) return;
           int P[3] = {i, j, k};
@@ -281,7 +286,7 @@ void FluidSolver::advect_vof(double dt) {
   }
   double clipped = 0.0;
   const double vol = g.cell_volume();
-  Kokkos::parallel_reduce(
+  reduce3(
       "hdz::cfd::vof_finish", cell_policy(g),
       KOKKOS_LAMBDA(int i, int j, int k, double& acc) {
         if (solid(i, j, k)) return;
@@ -304,7 +309,7 @@ void FluidSolver::momentum_predictor(double dt) {
   for (int d = 0; d < 3; ++d) {
     const int D = d;
     const Field3<> out = us_.c[d];
-    Kokkos::parallel_for(
+    for3(
         "hdz::cfd::momentum_advection", face_policy(g, d), KOKKOS_LAMBDA(int i, int j, int k) {
           if (M.c[D](i, j, k) == face_wall) {
             out(i, j, k) = 0.0;
@@ -342,7 +347,73 @@ void FluidSolver::momentum_predictor(double dt) {
           out(i, j, k) = q0 - dt * adv;
         });
   }
+  apply_forcing(dt);
   Kokkos::Profiling::popRegion();
+}
+
+void FluidSolver::apply_forcing(double dt) {
+  // Incremental pressure correction (van Kan 1986): the old pressure gradient and the body forces
+  // enter the predictor together, so a fluid at rest under gravity stays at rest exactly (the
+  // viscous step sees g - grad p^n / rho = 0), and a steady body-force-driven flow is the
+  // steady state of the implicit viscous step whatever dt.
+  const MacGrid g = g_;
+  const MaskSet M{{mask_[0], mask_[1], mask_[2]}};
+  const Field3<> rho = rho_, p = p_;
+  const Flag3<> solid = solid_;
+  const FaceSet<> US = us_, EF = eps_face_;
+  const auto fp = fp_;
+  const bool use_fp = use_fp_;
+  for (int d = 0; d < 3; ++d) {
+    const int D = d;
+    const double gd = prm_.gravity[d];
+    const Field3<> us = US.c[d];
+    for3(
+        "hdz::cfd::forcing", face_policy(g, d), KOKKOS_LAMBDA(int i, int j, int k) {
+          if (M.c[D](i, j, k) == face_wall) return;
+          const int I[3] = {i, j, k};
+          int L[3] = {i, j, k};
+          L[D] -= 1;
+          const double rf = face_density(g, rho, D, I);
+          const double ef = EF.c[D](i, j, k);
+          double f = gd;
+          if (!g.flat(D)) {
+            const double pl = cell_value(g, p, L[0], L[1], L[2], 0.0);
+            const double pr = (D == 2 && k == g.n[2]) ? -pl : cell_value(g, p, i, j, k, 0.0);
+            f -= (pr - pl) / (g.h[D] * rf * ef);
+          }
+          if (use_fp) {
+            double s = 0.0;
+            int c = 0;
+            if (cell_fluid(g, solid, i, j, k)) {
+              int W[3] = {i, j, k};
+              for (int e = 0; e < 3; ++e)
+                if (g.periodic[e]) W[e] = wrap_index(W[e], g.n[e]);
+              s += fp(W[0], W[1], W[2], D);
+              ++c;
+            }
+            if (cell_fluid(g, solid, L[0], L[1], L[2])) {
+              int W[3] = {L[0], L[1], L[2]};
+              for (int e = 0; e < 3; ++e)
+                if (g.periodic[e]) W[e] = wrap_index(W[e], g.n[e]);
+              s += fp(W[0], W[1], W[2], D);
+              ++c;
+            }
+            // -f_p / (eps rho): the particle force density on the fluid, SPEC §3.
+            f -= (c ? s / c : 0.0) / (ef * rf);
+          }
+          us(i, j, k) += dt * f;
+        });
+  }
+}
+
+void FluidSolver::initialise_pressure() {
+  // Hydrostatic start: project the body force alone, p^0 solves div(grad p / rho) = div(g).
+  Kokkos::deep_copy(p_, 0.0);
+  for (int d = 0; d < 3; ++d) Kokkos::deep_copy(us_.c[d], 0.0);
+  apply_forcing(1.0);
+  pressure_projection(1.0);
+  Kokkos::deep_copy(p_, phi_);
+  pressure_ready_ = true;
 }
 
 void FluidSolver::apply_viscous(const FaceSet<>& x, const FaceSet<>& y, double dt, double bc) {
@@ -351,19 +422,21 @@ void FluidSolver::apply_viscous(const FaceSet<>& x, const FaceSet<>& y, double d
   const Field3<> mu = mu_, rho = rho_;
   const Flag3<> solid = solid_;
   const FaceSet<> X = x;
+  const MaskSet S{{interior_[0], interior_[1], interior_[2]}};
   const double idt = 1.0 / dt;
   for (int d = 0; d < 3; ++d) {
     const int D = d;
     const Field3<> yd = y.c[d];
-    Kokkos::parallel_for(
+    for3(
         "hdz::cfd::viscous_apply", face_policy(g, d), KOKKOS_LAMBDA(int i, int j, int k) {
           if (M.c[D](i, j, k) != face_unknown) {
             yd(i, j, k) = 0.0;
             return;
           }
           const int I[3] = {i, j, k};
-          yd(i, j, k) = face_density(g, rho, D, I) * idt * X.c[D](i, j, k) -
-                        viscous_divergence(g, X, M, mu, solid, D, I, bc);
+          const double div = S.c[D](i, j, k) ? viscous_divergence_interior(g, X, mu, D, i, j, k)
+                                             : viscous_divergence(g, X, M, mu, solid, D, I, bc);
+          yd(i, j, k) = face_density(g, rho, D, I) * idt * X.c[D](i, j, k) - div;
         });
   }
 }
@@ -374,7 +447,7 @@ double FluidSolver::face_dot(const FaceSet<>& a, const FaceSet<>& b) const {
     const Field3<> ad = a.c[d], bd = b.c[d];
     const Flag3<> m = mask_[d];
     double s = 0.0;
-    Kokkos::parallel_reduce(
+    reduce3(
         "hdz::cfd::face_dot", face_policy(g_, d),
         KOKKOS_LAMBDA(int i, int j, int k, double& acc) {
           if (m(i, j, k) == face_unknown) acc += ad(i, j, k) * bd(i, j, k);
@@ -400,7 +473,7 @@ void FluidSolver::viscous_solve(double dt) {
     const Field3<> x = us_.c[d], q = cg_q_.c[d], r = cg_r_.c[d], z = cg_z_.c[d], p = cg_p_.c[d],
                    dg = diag_.c[d];
     double s = 0.0;
-    Kokkos::parallel_reduce(
+    reduce3(
         "hdz::cfd::viscous_init", face_policy(g, d),
         KOKKOS_LAMBDA(int i, int j, int k, double& acc) {
           if (M.c[D](i, j, k) != face_unknown) {
@@ -420,9 +493,10 @@ void FluidSolver::viscous_solve(double dt) {
         s);
     bnorm2 += s;
   }
-  const double target = prm_.viscous_rtol * std::sqrt(bnorm2);
   double rz = face_dot(cg_r_, cg_z_);
   double rn = std::sqrt(face_dot(cg_r_, cg_r_));
+  // Relative to the larger of |b| and |r0|: a fluid at rest set in motion by a lid has b = 0.
+  const double target = prm_.viscous_rtol * std::max(std::sqrt(bnorm2), rn);
   int it = 0;
   while (rn > target && it < prm_.viscous_max_iter) {
     ++it;
@@ -433,7 +507,7 @@ void FluidSolver::viscous_solve(double dt) {
     for (int d = 0; d < 3; ++d) {
       const Field3<> x = us_.c[d], q = cg_q_.c[d], r = cg_r_.c[d], z = cg_z_.c[d], p = cg_p_.c[d],
                      dg = diag_.c[d];
-      Kokkos::parallel_for(
+      for3(
           "hdz::cfd::viscous_cg_update", face_policy(g, d), KOKKOS_LAMBDA(int i, int j, int k) {
             x(i, j, k) += al * p(i, j, k);
             r(i, j, k) -= al * q(i, j, k);
@@ -446,7 +520,7 @@ void FluidSolver::viscous_solve(double dt) {
     rz = rz_new;
     for (int d = 0; d < 3; ++d) {
       const Field3<> z = cg_z_.c[d], p = cg_p_.c[d];
-      Kokkos::parallel_for(
+      for3(
           "hdz::cfd::viscous_cg_direction", face_policy(g, d),
           KOKKOS_LAMBDA(int i, int j, int k) { p(i, j, k) = z(i, j, k) + bt * p(i, j, k); });
     }
@@ -456,54 +530,19 @@ void FluidSolver::viscous_solve(double dt) {
   Kokkos::Profiling::popRegion();
 }
 
-void FluidSolver::pressure_projection(double dt) {
+void FluidSolver::pressure_projection(double /*dt: the increment is solved as dt p*/) {
   Kokkos::Profiling::pushRegion("hdz::cfd::pressure_projection");
   const MacGrid g = g_;
   const MaskSet M{{mask_[0], mask_[1], mask_[2]}};
-  const Field3<> rho = rho_, eps = eps_, div = div_, phi = phi_, p = p_;
+  const Field3<> rho = rho_, div = div_, phi = phi_;
   const Flag3<> solid = solid_;
   const FaceSet<> US = us_, EF = eps_face_;
-  const auto fp = fp_;
-  const bool use_fp = use_fp_;
-  // Body forces enter with the pressure gradient (balanced: a fluid at rest under gravity is
-  // a discrete hydrostatic state, the viscous step never sees gravity).
-  for (int d = 0; d < 3; ++d) {
-    const int D = d;
-    const double gd = prm_.gravity[d];
-    const Field3<> us = US.c[d];
-    Kokkos::parallel_for(
-        "hdz::cfd::body_force", face_policy(g, d), KOKKOS_LAMBDA(int i, int j, int k) {
-          if (M.c[D](i, j, k) == face_wall) return;
-          double f = gd;
-          if (use_fp) {
-            const int I[3] = {i, j, k};
-            int L[3] = {i, j, k};
-            L[D] -= 1;
-            double s = 0.0;
-            int c = 0;
-            if (cell_fluid(g, solid, i, j, k)) {
-              s += fp(i, j, k, D);
-              ++c;
-            }
-            if (cell_fluid(g, solid, L[0], L[1], L[2])) {
-              int W[3] = {L[0], L[1], L[2]};
-              for (int e = 0; e < 3; ++e)
-                if (g.periodic[e]) W[e] = wrap_index(W[e], g.n[e]);
-              s += fp(W[0], W[1], W[2], D);
-              ++c;
-            }
-            // -f_p / (eps rho): the particle force density on the fluid, SPEC §3.
-            f -= (c ? s / c : 0.0) / (EF.c[D](i, j, k) * face_density(g, rho, D, I));
-          }
-          us(i, j, k) += dt * f;
-        });
-  }
   // Coefficients beta = 1/rho on the faces (zero on walls), periodic duplicates included.
   for (int d = 0; d < 3; ++d) {
     const int D = d;
     const Field3<> b = mg_.beta(d);
-    Kokkos::parallel_for(
-        "hdz::cfd::poisson_beta", Policy3({0, 0, 0}, {int(b.extent(0)), int(b.extent(1)), int(b.extent(2))}),
+    for3(
+        "hdz::cfd::poisson_beta", Ext3{{int(b.extent(0)), int(b.extent(1)), int(b.extent(2))}},
         KOKKOS_LAMBDA(int i, int j, int k) {
           int I[3] = {i, j, k};
           if (g.flat(D)) {
@@ -516,7 +555,7 @@ void FluidSolver::pressure_projection(double dt) {
   }
   mg_.update_coefficients();
   // Right-hand side -div(eps u**) (the coupling's d eps/dt source would enter here).
-  Kokkos::parallel_for(
+  for3(
       "hdz::cfd::divergence", cell_policy(g), KOKKOS_LAMBDA(int i, int j, int k) {
         if (solid(i, j, k)) {
           div(i, j, k) = 0.0;
@@ -534,7 +573,7 @@ void FluidSolver::pressure_projection(double dt) {
                g.h[d];
         }
         div(i, j, k) = -s;
-        phi(i, j, k) = p(i, j, k) * dt;  // warm start from the last pressure
+        phi(i, j, k) = 0.0;  // the increment of an incremental projection starts from zero
       });
   const PoissonStats st = mg_.solve(phi_, div_, prm_.poisson_rtol, prm_.poisson_atol, prm_.poisson_max_iter);
   stats_.poisson_iterations = st.iterations;
@@ -550,7 +589,7 @@ void FluidSolver::correct(double dt) {
   const FaceSet<> U = u_, US = us_, EF = eps_face_;
   for (int d = 0; d < 3; ++d) {
     const int D = d;
-    Kokkos::parallel_for(
+    for3(
         "hdz::cfd::velocity_correction", face_policy(g, d), KOKKOS_LAMBDA(int i, int j, int k) {
           if (M.c[D](i, j, k) == face_wall) {
             U.c[D](i, j, k) = 0.0;
@@ -570,9 +609,9 @@ void FluidSolver::correct(double dt) {
         });
   }
   const double idt = 1.0 / dt;
-  Kokkos::parallel_for(
+  for3(
       "hdz::cfd::pressure_store", cell_policy(g),
-      KOKKOS_LAMBDA(int i, int j, int k) { p(i, j, k) = phi(i, j, k) * idt; });
+      KOKKOS_LAMBDA(int i, int j, int k) { p(i, j, k) += phi(i, j, k) * idt; });
   Kokkos::Profiling::popRegion();
 }
 
@@ -580,6 +619,7 @@ FluidStepStats FluidSolver::step(double dt) {
   Kokkos::Profiling::pushRegion("hdz::cfd::step");
   stats_ = FluidStepStats{};
   stats_.dt = dt;
+  if (!pressure_ready_) initialise_pressure();
   update_viscosity();
   advect_vof(dt);
   update_density();
@@ -602,7 +642,7 @@ double FluidSolver::stable_dt() const {
     if (g_.flat(d)) continue;
     const Field3<> u = u_.c[d];
     double m = 0.0;
-    Kokkos::parallel_reduce(
+    reduce3(
         "hdz::cfd::max_speed", face_policy(g_, d),
         KOKKOS_LAMBDA(int i, int j, int k, double& acc) { acc = math::fmax(acc, math::fabs(u(i, j, k))); },
         Kokkos::Max<double>(m));
@@ -618,7 +658,7 @@ double FluidSolver::slurry_volume() const {
   const Flag3<> solid = solid_;
   const double vol = g_.cell_volume();
   double s = 0.0;
-  Kokkos::parallel_reduce(
+  reduce3(
       "hdz::cfd::slurry_volume", cell_policy(g_),
       KOKKOS_LAMBDA(int i, int j, int k, double& acc) {
         if (!solid(i, j, k)) acc += eps(i, j, k) * a(i, j, k) * vol;
@@ -630,7 +670,7 @@ double FluidSolver::slurry_volume() const {
 double FluidSolver::alpha_min() const {
   const Field3<> a = alpha_;
   double m = 0.0;
-  Kokkos::parallel_reduce(
+  reduce3(
       "hdz::cfd::alpha_min", cell_policy(g_),
       KOKKOS_LAMBDA(int i, int j, int k, double& acc) { acc = math::fmin(acc, a(i, j, k)); },
       Kokkos::Min<double>(m));
@@ -640,7 +680,7 @@ double FluidSolver::alpha_min() const {
 double FluidSolver::alpha_max() const {
   const Field3<> a = alpha_;
   double m = 0.0;
-  Kokkos::parallel_reduce(
+  reduce3(
       "hdz::cfd::alpha_max", cell_policy(g_),
       KOKKOS_LAMBDA(int i, int j, int k, double& acc) { acc = math::fmax(acc, a(i, j, k)); },
       Kokkos::Max<double>(m));
@@ -652,7 +692,7 @@ double FluidSolver::max_speed() const {
   for (int d = 0; d < 3; ++d) {
     const Field3<> u = u_.c[d];
     double m = 0.0;
-    Kokkos::parallel_reduce(
+    reduce3(
         "hdz::cfd::max_speed", face_policy(g_, d),
         KOKKOS_LAMBDA(int i, int j, int k, double& acc) { acc = math::fmax(acc, math::fabs(u(i, j, k))); },
         Kokkos::Max<double>(m));
@@ -667,7 +707,7 @@ double FluidSolver::max_divergence() const {
   const FaceSet<> U = u_, EF = eps_face_;
   const Flag3<> solid = solid_;
   double m = 0.0;
-  Kokkos::parallel_reduce(
+  reduce3(
       "hdz::cfd::max_divergence", cell_policy(g),
       KOKKOS_LAMBDA(int i, int j, int k, double& acc) {
         if (solid(i, j, k)) return;
@@ -778,6 +818,7 @@ void fill_from(Field3<>& f, const std::vector<double>& v) {
 void FluidSolver::restore_state(const FluidState& s) {
   time_ = s.time;
   nstep_ = s.step;
+  pressure_ready_ = true;
   fill_from(alpha_, s.alpha);
   fill_from(p_, s.p);
   for (int d = 0; d < 3; ++d) fill_from(u_.c[d], s.u[d]);

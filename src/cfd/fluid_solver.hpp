@@ -6,10 +6,11 @@
 // them one by one):
 //   update_viscosity()     mu from the shear rate of u^n and alpha^n (reads u, alpha; writes mu)
 //   advect_vof(dt)         alpha^n -> alpha^{n+1} (split THINC + Weymouth–Yue; reads u, eps_f)
-//   momentum_predictor(dt) u* = u^n - dt (u.grad)u (limited second-order upwind; writes u*)
+//   momentum_predictor(dt) u* = u^n - dt (u.grad)u + dt (g - grad p^n/(eps rho) - f_p/(eps rho))
+//                          (limited second-order upwind advection; writes u*)
 //   viscous_solve(dt)      (rho/dt - div 2 mu D) u** = rho/dt u*  (implicit, CG; writes u*)
-//   pressure_projection(dt) u** += dt (g + f_p/(eps rho)); solve -div(dt/rho grad p) = -div(eps u**)
-//   correct(dt)            u^{n+1} = u** - dt grad p/(eps rho); swaps into u
+//   pressure_projection(dt) solve -div(dt/rho grad dp) = -div(eps u**) (MG-PCG)
+//   correct(dt)            u^{n+1} = u** - dt grad dp/(eps rho), p^{n+1} = p^n + dp
 #pragma once
 
 #include <cstdint>
@@ -104,6 +105,8 @@ class FluidSolver {
   void viscous_solve(double dt);
   void pressure_projection(double dt);
   void correct(double dt);
+  /// Hydrostatic initial pressure (called by the first step unless a state was restored).
+  void initialise_pressure();
   /// All stages; returns the counters of the step.
   FluidStepStats step(double dt);
   /// The step the adaptive controller allows now (or dt_fixed).
@@ -145,16 +148,19 @@ class FluidSolver {
   FluidStepStats stats_;
 
   Flag3<> solid_;
-  Flag3<> mask_[3];  // FaceMaskValue per face
+  Flag3<> mask_[3];      // FaceMaskValue per face
+  Flag3<> interior_[3];  // 1 where the viscous stencil needs no boundary logic
   Field3<> alpha_, alpha0_, wy_, rho_, mu_, p_, phi_, div_, eps_;
   Kokkos::View<double*** [3], MemSpace> fp_;
   FaceSet<> u_, us_, eps_face_, flux_;
   FaceSet<> cg_r_, cg_z_, cg_p_, cg_q_, diag_;
   PoissonMG mg_;
   bool use_fp_ = false;
+  bool pressure_ready_ = false;
 
   void build_masks();
   void update_density();
+  void apply_forcing(double dt);
   void apply_viscous(const FaceSet<>& x, const FaceSet<>& y, double dt, double bc);
   double face_dot(const FaceSet<>& a, const FaceSet<>& b) const;
 };

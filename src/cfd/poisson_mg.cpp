@@ -1,5 +1,6 @@
 // Multigrid-preconditioned conjugate gradients for the pressure Poisson equation (see header).
 #include "src/cfd/poisson_mg.hpp"
+#include "src/cfd/launch.hpp"
 
 #include <cmath>
 #include <stdexcept>
@@ -8,8 +9,6 @@
 namespace hdz::cfd {
 
 namespace {
-
-using Policy3 = Kokkos::MDRangePolicy<ExecSpace, Kokkos::Rank<3>>;
 
 // The device view of one level: its extents, 1/h^2, periodicity and coefficients.
 struct LevelOp {
@@ -59,9 +58,8 @@ KOKKOS_INLINE_FUNCTION double neighbor_sum(const LevelOp& op, const Field3<>& x,
 
 void gs_half_sweep(const LevelOp& op, Field3<> x, Field3<> b, int color) {
   const int nk = (op.n[2] + 1) / 2;
-  Kokkos::parallel_for(
-      "hdz::cfd::poisson_rbgs", Policy3({0, 0, 0}, {op.n[0], op.n[1], nk}),
-      KOKKOS_LAMBDA(int i, int j, int kk) {
+  for3(
+      "hdz::cfd::poisson_rbgs", Ext3{{op.n[0], op.n[1], nk}}, KOKKOS_LAMBDA(int i, int j, int kk) {
         const int k = 2 * kk + ((i + j + color) & 1);
         if (k >= op.n[2]) return;
         const double dg = op.diag(i, j, k);
@@ -70,9 +68,8 @@ void gs_half_sweep(const LevelOp& op, Field3<> x, Field3<> b, int color) {
 }
 
 void residual(const LevelOp& op, Field3<> x, Field3<> b, Field3<> r) {
-  Kokkos::parallel_for(
-      "hdz::cfd::poisson_residual", Policy3({0, 0, 0}, {op.n[0], op.n[1], op.n[2]}),
-      KOKKOS_LAMBDA(int i, int j, int k) {
+  for3(
+      "hdz::cfd::poisson_residual", Ext3{{op.n[0], op.n[1], op.n[2]}}, KOKKOS_LAMBDA(int i, int j, int k) {
         const double dg = op.diag(i, j, k);
         r(i, j, k) = dg > 0.0 ? b(i, j, k) - (dg * x(i, j, k) - neighbor_sum(op, x, i, j, k)) : 0.0;
       });
@@ -80,8 +77,8 @@ void residual(const LevelOp& op, Field3<> x, Field3<> b, Field3<> r) {
 
 double dot(Field3<> a, Field3<> b) {
   double s = 0.0;
-  Kokkos::parallel_reduce(
-      "hdz::cfd::poisson_dot", Policy3({0, 0, 0}, {int(a.extent(0)), int(a.extent(1)), int(a.extent(2))}),
+  reduce3(
+      "hdz::cfd::poisson_dot", Ext3{{int(a.extent(0)), int(a.extent(1)), int(a.extent(2))}},
       KOKKOS_LAMBDA(int i, int j, int k, double& acc) { acc += a(i, j, k) * b(i, j, k); }, s);
   return s;
 }
@@ -143,9 +140,8 @@ void PoissonMG::update_coefficients() {
         for (int e = 0; e < 3; ++e) r[e] = F.n[e] / L.n[e];  // 1 or 2
         const Field3<> fb = F.beta[d], cb = L.beta[d];
         const int dd = d;
-        Kokkos::parallel_for(
-            "hdz::cfd::mg_restrict_beta",
-            Policy3({0, 0, 0}, {int(cb.extent(0)), int(cb.extent(1)), int(cb.extent(2))}),
+        for3(
+            "hdz::cfd::mg_restrict_beta", Ext3{{int(cb.extent(0)), int(cb.extent(1)), int(cb.extent(2))}},
             KOKKOS_LAMBDA(int I, int J, int K) {
               const int C[3] = {I, J, K};
               int lo[3], cnt[3];
@@ -162,9 +158,8 @@ void PoissonMG::update_coefficients() {
       }
     }
     const LevelOp op = make_op(L, dirichlet_top_);
-    Kokkos::parallel_for(
-        "hdz::cfd::mg_diag", Policy3({0, 0, 0}, {L.n[0], L.n[1], L.n[2]}),
-        KOKKOS_LAMBDA(int i, int j, int k) {
+    for3(
+        "hdz::cfd::mg_diag", Ext3{{L.n[0], L.n[1], L.n[2]}}, KOKKOS_LAMBDA(int i, int j, int k) {
           double s = 0.0;
           const int c[3] = {i, j, k};
           for (int d = 0; d < 3; ++d) {
@@ -187,9 +182,8 @@ void PoissonMG::update_coefficients() {
 void PoissonMG::apply(Field3<> x, Field3<> y) const {
   const PoissonLevel& L = levels_[0];
   const LevelOp op = make_op(L, dirichlet_top_);
-  Kokkos::parallel_for(
-      "hdz::cfd::poisson_apply", Policy3({0, 0, 0}, {L.n[0], L.n[1], L.n[2]}),
-      KOKKOS_LAMBDA(int i, int j, int k) {
+  for3(
+      "hdz::cfd::poisson_apply", Ext3{{L.n[0], L.n[1], L.n[2]}}, KOKKOS_LAMBDA(int i, int j, int k) {
         const double dg = op.diag(i, j, k);
         y(i, j, k) = dg > 0.0 ? dg * x(i, j, k) - neighbor_sum(op, x, i, j, k) : 0.0;
       });
@@ -199,22 +193,21 @@ void PoissonMG::remove_mean(Field3<> v) const {
   const PoissonLevel& L = levels_[0];
   const Field3<> dg = L.diag;
   double s = 0.0, cnt = 0.0;
-  Kokkos::parallel_reduce(
-      "hdz::cfd::poisson_mean", Policy3({0, 0, 0}, {L.n[0], L.n[1], L.n[2]}),
+  reduce3(
+      "hdz::cfd::poisson_mean", Ext3{{L.n[0], L.n[1], L.n[2]}},
       KOKKOS_LAMBDA(int i, int j, int k, double& a) {
         if (dg(i, j, k) > 0.0) a += v(i, j, k);
       },
       s);
-  Kokkos::parallel_reduce(
-      "hdz::cfd::poisson_count", Policy3({0, 0, 0}, {L.n[0], L.n[1], L.n[2]}),
+  reduce3(
+      "hdz::cfd::poisson_count", Ext3{{L.n[0], L.n[1], L.n[2]}},
       KOKKOS_LAMBDA(int i, int j, int k, double& a) {
         if (dg(i, j, k) > 0.0) a += 1.0;
       },
       cnt);
   const double mean = cnt > 0 ? s / cnt : 0.0;
-  Kokkos::parallel_for(
-      "hdz::cfd::poisson_sub_mean", Policy3({0, 0, 0}, {L.n[0], L.n[1], L.n[2]}),
-      KOKKOS_LAMBDA(int i, int j, int k) {
+  for3(
+      "hdz::cfd::poisson_sub_mean", Ext3{{L.n[0], L.n[1], L.n[2]}}, KOKKOS_LAMBDA(int i, int j, int k) {
         if (dg(i, j, k) > 0.0) v(i, j, k) -= mean;
       });
 }
@@ -244,9 +237,8 @@ void PoissonMG::vcycle(int l) {
   for (int e = 0; e < 3; ++e) r[e] = L.n[e] / C.n[e];
   {
     const Field3<> fr = L.r, cb = C.b, cx = C.x;
-    Kokkos::parallel_for(
-        "hdz::cfd::mg_restrict", Policy3({0, 0, 0}, {C.n[0], C.n[1], C.n[2]}),
-        KOKKOS_LAMBDA(int I, int J, int K) {
+    for3(
+        "hdz::cfd::mg_restrict", Ext3{{C.n[0], C.n[1], C.n[2]}}, KOKKOS_LAMBDA(int I, int J, int K) {
           double s = 0.0;
           for (int a = 0; a < r[0]; ++a)
             for (int b = 0; b < r[1]; ++b)
@@ -258,8 +250,8 @@ void PoissonMG::vcycle(int l) {
   vcycle(l + 1);
   {
     const Field3<> fx = L.x, cx = C.x;
-    Kokkos::parallel_for(
-        "hdz::cfd::mg_prolong", Policy3({0, 0, 0}, {L.n[0], L.n[1], L.n[2]}),
+    for3(
+        "hdz::cfd::mg_prolong", Ext3{{L.n[0], L.n[1], L.n[2]}},
         KOKKOS_LAMBDA(int i, int j, int k) { fx(i, j, k) += cx(i / r[0], j / r[1], k / r[2]); });
   }
   for (int s = 0; s < post_smooth; ++s) {
@@ -270,10 +262,16 @@ void PoissonMG::vcycle(int l) {
 
 void PoissonMG::precondition(Field3<> r, Field3<> z) {
   PoissonLevel& L = levels_[0];
-  Kokkos::deep_copy(L.b, r);
-  Kokkos::deep_copy(L.x, 0.0);
+  const Field3<> b = L.b, x = L.x;
+  const Ext3 e{{L.n[0], L.n[1], L.n[2]}};
+  for3(
+      "hdz::cfd::mg_start", e, KOKKOS_LAMBDA(int i, int j, int k) {
+        b(i, j, k) = r(i, j, k);
+        x(i, j, k) = 0.0;
+      });
   vcycle(0);
-  Kokkos::deep_copy(z, L.x);
+  for3(
+      "hdz::cfd::mg_finish", e, KOKKOS_LAMBDA(int i, int j, int k) { z(i, j, k) = x(i, j, k); });
   if (!dirichlet_top_) remove_mean(z);
 }
 
@@ -294,17 +292,19 @@ PoissonStats PoissonMG::solve(Field3<> x, Field3<> b, double rtol, double atol, 
     return st;
   }
   precondition(r_, z_);
-  Kokkos::deep_copy(p_, z_);
-  double rz = dot(r_, z_);
   const Field3<> r = r_, z = z_, p = p_, q = q_;
   const int n0 = L.n[0], n1 = L.n[1], n2 = L.n[2];
+  for3(
+      "hdz::cfd::pcg_first_direction", Ext3{{n0, n1, n2}},
+      KOKKOS_LAMBDA(int i, int j, int k) { p(i, j, k) = z(i, j, k); });
+  double rz = dot(r_, z_);
   for (int it = 1; it <= max_iter; ++it) {
     apply(p, q);
     const double pq = dot(p, q);
     if (!(pq > 0.0)) break;
     const double a = rz / pq;
-    Kokkos::parallel_for(
-        "hdz::cfd::pcg_update", Policy3({0, 0, 0}, {n0, n1, n2}), KOKKOS_LAMBDA(int i, int j, int k) {
+    for3(
+        "hdz::cfd::pcg_update", Ext3{{n0, n1, n2}}, KOKKOS_LAMBDA(int i, int j, int k) {
           x(i, j, k) += a * p(i, j, k);
           r(i, j, k) -= a * q(i, j, k);
         });
@@ -315,8 +315,8 @@ PoissonStats PoissonMG::solve(Field3<> x, Field3<> b, double rtol, double atol, 
     const double rz_new = dot(r, z);
     const double bta = rz_new / rz;
     rz = rz_new;
-    Kokkos::parallel_for(
-        "hdz::cfd::pcg_direction", Policy3({0, 0, 0}, {n0, n1, n2}),
+    for3(
+        "hdz::cfd::pcg_direction", Ext3{{n0, n1, n2}},
         KOKKOS_LAMBDA(int i, int j, int k) { p(i, j, k) = z(i, j, k) + bta * p(i, j, k); });
   }
   if (!dirichlet_top_) remove_mean(x);

@@ -44,7 +44,7 @@ class PoissonMG {
   void precondition(Field3<> r, Field3<> z);
   int n_levels() const { return int(levels_.size()); }
   bool singular() const { return !dirichlet_top_; }
-  int pre_smooth = 2, post_smooth = 2, coarse_sweeps = 16;
+  int pre_smooth = 2, post_smooth = 2, coarse_sweeps = 8;
 
  private:
   std::vector<PoissonLevel> levels_;

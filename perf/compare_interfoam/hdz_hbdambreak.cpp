@@ -1,0 +1,90 @@
+// The hbDamBreak3D scene of the interFoam comparison in hdz: a 0.4 m x 0.1 m x 0.5628 m column of
+// the Herschel–Bulkley slurry (kappa 90 Pa s^n, n 0.34, tau0 180 Pa, rho 1600, apparent
+// kinematic viscosity capped at nu0 = 10 m^2/s as OpenFOAM's HerschelBulkley model) collapses in
+// air on the 18° slope; 1.6 x 0.1 x 0.6 m box, walls but the open top, fixed step 5e-5 s.
+// Prints the time per step (after one warm-up step) and the slurry front on the bed.
+//   hdz_hbdambreak [--nx 160 --ny 10 --nz 60] [--end 0.01 | --steps N] [--dt 5e-5]
+#include <Kokkos_Core.hpp>
+#include <chrono>
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <string>
+
+#include "src/cfd/fluid_solver.hpp"
+
+int main(int argc, char** argv) {
+  Kokkos::ScopeGuard guard(argc, argv);
+  int nx = 160, ny = 10, nz = 60;
+  double end = 0.01, dt = 5e-5;
+  long steps = -1;
+  for (int a = 1; a + 1 < argc; a += 2) {
+    const std::string k = argv[a];
+    const char* v = argv[a + 1];
+    if (k == "--nx")
+      nx = std::atoi(v);
+    else if (k == "--ny")
+      ny = std::atoi(v);
+    else if (k == "--nz")
+      nz = std::atoi(v);
+    else if (k == "--end")
+      end = std::atof(v);
+    else if (k == "--steps")
+      steps = std::atol(v);
+    else if (k == "--dt")
+      dt = std::atof(v);
+  }
+  if (steps < 0) steps = long(end / dt + 0.5);
+  hdz::cfd::FluidParams p;
+  p.n[0] = nx;
+  p.n[1] = ny;
+  p.n[2] = nz;
+  p.length[0] = 1.6;
+  p.length[1] = 0.1;
+  p.length[2] = 0.6;
+  p.gravity[0] = 3.03147;  // OpenFOAM's constant/g of the scene
+  p.gravity[1] = 0.0;
+  p.gravity[2] = -9.32985;
+  p.rho_slurry = 1600.0;
+  p.rho_air = 1.0;
+  p.mu_air = 1.48e-5;
+  p.slurry.tau0 = 180.0;
+  p.slurry.kappa = 90.0;
+  p.slurry.n = 0.34;
+  p.slurry.reg = hdz::cfd::Regularization::capped;
+  p.set_capped_cap_from_nu0(10.0);
+  p.dt_fixed = dt;
+  // Tolerances of the same order as the scene's fvSolution (p_rgh 1e-7 absolute on a
+  // pressure of ~1e4 Pa; U 1e-6): relative 1e-7 on both solves.
+  p.poisson_rtol = 1e-7;
+  p.viscous_rtol = 1e-7;
+  hdz::cfd::FluidSolver s(p);
+  hdz::cfd::Box col;
+  col.lo[0] = col.lo[1] = col.lo[2] = -1.0;
+  col.hi[0] = 0.4;
+  col.hi[1] = 1.0;
+  col.hi[2] = 0.5628;
+  s.set_slurry_box(col);
+  const double v0 = s.slurry_volume();
+  s.step(dt);  // warm-up: first touch of the memory and the hydrostatic start
+  Kokkos::fence();
+  long pit = 0, vit = 0;
+  const auto t0 = std::chrono::steady_clock::now();
+  for (long n = 1; n < steps; ++n) {
+    const auto st = s.step(dt);
+    pit += st.poisson_iterations;
+    vit += st.viscous_iterations;
+  }
+  Kokkos::fence();
+  const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  const long timed = steps > 1 ? steps - 1 : 1;
+  std::printf("hdz hbDamBreak3D %dx%dx%d dt %.3g: %ld steps to t = %.5f s\n", nx, ny, nz, dt, steps,
+              s.time());
+  std::printf("poisson_iterations_per_step %.2f viscous_iterations_per_step %.2f\n", double(pit) / timed,
+              double(vit) / timed);
+  std::printf("volume_rel_change %.3e max_speed %.4f column_height %.4f\n", (s.slurry_volume() - v0) / v0,
+              s.max_speed(), s.column_height());
+  std::printf("s_per_step %.6f\n", wall / timed);
+  std::printf("front %.6f\n", s.front_position());
+  return 0;
+}

@@ -1,0 +1,65 @@
+#!/usr/bin/env bash
+# interFoam against hdz on the hbDamBreak3D scene (160 x 10 x 60, fixed step 5e-5 s), both on
+# the same two cores in one invocation. Installs OpenFOAM from Debian if it is missing.
+#   perf/compare_interfoam/run.sh [END_TIME (0.01)] [HDZ_BUILD_DIR (build/openmp)]
+# Environment: HDZ_ANCHORS (the reference scenes, default: ../shared/anchors beside the repo).
+# Last line: ratio <interFoam s/step / hdz s/step> front_rel_diff <|x_hdz - x_foam| / x_foam>
+set -euo pipefail
+here=$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)
+root=$(cd "$here/../.." && pwd)
+end=${1:-0.01}
+build=${2:-$root/build/openmp}
+anchors=${HDZ_ANCHORS:-$root/../shared/anchors}
+case_dir=$anchors/openfoam/hbDamBreak3D
+
+foam_env() { set +u; source /usr/share/openfoam/etc/bashrc >/dev/null 2>&1 || true; set -u; }
+foam_env
+if ! command -v interFoam >/dev/null 2>&1; then
+  echo "run.sh: installing OpenFOAM from Debian (large)" >&2
+  if [ "$(id -u)" = 0 ]; then s=""; else s=sudo; fi
+  $s apt-get update -qq
+  DEBIAN_FRONTEND=noninteractive $s apt-get install -y -qq openfoam openmpi-bin >/dev/null
+  foam_env
+fi
+exe=$build/perf/hdz_hbdambreak
+[ -x "$exe" ] || cmake --build "$build" --target hdz_hbdambreak -j2
+
+echo "== interFoam, 2 processes ==" >&2
+foam_out=$(bash "$case_dir/run.sh" 160 10 60 "$end" 2)
+echo "$foam_out" >&2
+foam_time=$(echo "$foam_out" | sed -n 's/^ExecutionTime = \([0-9.e+-]*\) s.*/\1/p' | tail -1)
+foam_steps=$(echo "$foam_out" | sed -n 's/^steps: \([0-9]*\).*/\1/p')
+foam_dir=$(echo "$foam_out" | sed -n 's/.*dir: \(.*\)$/\1/p')
+# Slurry front on the bed: the alpha = 0.5 crossing along the first cell row (max over y),
+# cells in blockMesh order (x fastest, then y, then z), 1 cm cells.
+foam_front=$(python3 - "$foam_dir" 160 10 <<'PY'
+import os, re, sys
+d, nx, ny = sys.argv[1], int(sys.argv[2]), int(sys.argv[3])
+times = [t for t in os.listdir(d) if re.fullmatch(r"[0-9.e+-]+", t) and t != "0"]
+last = max(times, key=float)
+txt = open(os.path.join(d, last, "alpha.water")).read()
+m = re.search(r"internalField\s+nonuniform\s+List<scalar>\s+(\d+)\s*\((.*?)\)\s*;", txt, re.S)
+a = [float(v) for v in m.group(2).split()]
+h, best = 1.6 / nx, 0.0
+for j in range(ny):
+    row = [a[i + nx * j] for i in range(nx)]  # z = 0 layer
+    last_i = max([i for i in range(nx) if row[i] >= 0.5], default=-1)
+    if last_i < 0: continue
+    x = (last_i + 0.5) * h
+    if last_i + 1 < nx: x += (row[last_i] - 0.5) / (row[last_i] - row[last_i + 1]) * h
+    best = max(best, x)
+print(best)
+PY
+)
+foam_sps=$(python3 -c "print($foam_time / $foam_steps)")
+echo "interFoam: $foam_steps steps, ExecutionTime $foam_time s (includes start-up), $foam_sps s/step, front $foam_front m" >&2
+
+echo "== hdz, 2 OpenMP threads ==" >&2
+hdz_out=$(OMP_NUM_THREADS=2 OMP_PROC_BIND=spread OMP_PLACES=threads "$exe" --nx 160 --ny 10 --nz 60 --end "$end" --dt 5e-5)
+echo "$hdz_out" >&2
+hdz_sps=$(echo "$hdz_out" | sed -n 's/^s_per_step \(.*\)/\1/p')
+hdz_front=$(echo "$hdz_out" | sed -n 's/^front \(.*\)/\1/p')
+python3 -c "
+f, h = $foam_sps, $hdz_sps
+xf, xh = $foam_front, $hdz_front
+print('ratio %.3f front_rel_diff %.4f' % (f / h, abs(xh - xf) / xf))"

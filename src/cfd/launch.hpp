@@ -1,0 +1,67 @@
+// Kernel launch helpers of the fluid solver: 3-D index ranges that run on the host's serial
+// space when they are small (coarse multigrid levels, the 1-D and 2-D verification cases), where
+// a parallel region costs more than the work, and on the default execution space otherwise.
+// On a GPU build (memory not host-accessible) every launch goes to the device.
+#pragma once
+
+#include <Kokkos_Core.hpp>
+#include <cstddef>
+#include <utility>
+
+#include "src/core_base/types.hpp"
+
+namespace hdz::cfd {
+
+struct Ext3 {
+  int n[3];
+};
+
+/// Below this many points a host-accessible launch runs serially.
+inline constexpr std::size_t small_launch = 4096;
+
+namespace detail {
+inline bool run_serial(const Ext3& e) {
+#if defined(KOKKOS_ENABLE_SERIAL)
+  return Kokkos::SpaceAccessibility<Kokkos::Serial, MemSpace>::accessible &&
+         std::size_t(e.n[0]) * e.n[1] * e.n[2] < small_launch;
+#else
+  (void)e;
+  return false;
+#endif
+}
+}  // namespace detail
+
+template <class F>
+void for3(const char* label, const Ext3& e, const F& f) {
+#if defined(KOKKOS_ENABLE_SERIAL)
+  if constexpr (Kokkos::SpaceAccessibility<Kokkos::Serial, MemSpace>::accessible) {
+    if (detail::run_serial(e)) {
+      Kokkos::parallel_for(
+          label, Kokkos::MDRangePolicy<Kokkos::Serial, Kokkos::Rank<3>>({0, 0, 0}, {e.n[0], e.n[1], e.n[2]}),
+          f);
+      return;
+    }
+  }
+#endif
+  Kokkos::parallel_for(
+      label, Kokkos::MDRangePolicy<ExecSpace, Kokkos::Rank<3>>({0, 0, 0}, {e.n[0], e.n[1], e.n[2]}), f);
+}
+
+template <class F, class R>
+void reduce3(const char* label, const Ext3& e, const F& f, R&& r) {
+#if defined(KOKKOS_ENABLE_SERIAL)
+  if constexpr (Kokkos::SpaceAccessibility<Kokkos::Serial, MemSpace>::accessible) {
+    if (detail::run_serial(e)) {
+      Kokkos::parallel_reduce(
+          label, Kokkos::MDRangePolicy<Kokkos::Serial, Kokkos::Rank<3>>({0, 0, 0}, {e.n[0], e.n[1], e.n[2]}),
+          f, std::forward<R>(r));
+      return;
+    }
+  }
+#endif
+  Kokkos::parallel_reduce(
+      label, Kokkos::MDRangePolicy<ExecSpace, Kokkos::Rank<3>>({0, 0, 0}, {e.n[0], e.n[1], e.n[2]}), f,
+      std::forward<R>(r));
+}
+
+}  // namespace hdz::cfd

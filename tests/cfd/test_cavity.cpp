@@ -1,0 +1,103 @@
+// Lid-driven cavity against the centreline tables of Ghia, Ghia & Shin (1982), J. Comput. Phys.
+// 48:387–411, Tables I and II (129 x 129 grid). hdz frame: the cavity is the x–z plane (one
+// periodic cell across y), the lid is the top wall moving with u = 1; Ghia's y is our z, their v
+// our w. Re = 100 at 32 x 32 (t = 10, the flow is steady to plotting accuracy) runs in CI.
+// Re = 1000 needs a finer grid and a longer transient than CI affords: it is a DISABLED_ test
+// (48 x 48, t = 40; run with --gtest_also_run_disabled_tests).
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdio>
+
+#include "src/cfd/fluid_solver.hpp"
+
+using namespace hdz::cfd;
+
+namespace {
+
+// Ghia et al. (1982) Table I: u along the vertical centre line x = 0.5.
+const double ghia_y[17] = {1.0000, 0.9766, 0.9688, 0.9609, 0.9531, 0.8516, 0.7344, 0.6172, 0.5000,
+                           0.4531, 0.2813, 0.1719, 0.1016, 0.0703, 0.0625, 0.0547, 0.0000};
+const double ghia_u100[17] = {1.00000,  0.84123,  0.78871,  0.73722,  0.68717,  0.23151,
+                              0.00332,  -0.13641, -0.20581, -0.21090, -0.15662, -0.10150,
+                              -0.06434, -0.04775, -0.04192, -0.03717, 0.00000};
+const double ghia_u1000[17] = {1.00000,  0.65928,  0.57492,  0.51117,  0.46604,  0.33304,
+                               0.18719,  0.05702,  -0.06080, -0.10648, -0.27805, -0.38289,
+                               -0.29730, -0.22220, -0.20196, -0.18109, 0.00000};
+// Table II: v along the horizontal centre line y = 0.5.
+const double ghia_x[17] = {1.0000, 0.9688, 0.9609, 0.9531, 0.9453, 0.9063, 0.8594, 0.8047, 0.5000,
+                           0.2344, 0.2266, 0.1563, 0.0938, 0.0781, 0.0703, 0.0625, 0.0000};
+const double ghia_v100[17] = {0.00000,  -0.05906, -0.07391, -0.08864, -0.10313, -0.16914,
+                              -0.22445, -0.24533, 0.05454,  0.17527,  0.17507,  0.16077,
+                              0.12317,  0.10890,  0.10091,  0.09233,  0.00000};
+const double ghia_v1000[17] = {0.00000,  -0.21388, -0.27669, -0.33714, -0.39188, -0.51550,
+                               -0.42665, -0.31966, 0.02526,  0.32235,  0.33075,  0.37095,
+                               0.32627,  0.30353,  0.29012,  0.28124,  0.00000};
+
+// Linear interpolation of samples f at positions (q + 0.5) h, with the wall values at 0 and 1.
+double interp(const std::vector<double>& f, double x, double lo, double hi) {
+  const int n = int(f.size());
+  const double h = 1.0 / n;
+  const double s = x / h - 0.5;
+  if (s <= 0.0) return lo + (f[0] - lo) * (x / (0.5 * h));
+  if (s >= n - 1) return f[n - 1] + (hi - f[n - 1]) * ((x - (n - 0.5) * h) / (0.5 * h));
+  const int q = int(s);
+  return f[q] + (f[q + 1] - f[q]) * (s - q);
+}
+
+void cavity(double re, int n, double t_end, const double* gu, const double* gv, double tol) {
+  FluidParams p;
+  p.n[0] = n;
+  p.n[1] = 1;
+  p.n[2] = n;
+  p.length[0] = 1.0;
+  p.length[1] = 1.0 / n;
+  p.length[2] = 1.0;
+  p.periodic_y = true;
+  p.top_open = false;
+  p.lid_velocity[0] = 1.0;
+  p.gravity[0] = p.gravity[1] = p.gravity[2] = 0.0;
+  p.rho_slurry = 1.0;
+  p.slurry.tau0 = 0.0;
+  p.slurry.kappa = 1.0 / re;  // Newtonian, mu = U L / Re
+  p.slurry.n = 1.0;
+  p.slurry.mu_max = 1e30;
+  p.cfl = 0.5;
+  p.dt_max = 0.05;
+  p.poisson_rtol = 1e-8;
+  p.viscous_rtol = 1e-8;
+  FluidSolver s(p);
+  s.fill_slurry();
+  while (s.time() < t_end) s.step(std::min(s.stable_dt(), t_end - s.time() + 1e-12));
+  // u on the faces x = 0.5 (face index n/2), w on the faces z = 0.5.
+  auto hu = Kokkos::create_mirror_view(s.velocity(0));
+  auto hw = Kokkos::create_mirror_view(s.velocity(2));
+  Kokkos::deep_copy(hu, s.velocity(0));
+  Kokkos::deep_copy(hw, s.velocity(2));
+  std::vector<double> u(n), w(n);
+  for (int q = 0; q < n; ++q) {
+    u[q] = hu(n / 2, 0, q);
+    w[q] = hw(q, 0, n / 2);
+  }
+  double eu = 0.0, ev = 0.0;
+  for (int q = 0; q < 17; ++q) {
+    eu = std::max(eu, std::fabs(interp(u, ghia_y[q], 0.0, 1.0) - gu[q]));
+    ev = std::max(ev, std::fabs(interp(w, ghia_x[q], 0.0, 0.0) - gv[q]));
+  }
+  std::printf("[cavity Re=%g %dx%d t=%g] max |u - Ghia| = %.4f, max |v - Ghia| = %.4f (lid speed 1)\n", re, n,
+              n, s.time(), eu, ev);
+  EXPECT_LT(eu, tol);
+  EXPECT_LT(ev, tol);
+}
+
+}  // namespace
+
+// 32 x 32 against a 129 x 129 reference: the limited upwind advection and the second-order
+// diffusion leave an O(h^2) error of a few per cent of the lid speed near the extrema
+// (the u minimum -0.2058 and the v extrema); 0.03 is that resolution error, not a fudge.
+TEST(CfdCavity, Re100) { cavity(100.0, 32, 10.0, ghia_u100, ghia_v100, 0.03); }
+
+// Re = 1000 at 48 x 48 (reduced for CI): the thin wall boundary layers are resolved by 2-3 cells
+// only, so the extrema are under-predicted by up to ~10% of the lid speed; t = 40 is close to
+// but not at the steady state of the 129^2 reference.
+TEST(CfdCavity, DISABLED_Re1000Reduced) { cavity(1000.0, 48, 40.0, ghia_u1000, ghia_v1000, 0.10); }

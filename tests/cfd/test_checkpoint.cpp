@@ -1,0 +1,102 @@
+// Checkpoint save/restore of the fluid state: a restored run continues bit for bit (through
+// host arrays and through the HDF5 file), and the field/XDMF writer produces readable output.
+#include <gtest/gtest.h>
+
+#include <cstdio>
+#include <fstream>
+#include <string>
+
+#include "src/cfd/fluid_output.hpp"
+
+using namespace hdz::cfd;
+
+namespace {
+
+FluidParams small_scene() {
+  FluidParams p;
+  p.n[0] = 24;
+  p.n[1] = 2;
+  p.n[2] = 10;
+  p.length[0] = 1.6;
+  p.length[1] = 0.1;
+  p.length[2] = 0.6;
+  p.set_capped_cap_from_nu0(10.0);
+  p.dt_fixed = 5e-4;
+  p.solids.push_back(Box{{1.2, -1.0, -1.0}, {1.26, 1.0, 0.12}});  // a barrier block
+  return p;
+}
+
+void start(FluidSolver& s) {
+  Box col;
+  col.lo[0] = col.lo[1] = col.lo[2] = -1.0;
+  col.hi[0] = 0.4;
+  col.hi[1] = 1.0;
+  col.hi[2] = 0.5628;
+  s.set_slurry_box(col);
+}
+
+bool same(const FluidState& a, const FluidState& b) {
+  bool ok = a.time == b.time && a.step == b.step && a.alpha == b.alpha && a.p == b.p;
+  for (int d = 0; d < 3; ++d) ok = ok && a.u[d] == b.u[d];
+  return ok;
+}
+
+}  // namespace
+
+TEST(CfdCheckpoint, RestoredRunIsBitIdentical) {
+  FluidSolver a(small_scene());
+  start(a);
+  for (int n = 0; n < 5; ++n) a.step(a.stable_dt());
+  const FluidState mid = a.save_state();
+  const std::string path = "hdz_cfd_checkpoint_test.h5";
+  {
+    hdz::io::H5File f(path, hdz::io::H5File::Mode::create);
+    save_checkpoint(f, a, "/checkpoint/fluid");
+    f.close();
+  }
+  for (int n = 0; n < 5; ++n) a.step(a.stable_dt());
+  const FluidState end_a = a.save_state();
+
+  FluidSolver b(small_scene());  // through host arrays
+  b.restore_state(mid);
+  for (int n = 0; n < 5; ++n) b.step(b.stable_dt());
+  EXPECT_TRUE(same(end_a, b.save_state()));
+
+  FluidSolver c(small_scene());  // through the HDF5 file
+  {
+    hdz::io::H5File f(path, hdz::io::H5File::Mode::read);
+    load_checkpoint(f, c, "/checkpoint/fluid");
+  }
+  for (int n = 0; n < 5; ++n) c.step(c.stable_dt());
+  EXPECT_TRUE(same(end_a, c.save_state()));
+  std::remove(path.c_str());
+}
+
+TEST(CfdCheckpoint, FieldsAndXdmf) {
+  FluidSolver s(small_scene());
+  start(s);
+  s.step(5e-4);
+  const std::string h5 = "hdz_cfd_fields_test.h5", xmf = "hdz_cfd_fields_test.xmf";
+  std::vector<FieldSnapshot> snaps;
+  {
+    hdz::io::H5File f(h5, hdz::io::H5File::Mode::create);
+    snaps.push_back(write_fields(f, s, "/fluid/fields/000001"));
+    f.close();
+  }
+  write_xdmf(xmf, h5, s.grid(), snaps);
+  hdz::io::H5File f(h5, hdz::io::H5File::Mode::read);
+  const auto dims = f.dims("/fluid/fields/000001/alpha");
+  ASSERT_EQ(dims.size(), 3u);
+  EXPECT_EQ(dims[0], 10u);  // z slowest
+  EXPECT_EQ(dims[2], 24u);  // x fastest
+  const auto a = f.read_doubles("/fluid/fields/000001/alpha");
+  // x fastest: the first cell row at the bed starts inside the column (x < 0.4 m).
+  EXPECT_DOUBLE_EQ(a[0], 1.0);
+  EXPECT_DOUBLE_EQ(a[23], 0.0);
+  std::ifstream x(xmf);
+  std::string text((std::istreambuf_iterator<char>(x)), std::istreambuf_iterator<char>());
+  EXPECT_NE(text.find("3DCoRectMesh"), std::string::npos);
+  EXPECT_NE(text.find(h5 + ":/fluid/fields/000001/u_x"), std::string::npos);
+  std::remove(h5.c_str());
+  std::remove(xmf.c_str());
+}
