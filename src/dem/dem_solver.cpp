@@ -105,6 +105,7 @@ void DemSolver::set_grains(const HostGrains& hg) {
   wall_hist_tmp_ = Kokkos::View<double**, MemSpace>("hdz::dem::wall_history_tmp", cap, 6 * nw);
   wall_touch_ = IntView<>("hdz::dem::wall_touch", cap);
   wall_touch_tmp_ = IntView<>("hdz::dem::wall_touch_tmp", cap);
+  wall_cand_ = IntView<>("hdz::dem::wall_candidates", cap);
   x_ref_ = Vec3View<>("hdz::dem::x_ref", cap);
   f_pair_ = Vec3View<>("hdz::dem::f_pair", cap);
   t_pair_ = Vec3View<>("hdz::dem::t_pair", cap);
@@ -197,7 +198,7 @@ void DemSolver::integrate_initial() {
           d2 += dd * dd;
         }
         if (x(i, 0) > x_end) d2 = 1e300;  // a grain past the outflow forces the removal pass
-        mx = math::fmax(mx, d2);
+        mx = d2 > mx ? d2 : mx;
       },
       Kokkos::Max<double>(d2max));
   max_disp2_ = d2max;
@@ -331,10 +332,30 @@ void DemSolver::rebuild(bool allow_sort) {
   carry_history(list_, old_index, fresh, with_roll);
   list_ = fresh;
   Kokkos::deep_copy(x_ref_, g_.x);
+  update_wall_candidates();
   max_disp2_ = 0;
   rebuild_requested_ = false;
   ++n_rebuilds_;
   Kokkos::Profiling::popRegion();
+}
+
+void DemSolver::update_wall_candidates() {
+  // A grain moves at most skin/2 between builds: walls farther than r + skin cannot touch it.
+  auto x = x_ref_;
+  auto r = g_.r;
+  auto walls = walls_;
+  auto wc = wall_cand_;
+  const int nw = static_cast<int>(params_.walls.size());
+  const double skin = params_.skin;
+  Kokkos::parallel_for(
+      "hdz::dem::wall_candidates", Kokkos::RangePolicy<ExecSpace>(0, g_.n_owned), KOKKOS_LAMBDA(int i) {
+        int c = 0;
+        for (int q = 0; q < nw; ++q) {
+          Vec3 en;
+          if (wall_overlap(walls(q), load3(x, i), r(i), en) > -skin) c |= (1 << q);
+        }
+        wc(i) = c;
+      });
 }
 
 void DemSolver::compute_forces() { compute_forces_impl(true); }
@@ -360,6 +381,7 @@ void DemSolver::compute_forces_impl(bool update_history) {
   auto wall_mat = wall_mat_;
   auto wh = wall_hist_;
   auto wt = wall_touch_;
+  auto wc = wall_cand_;
   auto fs = f_scatter_;
   auto ts = t_scatter_;
   const int nw = static_cast<int>(params_.walls.size());
@@ -431,10 +453,12 @@ void DemSolver::compute_forces_impl(bool update_history) {
           ta(j, 1) += c.Tj.y;
           ta(j, 2) += c.Tj.z;
         }
-        // Walls: the same law with j of infinite radius and mass, at rest.
+        // Walls: the same law with j of infinite radius and mass, at rest. Only the walls
+        // within r + skin at the last list build can be touched (wall neighbour list).
         int touch = wt(i);
+        const std::uint32_t cand = static_cast<std::uint32_t>(wc(i)) & mask;
         for (int q = 0; q < nw; ++q) {
-          if (!((mask >> q) & 1u)) continue;
+          if (!((cand >> q) & 1u)) continue;
           Vec3 en;
           const double delta = wall_overlap(walls(q), xi, ri, en);
           if (delta <= 0.0) {
@@ -623,6 +647,7 @@ void DemSolver::restore(const DemCheckpoint& c) {
   wall_touch_ = device_copy(c.wall_touch);
   wall_touch_tmp_ = IntView<>("hdz::dem::wall_touch_tmp", cap);
   x_ref_ = device_copy(c.x_ref);
+  wall_cand_ = IntView<>("hdz::dem::wall_candidates", cap);
   f_pair_ = Vec3View<>("hdz::dem::f_pair", cap);
   t_pair_ = Vec3View<>("hdz::dem::t_pair", cap);
   f_scatter_ = Scatter3(f_pair_);
@@ -635,6 +660,7 @@ void DemSolver::restore(const DemCheckpoint& c) {
   max_disp2_ = 0;
   wall_mask_ = 0;
   update_wall_mask();
+  update_wall_candidates();  // a function of x_ref: identical to the saved run's
 }
 
 }  // namespace dem

@@ -108,6 +108,7 @@ class DemSolver {
   void apply_order(const IntView<>& old_index, int n_new);  // gather grains + wall history
   void update_wall_mask();
   void compute_forces_impl(bool update_history);
+  void update_wall_candidates();
 
   DemParams params_;
   Grains g_, g_tmp_;
@@ -117,6 +118,7 @@ class DemSolver {
   Kokkos::View<WallGeom*, MemSpace> walls_;
   IntView<> wall_mat_;
   IntView<> wall_touch_, wall_touch_tmp_;
+  IntView<> wall_cand_;  // bit w: wall w within r + skin at the last build
   Kokkos::View<double**, MemSpace> wall_hist_, wall_hist_tmp_;
   Vec3View<> x_ref_;
   Vec3View<> f_pair_, t_pair_;  // scatter targets of the j-side contributions

@@ -140,10 +140,9 @@ HostGrains generate_deposition(const DepositionParams& p, DepositionReport* repo
   dp.set_pair(1, 1, p.restitution, p.friction, p.rolling_friction);
   dp.gravity = p.gravity;
   dp.rolling = RollingModel::cdt;
-  double rmin = 1e30, rmax = 0;
+  double rmin = 1e30;
   for (int i = 0; i < g.n_owned; ++i) {
     rmin = std::min(rmin, g.r(i));
-    rmax = std::max(rmax, g.r(i));
   }
   dp.skin = 0.5 * rmin;
   dp.sort_interval = 500;
@@ -176,16 +175,20 @@ HostGrains generate_deposition(const DepositionParams& p, DepositionReport* repo
   if (report) {
     report->n_grains = out.n_owned;
     report->count_per_radius.assign(p.radii.size(), 0);
+    // Bulk solid fraction: spheres with centres below 80 % of the height over that volume
+    // (the free surface excluded, the wall layers included).
     double vs = 0;
+    const double zc = p.lo.z + 0.8 * (top - p.lo.z);
     for (int i = 0; i < out.n_owned; ++i) {
       for (std::size_t k = 0; k < p.radii.size(); ++k)
         if (out.r(i) == p.radii[k]) report->count_per_radius[k]++;
-      if (out.x(i, 2) < p.lo.z + 0.9 * (top - p.lo.z)) vs += 4.0 / 3.0 * M_PI * std::pow(out.r(i), 3);
+      if (out.x(i, 2) < zc) vs += 4.0 / 3.0 * M_PI * std::pow(out.r(i), 3);
     }
+    const double core = area * (zc - p.lo.z);
     report->settle_time = steps * dp.dt;
     report->steps = steps;
     report->height = top - p.lo.z;
-    report->solid_fraction = vs / (area * 0.9 * (top - p.lo.z));
+    report->solid_fraction = core > 0 ? vs / core : 0.0;
     report->max_overlap = solver.max_overlap_ratio();
     report->wall_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   }
