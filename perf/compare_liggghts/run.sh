@@ -44,7 +44,7 @@ for k in $(seq "$repeat"); do
      -var nmeasure "$nmeasure" -log log.2 -echo none -screen none)
   # Second "Loop time" line: the measured block. Thermo line of the last step: step atoms ke rke.
   t=$(grep "^Loop time" "$work/log.2" | sed -n 2p | awk '{print $4}')
-  atoms=$(grep "^Loop time" "$work/log.2" | sed -n 2p | awk '{for (i = 1; i < NF; ++i) if ($(i + 1) == "atoms") print $i}')
+  atoms=$(grep "^Loop time" "$work/log.2" | sed -n 2p | awk '{for (i = 1; i < NF; ++i) if ($(i + 1) ~ /^atoms/) print $i}')
   lig_ke=$(awk -v s=$((nsettle + nmeasure)) '$1 == s && NF == 4 {print $3}' "$work/log.2" | tail -1)
   lig_rate+=("$(python3 -c "print($atoms * $nmeasure / $t)")")
   echo "liggghts run $k: loop ${t} s for $nmeasure steps, $atoms grains, ke $lig_ke" >&2

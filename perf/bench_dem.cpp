@@ -1,0 +1,138 @@
+// Google Benchmark of the DEM: contact kernel (ns per contact), neighbour build, integration
+// and the whole step, on a monodisperse bed (r = 4 mm, simple cubic, slightly compressed so
+// that every lattice neighbour touches) and a B1-like bed (2 / 6 mm, 15 / 85 % by mass).
+// HDZ_BENCH_SMOKE=1 selects the smallest size.
+#include <benchmark/benchmark.h>
+
+#include <Kokkos_Core.hpp>
+#include <cmath>
+#include <cstdlib>
+#include <memory>
+
+#include "src/dem/dem_solver.hpp"
+#include "src/dem/deposition.hpp"
+
+namespace {
+using namespace hdz;
+using namespace hdz::dem;
+
+bool smoke() { return std::getenv("HDZ_BENCH_SMOKE") != nullptr; }
+
+DemParams bench_params() {
+  DemParams p = DemParams::reference();
+  p.gravity = Vec3{0, 0, 0};
+  p.dt = 2e-7;  // r = 2 mm grains in the B1 bed: 0.094 of the Rayleigh time
+  p.skin = 0.001;
+  p.track_dissipation = false;
+  return p;
+}
+
+HostGrains mono_bed() {
+  const int nx = smoke() ? 10 : 50, ny = smoke() ? 6 : 12, nz = smoke() ? 10 : 70;
+  const double r = 0.004, a = 0.999 * 2 * r;
+  HostGrains g(nx * ny * nz, "bench");
+  g.n_owned = nx * ny * nz;
+  int i = 0;
+  for (int k = 0; k < nz; ++k)
+    for (int j = 0; j < ny; ++j)
+      for (int q = 0; q < nx; ++q, ++i) {
+        g.x(i, 0) = (q + 0.5) * a;
+        g.x(i, 1) = (j + 0.5) * a;
+        g.x(i, 2) = (k + 0.5) * a;
+        g.r(i) = r;
+        g.m(i) = 2650 * 4.0 / 3.0 * M_PI * r * r * r;
+        g.gid(i) = i;
+      }
+  return g;
+}
+
+HostGrains b1_bed() {
+  DepositionParams d;
+  d.lo = Vec3{0, 0, 0};
+  d.hi = Vec3{smoke() ? 0.05 : 0.4, smoke() ? 0.05 : 0.1, 1};
+  d.radii = {0.002, 0.006};
+  d.mass_fractions = {0.15, 0.85};
+  d.n_grains = smoke() ? 500 : 64000;
+  d.phi_insert = 0.3;
+  const double area = (d.hi.x - d.lo.x) * (d.hi.y - d.lo.y);
+  // Solid volume of n grains with these mass fractions: n / sum_k (w_k / V_k).
+  double S = 0;
+  for (int k = 0; k < 2; ++k) S += d.mass_fractions[k] / (4.0 / 3.0 * M_PI * std::pow(d.radii[k], 3));
+  HostGrains g = random_insertion(d, d.n_grains / S / (d.phi_insert * area));
+  // Inflate by 6 % so that close neighbours overlap (contacts to measure), keep the mass.
+  for (int i = 0; i < g.n_owned; ++i) g.r(i) *= 1.06;
+  return g;
+}
+
+std::unique_ptr<DemSolver> make(int bed) {
+  return std::make_unique<DemSolver>(bench_params(), bed == 0 ? mono_bed() : b1_bed());
+}
+
+void counters(benchmark::State& st, const DemSolver& s, double per_iter_grain_steps) {
+  st.counters["grains"] = s.n_grains();
+  st.counters["contacts"] = s.n_contacts();
+  st.counters["contacts/s"] =
+      benchmark::Counter(static_cast<double>(s.n_contacts()) * st.iterations(), benchmark::Counter::kIsRate);
+  st.counters["ns/contact"] = benchmark::Counter(static_cast<double>(s.n_contacts()) * st.iterations() * 1e-9,
+                                                 benchmark::Counter::kIsRate | benchmark::Counter::kInvert);
+  st.counters["grain-steps/s"] =
+      benchmark::Counter(per_iter_grain_steps * st.iterations(), benchmark::Counter::kIsRate);
+}
+
+void BM_ContactForces(benchmark::State& st) {
+  auto s = make(static_cast<int>(st.range(0)));
+  for (auto _ : st) {
+    Kokkos::fence();
+    s->compute_forces();
+    Kokkos::fence();
+  }
+  counters(st, *s, s->n_grains());
+}
+
+void BM_NeighbourBuild(benchmark::State& st) {
+  auto s = make(static_cast<int>(st.range(0)));
+  for (auto _ : st) {
+    Kokkos::fence();
+    s->request_rebuild();
+    s->neighbour_update();
+    Kokkos::fence();
+  }
+  counters(st, *s, s->n_grains());
+}
+
+void BM_Integrate(benchmark::State& st) {
+  auto s = make(static_cast<int>(st.range(0)));
+  for (auto _ : st) {
+    Kokkos::fence();
+    s->integrate_initial();
+    s->integrate_final();
+    Kokkos::fence();
+  }
+  counters(st, *s, s->n_grains());
+}
+
+void BM_Step(benchmark::State& st) {
+  auto s = make(static_cast<int>(st.range(0)));
+  for (auto _ : st) {
+    Kokkos::fence();
+    s->step();
+    Kokkos::fence();
+  }
+  counters(st, *s, s->n_grains());
+}
+
+// Argument: 0 = monodisperse bed, 1 = B1-like bed.
+BENCHMARK(BM_ContactForces)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_NeighbourBuild)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_Integrate)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_Step)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond)->UseRealTime();
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  Kokkos::initialize(argc, argv);
+  benchmark::Initialize(&argc, argv);
+  benchmark::RunSpecifiedBenchmarks();
+  Kokkos::finalize();
+  return 0;
+}
