@@ -58,6 +58,10 @@ int main(int argc, char** argv) {
   // pressure of ~1e4 Pa; U 1e-6): relative 1e-7 on both solves.
   p.poisson_rtol = 1e-7;
   p.viscous_rtol = 1e-7;
+  for (int a = 1; a + 1 < argc; a += 2) {  // solver tolerances may be loosened for the timing study
+    if (std::string(argv[a]) == "--poisson-rtol") p.poisson_rtol = std::atof(argv[a + 1]);
+    if (std::string(argv[a]) == "--viscous-rtol") p.viscous_rtol = std::atof(argv[a + 1]);
+  }
   hdz::cfd::FluidSolver s(p);
   hdz::cfd::Box col;
   col.lo[0] = col.lo[1] = col.lo[2] = -1.0;
@@ -69,10 +73,12 @@ int main(int argc, char** argv) {
   s.step(dt);  // warm-up: first touch of the memory and the hydrostatic start
   Kokkos::fence();
   long pit = 0, vit = 0;
+  double stage[6] = {0, 0, 0, 0, 0, 0};
   const auto t0 = std::chrono::steady_clock::now();
   for (long n = 1; n < steps; ++n) {
     const auto st = s.step(dt);
     pit += st.poisson_iterations;
+    for (int q = 0; q < 6; ++q) stage[q] += st.seconds[q];
     vit += st.viscous_iterations;
   }
   Kokkos::fence();
@@ -82,6 +88,10 @@ int main(int argc, char** argv) {
               s.time());
   std::printf("poisson_iterations_per_step %.2f viscous_iterations_per_step %.2f\n", double(pit) / timed,
               double(vit) / timed);
+  const char* names[6] = {"viscosity", "vof", "predictor", "viscous_solve", "projection", "correct"};
+  std::printf("profile (s/step):");
+  for (int q = 0; q < 6; ++q) std::printf(" %s %.4f", names[q], stage[q] / timed);
+  std::printf("\n");
   std::printf("volume_rel_change %.3e max_speed %.4f column_height %.4f\n", (s.slurry_volume() - v0) / v0,
               s.max_speed(), s.column_height());
   std::printf("s_per_step %.6f\n", wall / timed);

@@ -620,13 +620,26 @@ FluidStepStats FluidSolver::step(double dt) {
   stats_ = FluidStepStats{};
   stats_.dt = dt;
   if (!pressure_ready_) initialise_pressure();
+  // Stage wall times (fenced) for the performance log; the fences cost nothing on the host.
+  Kokkos::Timer timer;
+  auto lap = [&timer](double& t) {
+    Kokkos::fence();
+    t = timer.seconds();
+    timer.reset();
+  };
   update_viscosity();
+  lap(stats_.seconds[0]);
   advect_vof(dt);
   update_density();
+  lap(stats_.seconds[1]);
   momentum_predictor(dt);
+  lap(stats_.seconds[2]);
   viscous_solve(dt);
+  lap(stats_.seconds[3]);
   pressure_projection(dt);
+  lap(stats_.seconds[4]);
   correct(dt);
+  lap(stats_.seconds[5]);
   time_ += dt;
   ++nstep_;
   Kokkos::Profiling::popRegion();

@@ -68,6 +68,8 @@ struct FluidStepStats {
   int viscous_iterations = 0;
   double viscous_residual = 0.0;
   double vof_clipped = 0.0;  // |volume| removed by clipping alpha to [0,1] this step [m^3]
+  /// Wall seconds of the stages: viscosity, VOF, predictor, viscous solve, projection, correct.
+  double seconds[6] = {0, 0, 0, 0, 0, 0};
 };
 
 /// The full state as host arrays (checkpoint). Restoring it reproduces the run bit for bit.
