@@ -1,6 +1,10 @@
 // Host phase of the in-situ HDZ analysis (SPEC.md section 5); definitions in docs/analysis.md.
 #include "src/analysis/postprocess.hpp"
 
+#include <cstring>
+#include <stdexcept>
+#include <type_traits>
+
 #include <Eigen/Dense>
 #include <algorithm>
 #include <cmath>
@@ -329,6 +333,104 @@ void AnalysisPost::finalize(AnalysisFrame& f) {
 }
 
 SigmoidFit AnalysisPost::fit_monitored(int k) const { return fit_boltzmann(times_, monitored_.at(k)); }
+
+namespace {
+// Byte (de)serialization of trivially copyable values and vectors of them.
+struct ByteWriter {
+  std::vector<char> out;
+  template <class T>
+  void pod(const T& v) {
+    static_assert(std::is_trivially_copyable_v<T>);
+    const char* p = reinterpret_cast<const char*>(&v);
+    out.insert(out.end(), p, p + sizeof(T));
+  }
+  template <class T>
+  void vec(const std::vector<T>& v) {
+    pod(static_cast<std::uint64_t>(v.size()));
+    for (const auto& x : v) pod(x);
+  }
+};
+struct ByteReader {
+  const std::vector<char>& in;
+  size_t pos = 0;
+  template <class T>
+  void pod(T& v) {
+    static_assert(std::is_trivially_copyable_v<T>);
+    if (pos + sizeof(T) > in.size()) throw std::runtime_error("analysis state: truncated checkpoint data");
+    std::memcpy(&v, in.data() + pos, sizeof(T));
+    pos += sizeof(T);
+  }
+  template <class T>
+  void vec(std::vector<T>& v) {
+    std::uint64_t n = 0;
+    pod(n);
+    v.resize(n);
+    for (auto& x : v) pod(x);
+  }
+};
+constexpr std::uint64_t kStateVersion = 1;
+
+}  // namespace
+
+// The same member list for both directions, so they cannot drift apart.
+template <class IO, class Self>
+void AnalysisPost::state_io(IO& io, Self& p) {
+  auto& last = p.last_;
+  auto& monitored = p.monitored_;
+  auto& tracer_hist = p.tracer_hist_;
+  io.vec(p.times_);
+  std::uint64_t nm = monitored.size();
+  io.pod(nm);
+  monitored.resize(nm);
+  for (auto& m : monitored) io.vec(m);
+  std::uint64_t nt = tracer_hist.size();
+  io.pod(nt);
+  tracer_hist.resize(nt);
+  for (auto& h : tracer_hist) io.vec(h);
+  io.vec(p.tracer_times_);
+  io.vec(p.recent_);
+  io.pod(p.t_impact_);
+  io.pod(p.pre_h_);
+  io.pod(p.pre_v_);
+  io.pod(p.pre_fr_);
+  io.pod(p.have_ref_);
+  io.pod(p.ref_budget_);
+  io.pod(p.energy_scale_);
+  io.pod(p.max_closure_rel_);
+  io.pod(p.L_d_max_);
+  io.pod(last.time);
+  io.pod(last.step);
+  io.pod(last.zone_s.L_d);
+  io.pod(last.zone_s.alpha_deg);
+  io.pod(last.zone_t.L_d);
+  io.pod(last.zone_r.L_d);
+  io.pod(last.h);
+  io.pod(last.v);
+  io.pod(last.N_Fr);
+  io.pod(last.Ts_max);
+  io.pod(last.Tr_share);
+  io.pod(last.fit_space);
+  io.pod(last.transition_space.delta);
+  io.pod(last.transition_space.Q);
+  io.pod(last.fabric);
+  io.pod(last.energy_closure_rel);
+}
+
+std::vector<char> AnalysisPost::save_state() const {
+  ByteWriter w;
+  w.pod(kStateVersion);
+  state_io(w, const_cast<AnalysisPost&>(*this));  // the writer only reads
+  return w.out;
+}
+
+void AnalysisPost::load_state(const std::vector<char>& bytes) {
+  ByteReader r{bytes};
+  std::uint64_t version = 0;
+  r.pod(version);
+  if (version != kStateVersion) throw std::runtime_error("analysis state: unknown checkpoint version");
+  state_io(r, *this);
+  if (r.pos != bytes.size()) throw std::runtime_error("analysis state: checkpoint data of the wrong size");
+}
 
 std::map<std::string, double> AnalysisPost::summary() const {
   std::map<std::string, double> s;

@@ -65,6 +65,11 @@ class AnalysisPost {
   /// Fit of T_s(t) at monitored window k over the frames so far.
   SigmoidFit fit_monitored(int k) const;
 
+  /// The run state (histories, pre-impact detection, energy reference, last values) as bytes,
+  /// for checkpoints: a resumed run continues the analysis exactly where it stopped.
+  std::vector<char> save_state() const;
+  void load_state(const std::vector<char>& bytes);
+
   // Run state (read-only views for tests and the run loop).
   double impact_time() const { return t_impact_; }
   double pre_impact_h() const { return pre_h_; }
@@ -73,6 +78,9 @@ class AnalysisPost {
   const std::vector<double>& times() const { return times_; }
 
  private:
+  template <class IO, class Self>
+  static void state_io(IO& io, Self& p);  // one member list for save and load
+
   AnalysisGeometry geom_;
   AnalysisParams params_;
   std::vector<std::string> tracer_names_;

@@ -2,6 +2,7 @@
 // file does not depend on the Views' layout (host mirrors of GPU Views are LayoutLeft).
 #include "src/run/checkpoint.hpp"
 
+#include <cstring>
 #include <filesystem>
 #include <functional>
 
@@ -99,6 +100,7 @@ void write_checkpoint_file(const std::string& path, const RunCheckpoint& c) {
   put(f, "/dem/list/roll", d.roll);
   put(f, "/dem/list/overlap", d.overlap);
   put(f, "/dem/wall_history", d.wall_history);
+  put(f, "/dem/wall_touch", d.wall_touch);
   put(f, "/dem/x_ref", d.x_ref);
   f.write_attr("/dem", "step", static_cast<std::int64_t>(d.step));
   f.write_attr("/dem", "last_sort_step", static_cast<std::int64_t>(d.last_sort_step));
@@ -114,6 +116,14 @@ void write_checkpoint_file(const std::string& path, const RunCheckpoint& c) {
     for (auto& [name, rows] : c.series_rows) s += name + "\n";
     return s;
   }());
+  {
+    // bytes packed into 64-bit words (the file layer stores numbers), with the exact length
+    std::vector<std::int64_t> words((c.analysis_state.size() + 7) / 8, 0);
+    if (!c.analysis_state.empty())
+      std::memcpy(words.data(), c.analysis_state.data(), c.analysis_state.size());
+    f.write_array("/analysis_state", words, {words.size()});
+    f.write_attr("/", "analysis_state_bytes", static_cast<std::int64_t>(c.analysis_state.size()));
+  }
   f.close();
 }
 
@@ -130,6 +140,7 @@ RunCheckpoint read_checkpoint(const std::string& path) {
   get(f, "/dem/list/roll", d.roll);
   get(f, "/dem/list/overlap", d.overlap);
   get(f, "/dem/wall_history", d.wall_history);
+  get(f, "/dem/wall_touch", d.wall_touch);
   get(f, "/dem/x_ref", d.x_ref);
   d.step = static_cast<std::int64_t>(f.read_attr_double("/dem", "step"));
   d.last_sort_step = static_cast<std::int64_t>(f.read_attr_double("/dem", "last_sort_step"));
@@ -139,6 +150,12 @@ RunCheckpoint read_checkpoint(const std::string& path) {
   d.outflow.mass_removed = f.read_attr_double("/dem", "mass_removed");
   c.scene_hash = f.read_attr_string("/", "scene_hash");
   c.wall_s = f.read_attr_double("/", "wall_s");
+  {
+    auto words = f.read_ints("/analysis_state");
+    const auto n = static_cast<size_t>(f.read_attr_double("/", "analysis_state_bytes"));
+    c.analysis_state.resize(n);
+    if (n > 0) std::memcpy(c.analysis_state.data(), words.data(), n);
+  }
   std::string names = f.read_string("/series_rows/names");
   size_t a = 0;
   while (a < names.size()) {

@@ -5,6 +5,7 @@
 
 #include <map>
 #include <string>
+#include <vector>
 
 #include "src/dem/dem_solver.hpp"
 #include "src/io/h5file.hpp"
@@ -16,6 +17,7 @@ struct RunCheckpoint {
   std::string scene_hash;
   double wall_s = 0;                                 ///< wall time spent up to the checkpoint (all segments)
   std::map<std::string, std::uint64_t> series_rows;  ///< rows of each extendible output dataset
+  std::vector<char> analysis_state;                  ///< AnalysisPost::save_state()
 };
 
 void write_checkpoint_file(const std::string& path, const RunCheckpoint& c);

@@ -107,7 +107,7 @@ struct Simulation::Impl {
   analysis::ContactSnapshot contacts;
   std::set<long long> field_steps;
   long long analysis_interval = 10;
-  bool analysis_header_written = false;
+  std::vector<char> resume_analysis_state;
 
   // headline values shared with the progress line
   std::mutex head_mutex;
@@ -145,6 +145,7 @@ struct Simulation::Impl {
                                  c.scene_hash + ", this scene " + scene.physics_hash() + ")");
       dem = std::make_unique<dem::DemSolver>(params, c.dem.grains);
       dem->restore(c.dem);
+      resume_analysis_state = c.analysis_state;
       start_step = c.dem.step;
       wall_before = c.wall_s;
       out = io::H5File(out_path, io::H5File::Mode::append);
@@ -188,7 +189,9 @@ struct Simulation::Impl {
       long long st = std::llround(t / dt / analysis_interval) * analysis_interval;
       field_steps.insert(std::max(analysis_interval, st));
     }
-    if (!opt.resume) {
+    if (opt.resume) {
+      post->load_state(resume_analysis_state);
+    } else {
       post->write_header(out);
       out.flush();
     }
@@ -341,6 +344,7 @@ struct Simulation::Impl {
     RunCheckpoint c;
     c.dem = dem->save();
     c.scene_hash = scene.physics_hash();
+    if (post) c.analysis_state = post->save_state();
     c.wall_s = wall_before + since(t_start);
     {
       std::lock_guard<std::mutex> lock(out_mutex);

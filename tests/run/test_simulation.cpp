@@ -6,6 +6,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
@@ -54,6 +55,14 @@ std::string slurp(const std::string& path) {
   ss << in.rdbuf();
   return ss.str();
 }
+// The text of a top-level value in a summary.json ("" if absent).
+std::string json_value(const std::string& path, const std::string& key) {
+  const std::string text = slurp(path), tag = "\"" + key + "\": ";
+  auto p = text.find(tag);
+  if (p == std::string::npos) return "";
+  p += tag.size();
+  return text.substr(p, text.find_first_of(",\n", p) - p);
+}
 }  // namespace
 
 TEST(Simulation, ResumeFromCheckpointIsBitForBit) {
@@ -85,6 +94,16 @@ TEST(Simulation, ResumeFromCheckpointIsBitForBit) {
   hdz::io::H5File b(second.output_file, hdz::io::H5File::Mode::read);
   EXPECT_EQ(a.read_doubles("/thermo/step"), b.read_doubles("/thermo/step"));
   EXPECT_EQ(a.read_doubles("/thermo/E_kt"), b.read_doubles("/thermo/E_kt"));
+  // ... and the analysis continues exactly: series and the end-of-run fits.
+  for (const char* ds : {"/timeseries/time", "/timeseries/E_kt", "/timeseries/Ts_max", "/timeseries/L_d"}) {
+    ASSERT_TRUE(a.exists(ds)) << ds;
+    auto va = a.read_doubles(ds), vb = b.read_doubles(ds);
+    ASSERT_EQ(va.size(), vb.size()) << ds;
+    for (size_t i = 0; i < va.size(); ++i)
+      EXPECT_TRUE(va[i] == vb[i] || (std::isnan(va[i]) && std::isnan(vb[i]))) << ds << "[" << i << "]";
+  }
+  for (const char* key : {"hdz_L_d", "hdz_Ts_max", "flow_t_impact", "energy_closure_rel_max"})
+    EXPECT_EQ(json_value(o.output_dir + "/summary.json", key), json_value(full.summary_file, key)) << key;
 }
 
 TEST(Simulation, ResumeRefusesOtherPhysics) {
