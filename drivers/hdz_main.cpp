@@ -48,7 +48,8 @@ int run_main(int argc, char** argv) {
   check->add_option("scene", scene_path, "scene file (TOML); none: the default scene");
   check->add_option("--set", sets, "override a scene key");
 
-  auto* schema = app.add_subcommand("schema", "print every scene key (type, default, range, unit) as Markdown");
+  auto* schema =
+      app.add_subcommand("schema", "print every scene key (type, default, range, unit) as Markdown");
 
   CLI11_PARSE(app, argc, argv);
   if (*schema) {

@@ -52,9 +52,10 @@ SceneDerived derive(const Scene& s) {
     d.warnings.push_back(buf);
   }
   if (s.boolean("fluid.enabled"))
-    throw SceneError(s.name() +
-                     ": key 'fluid.enabled' = true: the grain–fluid coupling is not implemented yet; the fluid solver "
-                     "runs standalone (tests/cfd, perf/compare_interfoam), and scenes run dry");
+    throw SceneError(
+        s.name() +
+        ": key 'fluid.enabled' = true: the grain–fluid coupling is not implemented yet; the fluid solver "
+        "runs standalone (tests/cfd, perf/compare_interfoam), and scenes run dry");
   d.skin = s.is_set("dem.skin") ? s.real("dem.skin") : 0.25 * d.r_min;
 
   const double xB = s.real("geometry.barrier_x"), WB = s.real("geometry.barrier_thickness");
