@@ -27,9 +27,15 @@ exe=$build/perf/hdz_hbdambreak
 echo "== interFoam, 2 processes ==" >&2
 foam_out=$(bash "$case_dir/run.sh" 160 10 60 "$end" 2)
 echo "$foam_out" >&2
-foam_time=$(echo "$foam_out" | sed -n 's/^ExecutionTime = \([0-9.e+-]*\) s.*/\1/p' | tail -1)
 foam_steps=$(echo "$foam_out" | sed -n 's/^steps: \([0-9]*\).*/\1/p')
 foam_dir=$(echo "$foam_out" | sed -n 's/.*dir: \(.*\)$/\1/p')
+# Per step from the ExecutionTime printed after every step (rank 0's CPU time, 0.01 s
+# resolution), first step excluded as hdz excludes its warm-up step: start-up is not counted.
+foam_sps=$(grep -E "^ExecutionTime" "$foam_dir/log.interFoam" | awk '{t[NR]=$3} END {if (NR > 1) print (t[NR]-t[1])/(NR-1); else print t[1]}')
+foam_clock=$(grep -E "^ExecutionTime" "$foam_dir/log.interFoam" | tail -1 | awk '{print $7}')
+if [ -d "$foam_dir/processor0" ]; then
+  (cd "$foam_dir" && reconstructPar -latestTime > log.reconstructPar 2>&1)
+fi
 # Slurry front on the bed: the alpha = 0.5 crossing along the first cell row (max over y),
 # cells in blockMesh order (x fastest, then y, then z), 1 cm cells.
 foam_front=$(python3 - "$foam_dir" 160 10 <<'PY'
@@ -51,8 +57,7 @@ for j in range(ny):
 print(best)
 PY
 )
-foam_sps=$(python3 -c "print($foam_time / $foam_steps)")
-echo "interFoam: $foam_steps steps, ExecutionTime $foam_time s (includes start-up), $foam_sps s/step, front $foam_front m" >&2
+echo "interFoam: $foam_steps steps, $foam_sps s/step (ExecutionTime), wall ClockTime $foam_clock s in all, front $foam_front m" >&2
 
 echo "== hdz, 2 OpenMP threads ==" >&2
 hdz_out=$(OMP_NUM_THREADS=2 OMP_PROC_BIND=spread OMP_PLACES=threads "$exe" --nx 160 --ny 10 --nz 60 --end "$end" --dt 5e-5)
