@@ -203,6 +203,18 @@ void Scene::check_consistency() const {
   if (std::fabs(s - 1.0) > 1e-9)
     throw SceneError(name_ + ": key 'grains.mass_fractions' must sum to 1 (sums to " + std::to_string(s) +
                      ")");
+  const auto& box = reals("analysis.tracer_box");
+  if (!box.empty()) {
+    if (box.size() != 6 || box[0] >= box[3] || box[1] >= box[4] || box[2] >= box[5])
+      throw SceneError(
+          name_ +
+          ": key 'analysis.tracer_box' must be [x0, y0, z0, x1, y1, z1] with x0 < x1, y0 < y1, z0 < z1");
+    if (!is_set("analysis.tracer_time"))
+      throw SceneError(name_ + ": key 'analysis.tracer_time' is required with analysis.tracer_box");
+  }
+  const auto& rr = reals("analysis.tracer_radius");
+  if (!rr.empty() && (rr.size() != 2 || rr[0] > rr[1]))
+    throw SceneError(name_ + ": key 'analysis.tracer_radius' must be [r_min, r_max] with r_min <= r_max");
   if (string("sample.method") == "import" && string("sample.file").empty())
     throw SceneError(name_ + ": key 'sample.file' is required when sample.method = \"import\"");
   if (boolean("geometry.barrier") && real("geometry.barrier_x") <= real("geometry.sample_length"))

@@ -124,6 +124,8 @@ void write_checkpoint_file(const std::string& path, const RunCheckpoint& c) {
     f.write_array("/analysis_state", words, {words.size()});
     f.write_attr("/", "analysis_state_bytes", static_cast<std::int64_t>(c.analysis_state.size()));
   }
+  f.write_attr("/", "tracer_selected", static_cast<std::int64_t>(c.tracer_selected));
+  f.write_array("/tracer_gids", c.tracer_gids, {c.tracer_gids.size()});
   f.close();
 }
 
@@ -156,6 +158,8 @@ RunCheckpoint read_checkpoint(const std::string& path) {
     c.analysis_state.resize(n);
     if (n > 0) std::memcpy(c.analysis_state.data(), words.data(), n);
   }
+  c.tracer_selected = f.read_attr_double("/", "tracer_selected") != 0;
+  c.tracer_gids = f.read_ints("/tracer_gids");
   std::string names = f.read_string("/series_rows/names");
   size_t a = 0;
   while (a < names.size()) {

@@ -18,6 +18,8 @@ struct RunCheckpoint {
   double wall_s = 0;                                 ///< wall time spent up to the checkpoint (all segments)
   std::map<std::string, std::uint64_t> series_rows;  ///< rows of each extendible output dataset
   std::vector<char> analysis_state;                  ///< AnalysisPost::save_state()
+  bool tracer_selected = false;                      ///< the tracked group was chosen (and replayed)
+  std::vector<std::int64_t> tracer_gids;             ///< its global ids
 };
 
 void write_checkpoint_file(const std::string& path, const RunCheckpoint& c);

@@ -109,6 +109,12 @@ struct Simulation::Impl {
   long long analysis_interval = 10;
   std::vector<char> resume_analysis_state;
 
+  // tracked group: chosen at t_sel, its past recorded by replaying from a snapshot at t_sel - Δ
+  bool tracer_enabled = false, tracer_selected = false;
+  long long tracer_s0 = 0, tracer_ssel = 0;
+  std::vector<std::int64_t> tracer_gids;
+  std::string replay_path;
+
   // headline values shared with the progress line
   std::mutex head_mutex;
   std::map<std::string, double> headline;
@@ -146,6 +152,8 @@ struct Simulation::Impl {
       dem = std::make_unique<dem::DemSolver>(params, c.dem.grains);
       dem->restore(c.dem);
       resume_analysis_state = c.analysis_state;
+      tracer_selected = c.tracer_selected;
+      tracer_gids = c.tracer_gids;
       start_step = c.dem.step;
       wall_before = c.wall_s;
       out = io::H5File(out_path, io::H5File::Mode::append);
@@ -188,6 +196,16 @@ struct Simulation::Impl {
     for (double t : scene.reals("analysis.field_times")) {
       long long st = std::llround(t / dt / analysis_interval) * analysis_interval;
       field_steps.insert(std::max(analysis_interval, st));
+    }
+    const auto& box = scene.reals("analysis.tracer_box");
+    if (!box.empty()) {
+      tracer_enabled = true;
+      const double t_sel = scene.real("analysis.tracer_time");
+      tracer_ssel = std::max<long long>(1, std::llround(t_sel / dt));
+      tracer_s0 = std::max<long long>(0, std::llround((t_sel - scene.real("analysis.tracer_history")) / dt));
+      replay_path = dir + "/replay.h5";
+      post->set_tracer_names({"group"});
+      if (tracer_selected) ana->set_tracer_groups({{"group", tracer_gids}});
     }
     if (opt.resume) {
       post->load_state(resume_analysis_state);
@@ -340,8 +358,15 @@ struct Simulation::Impl {
   }
 
   void write_checkpoint() {
+    write_checkpoint_file(chk_path, make_checkpoint());
+    t_last_chk = clock_type::now();
+  }
+
+  RunCheckpoint make_checkpoint() {
     graph.drain();
     RunCheckpoint c;
+    c.tracer_selected = tracer_selected;
+    c.tracer_gids = tracer_gids;
     c.dem = dem->save();
     c.scene_hash = scene.physics_hash();
     if (post) c.analysis_state = post->save_state();
@@ -351,8 +376,36 @@ struct Simulation::Impl {
       out.flush();
       c.series_rows = series_rows(out);
     }
-    write_checkpoint_file(chk_path, c);
-    t_last_chk = clock_type::now();
+    return c;
+  }
+
+  // At t_sel: choose the group, go back to the snapshot at t_sel - Δ and replay (deterministic:
+  // the same trajectory, now with the group's equivalent-grain history recorded).
+  long long select_and_replay() {
+    graph.drain();
+    const auto& b = scene.reals("analysis.tracer_box");
+    const auto& rr = scene.reals("analysis.tracer_radius");
+    tracer_gids = analysis::select_in_box(dem->grains(), {b[0], b[1], b[2]}, {b[3], b[4], b[5]},
+                                          rr.empty() ? 0.0 : rr[0], rr.empty() ? 1e30 : rr[1],
+                                          static_cast<int>(scene.integer("analysis.tracer_count")));
+    tracer_selected = true;
+    const double t_sel = dem->time();
+    RunCheckpoint c = read_checkpoint(replay_path);
+    dem->restore(c.dem);
+    post->load_state(c.analysis_state);
+    {
+      std::lock_guard<std::mutex> lock(out_mutex);
+      truncate_series(out, c.series_rows);
+    }
+    ana->set_tracer_groups({{"group", tracer_gids}});
+    char buf[256];
+    std::snprintf(
+        buf, sizeof buf,
+        "hdz: tracked group: %zu grains in the box at t_sel = %.4g s; replaying from t = %.4g s to record "
+        "their past",
+        tracer_gids.size(), t_sel, dem->time());
+    say(buf);
+    return c.dem.step;
   }
 
   void show_progress(long long step) {
@@ -400,9 +453,12 @@ struct Simulation::Impl {
     long long step = start_step;
     for (; step < n_steps && !g_stop.load(); ++step) {
       if (opt.stop_after_steps > 0 && steps_this_segment >= opt.stop_after_steps) break;
+      if (tracer_enabled && !tracer_selected && step == tracer_s0)
+        write_checkpoint_file(replay_path, make_checkpoint());
       graph.execute(step);
       ++steps_this_segment;
       show_progress(step + 1);
+      if (tracer_enabled && !tracer_selected && step + 1 == tracer_ssel) step = select_and_replay() - 1;
     }
     graph.drain();
     const bool interrupted = step < n_steps;
@@ -414,7 +470,7 @@ struct Simulation::Impl {
     res.state_hash = state_hash();
     if (post) {
       std::lock_guard<std::mutex> lock(out_mutex);
-      post->write_run_end(out);
+      post->write_run_end(out, tracer_selected ? scene.real("analysis.tracer_time") : analysis::nan);
       std::lock_guard<std::mutex> lock2(head_mutex);
       for (auto& [k, v] : post->summary()) headline[k] = v;
     }

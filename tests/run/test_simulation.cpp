@@ -106,6 +106,37 @@ TEST(Simulation, ResumeFromCheckpointIsBitForBit) {
     EXPECT_EQ(json_value(o.output_dir + "/summary.json", key), json_value(full.summary_file, key)) << key;
 }
 
+TEST(Simulation, TrackedGroupGetsItsPastByDeterministicReplay) {
+  RunOptions o;
+  o.progress = 0;
+  o.quiet = true;
+  o.output_dir = tmpdir("plain");
+  auto plain = Simulation(Scene::from_string(kScene, "tiny.toml"), o).run();
+  auto scene = Scene::from_string(kScene, "tiny.toml");
+  scene.set("analysis.tracer_time", "0.012");
+  scene.set("analysis.tracer_box", "[0.0, 0.0, 0.0, 0.05, 0.05, 0.03]");
+  scene.set("analysis.tracer_history", "0.005");
+  scene.set("analysis.tracer_count", "20");
+  o.output_dir = tmpdir("tracked");
+  auto tracked = Simulation(scene, o).run();
+  // The replay retraces the same trajectory: the end state is the untracked run's.
+  EXPECT_EQ(tracked.state_hash, plain.state_hash);
+  hdz::io::H5File f(tracked.output_file, hdz::io::H5File::Mode::read);
+  ASSERT_TRUE(f.exists("/tracers/group"));
+  bool found = false;
+  for (auto& c : f.children("/tracers/group")) {
+    if (!f.is_dataset("/tracers/group/" + c) || f.dims("/tracers/group/" + c).size() != 1) continue;
+    // one sample per analysis frame from t_sel - Δ = 0.007 s to the end (0.02 s), every 10 steps
+    EXPECT_NEAR(static_cast<double>(f.rows("/tracers/group/" + c)), (0.02 - 0.007) / 1e-4, 1.0) << c;
+    found = true;
+  }
+  EXPECT_TRUE(found);
+  // Each thermo row is written once although the replayed steps ran twice.
+  hdz::io::H5File g(plain.output_file, hdz::io::H5File::Mode::read);
+  EXPECT_EQ(f.read_doubles("/thermo/step"), g.read_doubles("/thermo/step"));
+  EXPECT_EQ(f.read_doubles("/timeseries/time"), g.read_doubles("/timeseries/time"));
+}
+
 TEST(Simulation, ResumeRefusesOtherPhysics) {
   RunOptions o;
   o.progress = 0;
