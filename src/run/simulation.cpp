@@ -276,25 +276,33 @@ struct Simulation::Impl {
                {"grains.x", "grains.v"},
                nullptr,
                [s](long long) { s->integrate_initial(); },
-               nullptr});
+               nullptr,
+               {},
+               {}});
     graph.add({"dem.neighbour_update",
                {"grains.x"},
                {"neighbours", "grains.order"},
                nullptr,
                [s](long long) { s->neighbour_update(); },
-               nullptr});
+               nullptr,
+               {},
+               {}});
     graph.add({"dem.forces",
                {"grains.x", "grains.v", "neighbours"},
                {"grains.f", "history"},
                nullptr,
                [s](long long) { s->compute_forces(); },
-               nullptr});
+               nullptr,
+               {},
+               {}});
     graph.add({"dem.integrate_final",
                {"grains.f"},
                {"grains.v"},
                nullptr,
                [s](long long) { s->integrate_final(); },
-               nullptr});
+               nullptr,
+               {},
+               {}});
     if (ana) {
       // The frame handed from the sync part to the async part is copied into the closure
       // when the async part starts (pending_* are read by run_async before the next sync part).
@@ -314,13 +322,17 @@ struct Simulation::Impl {
                {"output"},
                [ti](long long st) { return (st + 1) % ti == 0; },
                [this](long long st) { thermo(st + 1); },
-               nullptr});
+               nullptr,
+               {},
+               {}});
     graph.add({"checkpoint",
                {"grains.x", "grains.v", "history", "output"},
                {"checkpoint"},
                [this](long long) { return checkpoint_due(); },
                [this](long long) { write_checkpoint(); },
-               nullptr});
+               nullptr,
+               {},
+               {}});
   }
 
   bool checkpoint_due() const {
