@@ -5,3 +5,19 @@ set_target_properties(hdz_dambreak PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_B
 # Tiny smoke run (a 10 x 6 x 10 lattice, 200 steps) so the program never rots.
 add_test(NAME hdz_dambreak_smoke COMMAND hdz_dambreak --nsettle 100 --nmeasure 100 --lattice 10 6 10)
 set_tests_properties(hdz_dambreak_smoke PROPERTIES LABELS perf)
+
+# Second comparison: both codes start from one LIGGGHTS data file of a random, moving,
+# polydisperse packing (gen_imported writes it, in.imported and hdz_imported read it).
+add_executable(gen_imported gen_imported.cpp)
+target_link_libraries(gen_imported PRIVATE hdz::io hdz_warnings)
+set_target_properties(gen_imported PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/perf)
+add_executable(hdz_imported hdz_imported.cpp)
+target_link_libraries(hdz_imported PRIVATE hdz::dem hdz::io hdz_warnings)
+set_target_properties(hdz_imported PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/perf)
+# Tiny smoke run (300 grains, 50 steps): generate, then import and run, so neither program rots.
+add_test(NAME gen_imported_smoke
+         COMMAND gen_imported --n 300 --seed 7 --out ${CMAKE_CURRENT_BINARY_DIR}/imported_smoke.data)
+add_test(NAME hdz_imported_smoke
+         COMMAND hdz_imported --data ${CMAKE_CURRENT_BINARY_DIR}/imported_smoke.data --nsteps 50)
+set_tests_properties(gen_imported_smoke PROPERTIES LABELS perf FIXTURES_SETUP imported_smoke_data)
+set_tests_properties(hdz_imported_smoke PROPERTIES LABELS perf FIXTURES_REQUIRED imported_smoke_data)
