@@ -8,6 +8,7 @@
 //
 //   gen_imported --out FILE [--n 9000] [--seed 1] [--vmax 1] [--wmax 50]
 //                [--region xlo xhi ylo yhi zlo zhi]   (default: the sample block of in.dambreak)
+#include <algorithm>
 #include <array>
 #include <cmath>
 #include <cstdint>

@@ -7,6 +7,7 @@
 //
 //   hdz_imported --data FILE [--nsteps 8000] [--sort 2000]
 #include <Kokkos_Core.hpp>
+#include <algorithm>
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
