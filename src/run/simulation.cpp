@@ -16,6 +16,7 @@
 #include <mutex>
 #include <set>
 #include <sstream>
+#include <thread>
 
 #include "hdz/config.hpp"
 #include "src/analysis/in_situ_analysis.hpp"
@@ -169,6 +170,16 @@ struct Simulation::Impl {
     }
     setup_analysis();
     declare_stages();
+    // Overlap the host parts on a worker thread only where a core is free for it (or the kernels
+    // run on a GPU); HDZ_OVERLAP=0/1 overrides.
+    const unsigned hw = std::thread::hardware_concurrency();
+    bool overlap =
+        std::string(HDZ_BACKEND) == "cuda" || hw > static_cast<unsigned>(ExecSpace().concurrency());
+    if (const char* e = std::getenv("HDZ_OVERLAP")) overlap = std::string(e) != "0";
+    graph.set_overlap(overlap);
+    say(std::string("hdz: analysis output ") +
+        (overlap ? "overlapped on a worker thread"
+                 : "inline (no core free for a worker thread; HDZ_OVERLAP=1 forces it)"));
   }
 
   void setup_analysis() {
@@ -491,6 +502,7 @@ struct Simulation::Impl {
     say("hdz: checkpoint " + chk_path);
     say("hdz: stage timings\n" + graph.report());
     write_summary(res, interrupted);
+    if (post) say(headline_text());
     {
       std::lock_guard<std::mutex> lock(out_mutex);
       out.write_attr("/run", "completed", static_cast<std::int64_t>(!interrupted));
@@ -518,6 +530,29 @@ struct Simulation::Impl {
                   res.state_hash.c_str());
     say(buf);
     return res;
+  }
+
+  std::string headline_text() {
+    std::lock_guard<std::mutex> lock(head_mutex);
+    auto v = [&](const char* k) {
+      auto it = headline.find(k);
+      return it == headline.end() ? std::nan("") : it->second;
+    };
+    char buf[768];
+    std::snprintf(
+        buf, sizeof buf,
+        "hdz: HDZ headline figures\n"
+        "  impact of the front at t = %.3f s; pre-impact flow: h = %.4f m, v = %.3f m/s, N_Fr = %.2f, "
+        "H_B/h = %.2f\n"
+        "  dead zone at t = %.3f s: L_d = %.3f m (largest %.3f m), alpha = %.1f deg, rotational share %.3f\n"
+        "  T_s(x) sigmoid on the bottom layer: x_i = %.3f m, d = %.3g m, R2 = %.3f, delta = %.3g m, Q = "
+        "%.3g\n"
+        "  fabric: principal direction %.1f deg, anisotropy %.3f; energy closure (largest, relative) %.3g",
+        v("flow_t_impact"), v("flow_h_pre_impact"), v("flow_v_pre_impact"), v("flow_N_Fr_pre_impact"),
+        v("flow_HB_over_h_pre_impact"), v("hdz_time"), v("hdz_L_d"), v("hdz_L_d_max"), v("hdz_alpha_deg"),
+        v("hdz_Tr_share"), v("fit_space_x_i"), v("fit_space_d"), v("fit_space_R2"), v("fit_space_delta"),
+        v("fit_space_Q"), v("fabric_principal_deg"), v("fabric_anisotropy"), v("energy_closure_rel_max"));
+    return buf;
   }
 
   std::string state_hash() const {

@@ -67,7 +67,13 @@ void TaskGraph::execute(long long step) {
       s.run(step);
       st.sync_s += seconds_since(t0);
     }
-    if (s.run_async) {
+    if (s.run_async && !overlap_) {
+      auto t0 = clock_type::now();
+      s.run_async(step);
+      const double dt = seconds_since(t0);
+      st.async_s += dt;
+      st.waited_s += dt;
+    } else if (s.run_async) {
       auto fn = s.run_async;
       InFlight f;
       f.writes = s.async_writes;

@@ -51,6 +51,11 @@ class TaskGraph {
   void execute(long long step);
   /// Wait for every in-flight asynchronous part (before a checkpoint, at the end).
   void drain();
+  /// false: asynchronous parts run inline, right after their synchronous part. On a CPU whose
+  /// cores all run the kernels' threads, a worker thread only preempts one of them and every
+  /// parallel region waits for it; inline is then faster.
+  void set_overlap(bool on) { overlap_ = on; }
+  bool overlap() const { return overlap_; }
 
   const std::vector<Stage>& stages() const { return stages_; }
   const StageStats& stats(const std::string& name) const { return stats_.at(name); }
@@ -64,6 +69,7 @@ class TaskGraph {
     std::future<double> done;
     std::set<std::string> writes, reads;
   };
+  bool overlap_ = true;
   std::vector<Stage> stages_;
   std::map<std::string, StageStats> stats_;
   std::map<std::string, InFlight> inflight_;  // by stage name

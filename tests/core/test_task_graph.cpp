@@ -77,3 +77,14 @@ TEST(TaskGraph, ExceptionInAsyncPartSurfaces) {
   g.execute(0);
   EXPECT_THROW(g.drain(), std::runtime_error);
 }
+
+TEST(TaskGraph, InlineModeRunsTheAsyncPartAtOnce) {
+  TaskGraph g;
+  g.set_overlap(false);
+  int done = 0, seen = -1;
+  g.add({"out", {}, {}, nullptr, nullptr, [&](long long) { done = 1; }, {}, {"file"}});
+  g.add({"next", {}, {}, nullptr, [&](long long) { seen = done; }, nullptr, {}, {}});
+  g.execute(0);
+  EXPECT_EQ(seen, 1);
+  EXPECT_EQ(g.stats("out").overlapped_s(), 0.0);
+}
