@@ -91,6 +91,17 @@ HostGrains make_deposited_sample(const Scene& s, const SceneDerived& d, std::str
       rep.n_grains, static_cast<unsigned long long>(p.seed), rep.steps, rep.settle_time, rep.height,
       rep.solid_fraction, rep.max_overlap, rep.wall_seconds);
   log = buf;
+  const double E = s.real("grains.youngs_modulus");
+  if (E > 10 * p.E_settle) {
+    std::snprintf(
+        buf, sizeof buf,
+        "\nhdz: warning: the sample settled at E = %.3g Pa, %.0fx softer than the grains: its overlaps are "
+        "too deep for E = %.3g Pa and push the grains apart in the first steps (set "
+        "sample.settle_youngs_modulus, or hold the gate closed with geometry.gate_release_time to let it "
+        "relax)",
+        p.E_settle, E / p.E_settle, E);
+    log += buf;
+  }
   return g;
 }
 
