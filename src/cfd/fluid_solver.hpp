@@ -142,6 +142,14 @@ class FluidSolver {
   FluidState save_state() const;
   void restore_state(const FluidState& s);
 
+  // Implementation steps. Public only because nvcc refuses a KOKKOS_LAMBDA inside a private or
+  // protected member function; not part of the interface.
+  void build_masks();
+  void update_density();
+  void apply_forcing(double dt);
+  void apply_viscous(const FaceSet<>& x, const FaceSet<>& y, double dt, double bc);
+  double face_dot(const FaceSet<>& a, const FaceSet<>& b) const;
+
  private:
   FluidParams prm_;
   MacGrid g_;
@@ -159,12 +167,6 @@ class FluidSolver {
   PoissonMG mg_;
   bool use_fp_ = false;
   bool pressure_ready_ = false;
-
-  void build_masks();
-  void update_density();
-  void apply_forcing(double dt);
-  void apply_viscous(const FaceSet<>& x, const FaceSet<>& y, double dt, double bc);
-  double face_dot(const FaceSet<>& a, const FaceSet<>& b) const;
 };
 
 }  // namespace hdz::cfd

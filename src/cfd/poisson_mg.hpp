@@ -46,12 +46,15 @@ class PoissonMG {
   bool singular() const { return !dirichlet_top_; }
   int pre_smooth = 2, post_smooth = 2, coarse_sweeps = 8;
 
+  // Implementation steps. Public only because nvcc refuses a KOKKOS_LAMBDA inside a private or
+  // protected member function; not part of the interface.
+  void vcycle(int l);
+  void remove_mean(Field3<> v) const;
+
  private:
   std::vector<PoissonLevel> levels_;
   bool dirichlet_top_ = true;
   Field3<> r_, z_, p_, q_;
-  void vcycle(int l);
-  void remove_mean(Field3<> v) const;
 };
 
 }  // namespace hdz::cfd

@@ -44,16 +44,31 @@ namespace dem {
 using detail::Sum3;
 
 namespace {
+// A View of V's shape with the default layout of memory space MS (host mirrors of GPU Views are
+// LayoutLeft, the checkpoint's host Views LayoutRight).
+template <class MS, class V>
+Kokkos::View<typename V::non_const_data_type, MS> alloc_like(const V& v) {
+  using R = Kokkos::View<typename V::non_const_data_type, MS>;
+  if constexpr (R::rank_dynamic == 1)
+    return R(v.label(), v.extent(0));
+  else
+    return R(v.label(), v.extent(0), v.extent(1));
+}
 template <class V>
 Kokkos::View<typename V::non_const_data_type, HostSpace> host_copy(const V& v) {
-  Kokkos::View<typename V::non_const_data_type, HostSpace> h(v.label(), v.layout());
-  Kokkos::deep_copy(h, v);
+  static_assert(V::rank_dynamic >= 1 && V::rank_dynamic <= 2, "host_copy: rank 1 or 2");
+  auto h = alloc_like<HostSpace>(v);
+  auto m = Kokkos::create_mirror_view_and_copy(HostSpace(), v);  // v's layout, on the host
+  Kokkos::deep_copy(h, m);                                       // host to host: layouts may differ
   return h;
 }
 template <class V>
 Kokkos::View<typename V::non_const_data_type, MemSpace> device_copy(const V& h) {
-  Kokkos::View<typename V::non_const_data_type, MemSpace> d(h.label(), h.layout());
-  Kokkos::deep_copy(d, h);
+  static_assert(V::rank_dynamic >= 1 && V::rank_dynamic <= 2, "device_copy: rank 1 or 2");
+  auto d = alloc_like<MemSpace>(h);
+  auto m = Kokkos::create_mirror_view(d);  // d's layout, on the host
+  Kokkos::deep_copy(m, h);
+  Kokkos::deep_copy(d, m);
   return d;
 }
 }  // namespace

@@ -101,7 +101,8 @@ class DemSolver {
   /// Replace the grains (e.g. after a scene edit); rebuilds everything, history lost.
   void set_grains(const HostGrains& grains);
 
- private:
+  // Implementation steps. Public only because nvcc refuses a KOKKOS_LAMBDA inside a private or
+  // protected member function; not part of the interface.
   void setup_tables();
   void check_time_step();
   void rebuild(bool allow_sort);
@@ -110,6 +111,7 @@ class DemSolver {
   void compute_forces_impl(bool update_history);
   void update_wall_candidates();
 
+ private:
   DemParams params_;
   Grains g_, g_tmp_;
   NeighborList list_;

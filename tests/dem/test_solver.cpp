@@ -49,6 +49,12 @@ DemParams box_params(double e, double mu, double mu_r) {
   return p;
 }
 
+// v(i, 0) = vx on the device (a free function: nvcc refuses a KOKKOS_LAMBDA in a TEST body).
+void push_grain(const hdz::Vec3View<>& v, int i, double vx) {
+  Kokkos::parallel_for(
+      "test::push", Kokkos::RangePolicy<hdz::ExecSpace>(i, i + 1), KOKKOS_LAMBDA(int k) { v(k, 0) = vx; });
+}
+
 TEST(DemSolver, MomentumConservedInGrainCollisions) {
   auto p = box_params(0.4, 0.7, 0.15);
   p.walls.clear();
@@ -298,9 +304,7 @@ TEST(DemSolver, GateHoldsThenIsRemoved) {
   s.run(200);
   EXPECT_FALSE(s.wall_active(1));
   // Send the second grain through the gate's place.
-  auto v = s.grains().v;
-  Kokkos::parallel_for(
-      "test::push", Kokkos::RangePolicy<ExecSpace>(1, 2), KOKKOS_LAMBDA(int i) { v(i, 0) = 2.0; });
+  push_grain(s.grains().v, 1, 2.0);
   s.run(3000);
   hx = Kokkos::create_mirror_view_and_copy(HostSpace(), s.grains().x);
   EXPECT_GT(hx(1, 0), 0.06);
