@@ -14,6 +14,7 @@
 #include <cstring>
 #include <string>
 
+#include "perf/compare_liggghts/anchor_params.hpp"
 #include "src/dem/dem_solver.hpp"
 #include "src/io/grain_import.hpp"
 
@@ -36,23 +37,7 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "usage: hdz_imported --data FILE [--nsteps N] [--sort S]\n");
     return 2;
   }
-  // Materials: 0 = grains (LIGGGHTS type 1), 1 = walls (type 2), as the fix property/global lines.
-  DemParams p;
-  p.materials = {Material{7e10, 0.3, 2650, false}, Material{7e11, 0.3, 2650, true}};
-  p.set_pair(0, 0, 0.4, 0.7, 0.15);
-  p.set_pair(0, 1, 0.4, 0.5, 0.15);
-  p.set_pair(1, 1, 0.4, 0.5, 0.15);
-  p.rolling = RollingModel::cdt;
-  p.dt = 5e-7;
-  p.skin = 0.002;
-  p.sort_interval = sort_interval;
-  p.gravity = Vec3{9.81 * 0.30901699, 0.0, -9.81 * 0.95105652};
-  p.track_dissipation = false;
-  p.walls = {WallSpec::plane("bed", Vec3{0, 0, 0}, Vec3{0, 0, 1}),
-             WallSpec::plane("side1", Vec3{0, 0, 0}, Vec3{0, 1, 0}),
-             WallSpec::plane("side2", Vec3{0, 0.1, 0}, Vec3{0, -1, 0}),
-             WallSpec::plane("back", Vec3{0, 0, 0}, Vec3{1, 0, 0}),
-             WallSpec::plane("front", Vec3{1.6, 0, 0}, Vec3{-1, 0, 0})};
+  DemParams p = liggghts_anchor_params(sort_interval);
 
   io::GrainImportOptions opt;
   opt.format = io::GrainFileFormat::lammps_data;
