@@ -1,0 +1,56 @@
+// Grain-to-grid and grid-to-grain transfers of the unresolved coupling (SPEC §4) on the cell
+// centres of the fluid's grid, with the smoothing kernel of kernels/coupling/smoothing_kernel.hpp:
+// deposit of grain volume (-> void fraction eps_f) and of a per-grain vector (the fluid force's
+// reaction), and interpolation of cell fields back to the grains with the same weights.
+#pragma once
+
+#include <Kokkos_Core.hpp>
+
+#include "kernels/cfd/mac_grid.hpp"
+#include "src/core_base/types.hpp"
+
+namespace hdz {
+namespace coupling {
+
+template <class MS = MemSpace>
+using CellVec3 = Kokkos::View<double*** [3], MS>;  // a cell-centred vector, as the fluid's f_p
+
+struct SmoothingParams {
+  double bandwidth = 0.01;  // b [m]: Gaussian exp(-d^2/b^2), independent of the cell size
+  double support = 3.0;     // truncation radius R = support b (the tail beyond holds erfc(3) = 2e-5)
+  double eps_min = 0.2;     // lower clip of eps_f: below any packing of spheres (random close 0.36)
+};
+
+/// Throws std::invalid_argument if the kernel's window does not fit max_kernel_cells per axis or
+/// b is not positive.
+void check_smoothing(const cfd::MacGrid& g, const SmoothingParams& sp);
+
+/// Solid volume per cell [m^3] of grains [0, n) with centres x and radii r: each grain's volume
+/// (4/3 pi r^3) spread by the kernel; the sum over cells is sum V_i to round-off. Overwrites out.
+void deposit_volume(const cfd::MacGrid& g, const SmoothingParams& sp, const Vec3View<>& x,
+                    const ScalarView<>& r, int n, const cfd::Field3<>& out);
+
+/// Per-cell sum of scale * v_i spread by the kernel [unit of v]. With v the fluid forces on the
+/// grains and scale = -1 it is the force the grains exert on the fluid in each cell (divide by the
+/// cell volume for a density). Overwrites out.
+void deposit_vector(const cfd::MacGrid& g, const SmoothingParams& sp, const Vec3View<>& x,
+                    const Vec3View<>& v, int n, double scale, const CellVec3<>& out);
+
+/// eps_f = 1 - solid / V_cell, clipped below at sp.eps_min; returns the number of cells clipped.
+int void_fraction(const cfd::MacGrid& g, const SmoothingParams& sp, const cfd::Field3<>& solid,
+                  const cfd::Field3<>& eps);
+
+/// A cell field read at the grains with the same kernel weights (walls: the mirror cell's value,
+/// i.e. zero normal gradient). out(i) for i in [0, n).
+void interpolate_scalar(const cfd::MacGrid& g, const SmoothingParams& sp, const Vec3View<>& x, int n,
+                        const cfd::Field3<>& f, const ScalarView<>& out);
+void interpolate_vector(const cfd::MacGrid& g, const SmoothingParams& sp, const Vec3View<>& x, int n,
+                        const CellVec3<>& f, const Vec3View<>& out);
+
+/// Sum of a cell field (parallel_reduce).
+double field_sum(const cfd::Field3<>& f);
+/// Sum of one component of a cell vector field (parallel_reduce).
+double field_sum(const CellVec3<>& f, int d);
+
+}  // namespace coupling
+}  // namespace hdz
