@@ -172,7 +172,7 @@ TEST(CouplingSettling, SlurryGrainsOfTheScenesStaySuspended) {
     // Below the criterion the regularized grain creeps at the Newtonian settling speed of a
     // fluid of viscosity mu_max, bounded by 2 r gdot_cap (it never shears the fluid past the
     // cap: at 2 r gdot_cap the drag 11.52 pi r^2 (tau0 + kappa gdot_cap^n) already exceeds the net
-    // weight). For r = 4 mm that bound is 9e-5 m/s: < 1 mm over the 10 s of a run.
+    // weight). For r = 4 mm that bound is 1.0e-4 m/s: 1 mm over the 10 s of a run.
     EXPECT_LT(u[i], 2.0 * c.r * gc) << c.r;
     const double u_cap = terminal_velocity(c);
     EXPECT_NEAR(u[i] / u_cap, 1.0, 1e-6) << c.r;  // as in the Newtonian test

@@ -7,6 +7,7 @@
 #include <cmath>
 #include <cstdio>
 #include <random>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
@@ -385,4 +386,20 @@ TEST(CouplingVoidFraction, MomentumExchangeIsEqualAndOpposite) {
     scale += norm(s.v[i]) * norm(load3(hup, i));
   }
   EXPECT_NEAR(grid_side, grain_side, 1e-13 * scale);
+}
+
+TEST(CouplingVoidFraction, WindowWiderThanTheKernelArrayIsRejected) {
+  cfd::MacGrid g = box_grid();
+  SmoothingParams sp;
+  sp.bandwidth = 0.1;  // 3 b = 30 cm > 15 cells of 1.5 cm along z
+  EXPECT_THROW(check_smoothing(g, sp), std::invalid_argument);
+  sp.bandwidth = 0.07;  // 21 cm <= 15 x 1.5 cm = 22.5 cm on every axis
+  EXPECT_NO_THROW(check_smoothing(g, sp));
+  sp.bandwidth = 0.0;
+  EXPECT_THROW(check_smoothing(g, sp), std::invalid_argument);
+  // A flat (one periodic cell) axis never limits the bandwidth.
+  g.periodic[1] = true;
+  g.n[1] = 1;
+  sp.bandwidth = 0.07;
+  EXPECT_NO_THROW(check_smoothing(g, sp));
 }
