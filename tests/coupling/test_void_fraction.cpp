@@ -172,7 +172,14 @@ TEST(CouplingKernel, FoldReflectsAtTheWallsAndWrapsPeriodic) {
 
 TEST(CouplingVoidFraction, TotalSolidVolumeIsConservedWithWalls) {
   const cfd::MacGrid g = box_grid();
-  const HostGrainSet s = random_grains(g, 2000, 11);
+  HostGrainSet s = random_grains(g, 2000, 11);
+  // Grains up to 1 cm outside the grid (above the top, beyond a side): reflection folds their
+  // window into the domain, so their volume is counted in the cells next to that face.
+  for (Vec3 p : {Vec3{0.1, 0.05, 0.125}, Vec3{-0.008, 0.06, 0.05}, Vec3{0.2, 0.13, 0.03}}) {
+    s.x.push_back(p);
+    s.r.push_back(8e-3);
+    s.v.push_back(Vec3{0, 0, 0});
+  }
   const DeviceGrainSet d = to_device(s);
   double vtot = 0.0;
   for (double r : s.r) vtot += 4.0 / 3.0 * M_PI * r * r * r;
