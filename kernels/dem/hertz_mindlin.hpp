@@ -40,6 +40,48 @@ struct Dissipation {
   double normal = 0, sliding = 0, rolling = 0;
 };
 
+/// Elastic energy stored in one contact [J] (docs/dem.md, "Energy").
+struct ElasticEnergy {
+  double normal = 0, tangential = 0, rolling = 0;
+  KOKKOS_INLINE_FUNCTION double total() const { return normal + tangential + rolling; }
+};
+
+/// Hertz normal spring: the potential of the elastic force k_n delta = (4/3) E* sqrt(R*) delta^{3/2},
+/// int_0^delta (4/3) E* sqrt(R*) s^{3/2} ds = (8/15) E* sqrt(R*) delta^{5/2} = (2/5) k_n delta^2.
+KOKKOS_INLINE_FUNCTION double hertz_normal_energy(double E_eff, double reff, double delta) {
+  if (!(delta > 0.0)) return 0.0;
+  return (8.0 / 15.0) * E_eff * math::sqrt(reff * delta) * delta * delta;
+}
+
+/// Tangential spring xi (after the Coulomb rescaling of the step): |F_t,spring|^2 / (2 k_t) =
+/// k_t |xi|^2 / 2 with k_t = 8 G* sqrt(R* delta) at the current overlap. The loss on the cone
+/// is counted as sliding dissipation when it happens (hertz_mindlin), not here.
+KOKKOS_INLINE_FUNCTION double tangential_spring_energy(double G_eff, double reff, double delta,
+                                                       const Vec3& shear) {
+  if (!(delta > 0.0)) return 0.0;
+  const double kt = 8.0 * G_eff * math::sqrt(reff * delta);
+  return 0.5 * kt * dot(shear, shear);
+}
+
+/// EPSD2 rolling spring (the stored torque M_r): |M_r|^2 / (2 k_r), k_r = k_t R*^2.
+KOKKOS_INLINE_FUNCTION double rolling_spring_energy(double G_eff, double reff, double delta,
+                                                    const Vec3& roll) {
+  if (!(delta > 0.0)) return 0.0;
+  const double kr = 8.0 * G_eff * math::sqrt(reff * delta) * reff * reff;
+  return 0.5 * dot(roll, roll) / kr;
+}
+
+/// The three stored energies of one contact in touch; `roll` counts only for EPSD2 (CDT stores none).
+KOKKOS_INLINE_FUNCTION ElasticEnergy contact_elastic_energy(const PairCoeff& c, double reff, double delta,
+                                                            RollingModel rolling, const Vec3& shear,
+                                                            const Vec3& roll) {
+  ElasticEnergy e;
+  e.normal = hertz_normal_energy(c.E_eff, reff, delta);
+  e.tangential = tangential_spring_energy(c.G_eff, reff, delta, shear);
+  if (rolling == RollingModel::epsd2) e.rolling = rolling_spring_energy(c.G_eff, reff, delta, roll);
+  return e;
+}
+
 /// What one contact contributes: force on i (the force on j is -F), torques on i and j.
 struct ContactResult {
   Vec3 F, Ti, Tj;

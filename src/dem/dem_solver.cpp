@@ -451,10 +451,12 @@ void DemSolver::compute_forces_impl(bool update_history) {
           Vec3 sh = load3(shear, s);
           Vec3 ro = with_roll ? load3(roll, s) : Vec3{};
           const ContactResult c = hertz_mindlin(coeff(mati, mat(j)), st, dt, rolling, sh, ro);
+          // The overlap is the touch flag and the contact export (also at setup, so that the
+          // first contact snapshot and elastic energy see the initial contacts).
+          overlap(s) = st.delta;
           if (update_history) {
             store3(shear, s, sh);
             if (with_roll) store3(roll, s, ro);
-            overlap(s) = st.delta;
             acc.v[0] += c.diss.normal;
             acc.v[1] += c.diss.sliding;
             acc.v[2] += c.diss.rolling;
@@ -504,15 +506,15 @@ void DemSolver::compute_forces_impl(bool update_history) {
             wh(i, 6 * q + 3) = ro.x;
             wh(i, 6 * q + 4) = ro.y;
             wh(i, 6 * q + 5) = ro.z;
-            touch |= (1 << q);
             acc.v[0] += c.diss.normal;
             acc.v[1] += c.diss.sliding;
             acc.v[2] += c.diss.rolling;
           }
+          touch |= (1 << q);
           Fi = Fi + c.F;
           Ti = Ti + c.Ti;
         }
-        if (update_history) wt(i) = touch;
+        wt(i) = touch;
         store3(f, i, Fi);
         store3(t, i, Ti);
       },
@@ -554,6 +556,66 @@ Energies DemSolver::energies() const {
       },
       Kokkos::Sum<Sum3>(s));
   return Energies{s.v[0], s.v[1], s.v[2]};
+}
+
+ElasticEnergy DemSolver::elastic_energy() const {
+  Kokkos::Profiling::pushRegion("hdz::dem::elastic_energy");
+  auto x = g_.x;
+  auto r = g_.r;
+  auto mat = g_.mat;
+  auto offsets = list_.offsets;
+  auto nb = list_.neighbors;
+  auto shear = list_.shear;
+  auto roll = list_.roll;
+  auto overlap = list_.overlap;
+  auto coeff = coeff_;
+  auto walls = walls_;
+  auto wall_mat = wall_mat_;
+  auto wh = wall_hist_;
+  auto wt = wall_touch_;
+  const int nw = static_cast<int>(params_.walls.size());
+  const std::uint32_t mask = wall_mask_;
+  const RollingModel rolling = params_.rolling;
+  const bool with_roll = rolling == RollingModel::epsd2;
+  Sum3 e;
+  // The overlaps, springs and touch flags are those of the last force computation, i.e. of the
+  // current positions (the analysis is called between steps).
+  Kokkos::parallel_reduce(
+      "hdz::dem::elastic_energy", Kokkos::RangePolicy<ExecSpace>(0, g_.n_owned),
+      KOKKOS_LAMBDA(int i, Sum3& acc) {
+        const double ri = r(i);
+        const int mati = mat(i);
+        for (int s = offsets(i); s < offsets(i + 1); ++s) {
+          const double delta = overlap(s);
+          if (!(delta > 0.0)) continue;
+          const int j = nb(s);
+          const double rj = r(j);
+          const Vec3 ro = with_roll ? load3(roll, s) : Vec3{};
+          const ElasticEnergy c = contact_elastic_energy(coeff(mati, mat(j)), ri * rj / (ri + rj), delta,
+                                                         rolling, load3(shear, s), ro);
+          acc.v[0] += c.normal;
+          acc.v[1] += c.tangential;
+          acc.v[2] += c.rolling;
+        }
+        const std::uint32_t touch = static_cast<std::uint32_t>(wt(i)) & mask;
+        if (touch == 0) return;
+        const Vec3 xi = load3(x, i);
+        for (int q = 0; q < nw; ++q) {
+          if (!((touch >> q) & 1u)) continue;
+          Vec3 en;
+          const double delta = wall_overlap(walls(q), xi, ri, en);
+          const Vec3 sh{wh(i, 6 * q), wh(i, 6 * q + 1), wh(i, 6 * q + 2)};
+          const Vec3 ro{wh(i, 6 * q + 3), wh(i, 6 * q + 4), wh(i, 6 * q + 5)};
+          const ElasticEnergy c =
+              contact_elastic_energy(coeff(mati, wall_mat(q)), ri, delta, rolling, sh, ro);
+          acc.v[0] += c.normal;
+          acc.v[1] += c.tangential;
+          acc.v[2] += c.rolling;
+        }
+      },
+      Kokkos::Sum<Sum3>(e));
+  Kokkos::Profiling::popRegion();
+  return ElasticEnergy{e.v[0], e.v[1], e.v[2]};
 }
 
 Vec3 DemSolver::momentum() const {

@@ -80,6 +80,9 @@ class DemSolver {
   int n_contacts() const;            ///< grain-grain contacts
   int n_wall_contacts() const;
   Dissipation dissipated() const;  ///< accumulated since the start [J]
+  /// Elastic energy stored now in the grain-grain and grain-wall contacts [J]: Hertz normal
+  /// springs, tangential springs, EPSD2 rolling springs (kernels/dem/hertz_mindlin.hpp).
+  ElasticEnergy elastic_energy() const;
   OutflowStats outflow() const { return outflow_; }
   Vec3 momentum() const;
 

@@ -235,6 +235,7 @@ struct Simulation::Impl {
     frame->energy_in.dissipated_normal = diss.normal;
     frame->energy_in.dissipated_sliding = diss.sliding;
     frame->energy_in.dissipated_rolling = diss.rolling;
+    frame->energy_in.elastic = dem->elastic_energy().total();
     const bool fields = field_steps.count(step) > 0;
     std::shared_ptr<HostGrains> particles;
     if (fields) {

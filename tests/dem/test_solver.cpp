@@ -364,6 +364,354 @@ TEST(DemSolver, ReductionsMatchSerialSums) {
   EXPECT_LT(s.max_overlap_ratio(), 0.05);
 }
 
+// --- Energy: the stored elastic energy and the budget's closure ---
+
+// The budget terms of a solver: kinetic (translational + rotational), potential, elastic
+// (stored in the contacts now), dissipated (cumulative).
+struct Budget {
+  double kinetic = 0, potential = 0, elastic = 0, dissipated = 0;
+  double total() const { return kinetic + potential + elastic + dissipated; }
+};
+Budget budget(const DemSolver& s) {
+  const Energies e = s.energies();
+  const Dissipation d = s.dissipated();
+  Budget b;
+  b.kinetic = e.kinetic_translational + e.kinetic_rotational;
+  b.potential = e.potential;
+  b.elastic = s.elastic_energy().total();
+  b.dissipated = d.normal + d.sliding + d.rolling;
+  return b;
+}
+
+// Largest |B(t) - B(0)| over `steps` steps, checked after every step, relative to `scale`; also
+// the largest elastic energy seen (so that a test knows contacts were loaded).
+struct ClosureRun {
+  double worst = 0, elastic_max = 0;
+  int contact_steps = 0;
+};
+ClosureRun closure_run(DemSolver& s, int steps, double scale) {
+  ClosureRun r;
+  const double b0 = budget(s).total();
+  for (int k = 0; k < steps; ++k) {
+    s.step();
+    const Budget b = budget(s);
+    r.worst = std::max(r.worst, std::fabs(b.total() - b0) / scale);
+    r.elastic_max = std::max(r.elastic_max, b.elastic);
+    if (b.elastic > 0) ++r.contact_steps;
+  }
+  return r;
+}
+
+// Hertz contact time of two equal spheres (SPEC 6): t_c = 2.8683 (m*^2 / (R* E*^2 v))^(1/5).
+double hertz_contact_time(double E, double nu, double rho, double r, double v) {
+  const double m = rho * 4.0 / 3.0 * M_PI * r * r * r;
+  const double Es = mixed_E(E, nu, E, nu), ms = 0.5 * m, Rs = 0.5 * r;
+  return 2.8683 * std::pow(ms * ms / (Rs * Es * Es * v), 0.2);
+}
+
+TEST(ContactEnergy, NormalEnergyIsThePotentialOfTheHertzForce) {
+  // d/d(delta) of (8/15) E* sqrt(R*) delta^(5/2) must be the kernel's elastic normal force
+  // k_n delta. Central difference with h = 1e-4 delta: truncation (h/delta)^2 / 8 ~ 1e-9,
+  // round-off 1e-16 / 1e-4 = 1e-12 relative; 1e-7 bounds both with a wide margin.
+  PairCoeff c;
+  c.E_eff = mixed_E(70e9, 0.3, 700e9, 0.3);
+  c.G_eff = mixed_G(70e9, 0.3, 700e9, 0.3);
+  for (double delta : {1e-8, 1e-6, 1e-4}) {
+    ContactState st;
+    st.en = Vec3{0, 0, 1};
+    st.delta = delta;
+    st.reff = st.ri = 0.004;
+    st.rj = 0.0;  // a wall
+    st.meff = 1e-3;
+    Vec3 sh{}, ro{};
+    const ContactResult r = hertz_mindlin(c, st, 1e-7, RollingModel::none, sh, ro);
+    const double h = 1e-4 * delta;
+    const double dE = (hertz_normal_energy(c.E_eff, st.reff, delta + h) -
+                       hertz_normal_energy(c.E_eff, st.reff, delta - h)) /
+                      (2 * h);
+    EXPECT_NEAR(dE, r.fn_elastic, 1e-7 * r.fn_elastic) << delta;
+    // and the closed form (2/5) k_n delta^2
+    const double kn = 4.0 / 3.0 * c.E_eff * std::sqrt(st.reff * delta);
+    EXPECT_NEAR(hertz_normal_energy(c.E_eff, st.reff, delta), 0.4 * kn * delta * delta,
+                1e-13 * kn * delta * delta);
+  }
+  EXPECT_EQ(hertz_normal_energy(c.E_eff, 0.004, 0.0), 0.0);
+  EXPECT_EQ(hertz_normal_energy(c.E_eff, 0.004, -1e-6), 0.0);
+}
+
+TEST(ContactEnergy, SpringEnergiesAreTheWorkOfTheKernelsSprings) {
+  // At a fixed overlap and e = 1 (no damping) the tangential and EPSD2 rolling springs are
+  // linear: loading them by small steps through the kernel, the work sum_k F_k . u dt
+  // (trapezoids: exact for a linear force) must equal the stored energy of the final spring.
+  // Steps of 1e-4 of the range keep the springs below the Coulomb and rolling caps (no loss).
+  PairCoeff c;
+  c.E_eff = mixed_E(70e9, 0.3, 70e9, 0.3);
+  c.G_eff = mixed_G(70e9, 0.3, 70e9, 0.3);
+  c.beta = 0.0;
+  c.mu = 0.7;
+  c.mu_r = 0.15;
+  ContactState st;
+  st.en = Vec3{0, 0, 1};
+  st.delta = 1e-6;
+  st.ri = st.rj = 0.004;
+  st.reff = 0.002;
+  st.meff = 1e-3;
+  const double dt = 1e-8;
+  const int n = 1000;
+  {  // tangential: i slides along x at u relative to j, up to half the Coulomb limit
+    const double kt = 8 * c.G_eff * std::sqrt(st.reff * st.delta);
+    const double fn = 4.0 / 3.0 * c.E_eff * std::sqrt(st.reff) * std::pow(st.delta, 1.5);
+    const double u = 0.5 * c.mu * fn / kt / (n * dt);
+    st.vi = Vec3{u, 0.3 * u, 0};
+    Vec3 sh{}, ro{};
+    double work = 0, f_prev = 0;
+    for (int k = 0; k < n; ++k) {
+      const ContactResult r = hertz_mindlin(c, st, dt, RollingModel::none, sh, ro);
+      const double f = -dot(r.F, st.vi);  // power into the spring
+      work += 0.5 * (f_prev + f) * dt;
+      f_prev = f;
+      EXPECT_EQ(r.diss.sliding, 0.0);
+    }
+    const double e = tangential_spring_energy(c.G_eff, st.reff, st.delta, sh);
+    EXPECT_GT(e, 0.0);
+    // the trapezoid rule starts from F = 0 one step before the first load: that half step is
+    // the only difference, F_1 u dt / 2 = e / n relative.
+    EXPECT_NEAR(work, e, 1.5 * e / n);
+  }
+  {  // EPSD2 rolling: i and j counter-rotate (no slip at the contact), relative rate 2 w
+    const double kt = 8 * c.G_eff * std::sqrt(st.reff * st.delta);
+    const double kr = kt * st.reff * st.reff;
+    const double fn = 4.0 / 3.0 * c.E_eff * std::sqrt(st.reff) * std::pow(st.delta, 1.5);
+    const double wrel = 0.5 * c.mu_r * fn * st.reff / kr / (n * dt);
+    st.vi = Vec3{};
+    st.wi = Vec3{0.5 * wrel, 0, 0};
+    st.wj = Vec3{-0.5 * wrel, 0, 0};
+    Vec3 sh{}, ro{};
+    double work = 0, m_prev = 0;
+    for (int k = 0; k < n; ++k) {
+      const ContactResult r = hertz_mindlin(c, st, dt, RollingModel::epsd2, sh, ro);
+      const double m = -dot(r.Ti, st.wi) - dot(r.Tj, st.wj);  // power into the spring
+      work += 0.5 * (m_prev + m) * dt;
+      m_prev = m;
+      EXPECT_EQ(r.diss.rolling, 0.0);
+    }
+    const double e = rolling_spring_energy(c.G_eff, st.reff, st.delta, ro);
+    EXPECT_GT(e, 0.0);
+    EXPECT_NEAR(work, e, 1.5 * e / n);
+    EXPECT_EQ(contact_elastic_energy(c, st.reff, st.delta, RollingModel::cdt, sh, ro).rolling, 0.0);
+  }
+}
+
+// E* and G* of materials a and b of p (the solver's pair table, rebuilt on the host).
+PairCoeff mixed_pair(const DemParams& p, int a, int b) {
+  PairCoeff k;
+  k.E_eff = mixed_E(p.materials[a].E, p.materials[a].nu, p.materials[b].E, p.materials[b].nu);
+  k.G_eff = mixed_G(p.materials[a].E, p.materials[a].nu, p.materials[b].E, p.materials[b].nu);
+  return k;
+}
+
+TEST(DemSolver, ElasticEnergyMatchesSerialSum) {
+  // Pile under gravity against the bed and side walls, EPSD2: all three terms non-zero.
+  auto p = pile_params(RollingModel::epsd2);
+  p.gravity = Vec3{2.0, 0, -9.6};
+  DemSolver s(p, small_pile_insertion(9));
+  s.run(3000);
+  const DemCheckpoint c = s.save();
+  const auto& g = c.grains;
+  double en = 0, et = 0, er = 0;
+  for (int i = 0; i < g.n_owned; ++i) {
+    for (int q = c.offsets(i); q < c.offsets(i + 1); ++q) {
+      const int j = c.neighbors(q);
+      const double d = g.r(i) + g.r(j) - norm(load3(g.x, i) - load3(g.x, j));
+      if (d <= 0) continue;
+      const double reff = g.r(i) * g.r(j) / (g.r(i) + g.r(j));
+      const PairCoeff k = mixed_pair(p, g.mat(i), g.mat(j));
+      en += hertz_normal_energy(k.E_eff, reff, d);
+      et += tangential_spring_energy(k.G_eff, reff, d, load3(c.shear, q));
+      er += rolling_spring_energy(k.G_eff, reff, d, load3(c.roll, q));
+    }
+    for (std::size_t w = 0; w < p.walls.size(); ++w) {
+      Vec3 en_w;
+      const double d = wall_overlap(p.walls[w].geom, load3(g.x, i), g.r(i), en_w);
+      if (d <= 0) continue;
+      const PairCoeff k = mixed_pair(p, g.mat(i), p.walls[w].mat);
+      const Vec3 sh{c.wall_history(i, 6 * w), c.wall_history(i, 6 * w + 1), c.wall_history(i, 6 * w + 2)};
+      const Vec3 ro{c.wall_history(i, 6 * w + 3), c.wall_history(i, 6 * w + 4), c.wall_history(i, 6 * w + 5)};
+      en += hertz_normal_energy(k.E_eff, g.r(i), d);
+      et += tangential_spring_energy(k.G_eff, g.r(i), d, sh);
+      er += rolling_spring_energy(k.G_eff, g.r(i), d, ro);
+    }
+  }
+  const ElasticEnergy e = s.elastic_energy();
+  EXPECT_GT(en, 0.0);
+  EXPECT_GT(et, 0.0);
+  EXPECT_GT(er, 0.0);
+  // Same terms summed in another order (and the overlap recomputed from x): round-off only.
+  EXPECT_NEAR(e.normal, en, 1e-10 * en);
+  EXPECT_NEAR(e.tangential, et, 1e-10 * et);
+  EXPECT_NEAR(e.rolling, er, 1e-10 * er);
+  std::printf("pile elastic energy: normal %.4e J, tangential %.4e J, rolling %.4e J\n", en, et, er);
+}
+
+TEST(DemSolver, ElasticFrictionlessBoxClosesBudget) {
+  // 8 grains (r = 4 mm) with gravity in a 3 cm box: e = 1, mu = 0, no rolling resistance, so
+  // E_kt + E_kr + E_p + E_elastic is conserved by the equations and the closure is the velocity
+  // Verlet error alone. That error is bounded (symplectic: no drift) and of order (w dt)^2,
+  // w ~ pi / t_c the contact's frequency: with dt = t_c / 1000, (pi / 1000)^2 = 1e-5 of the
+  // energy in the contact. Checked after every step (mid-contact included).
+  const double E = 7e7, rho = 2650, r = 0.004;
+  const double tc = hertz_contact_time(E, 0.3, rho, r, 1.0);
+  auto p = test::two_material_params(E, 0.3, rho, 10 * E, 0.3, 1.0, 0.0, 0.0, tc / 1000);
+  p.rolling = RollingModel::none;
+  p.gravity = Vec3{0, 0, -9.81};
+  p.skin = 0.001;
+  const double L = 0.03;
+  p.walls = {WallSpec::plane("z0", Vec3{0, 0, 0}, Vec3{0, 0, 1}),
+             WallSpec::plane("z1", Vec3{0, 0, L}, Vec3{0, 0, -1}),
+             WallSpec::plane("x0", Vec3{0, 0, 0}, Vec3{1, 0, 0}),
+             WallSpec::plane("x1", Vec3{L, 0, 0}, Vec3{-1, 0, 0}),
+             WallSpec::plane("y0", Vec3{0, 0, 0}, Vec3{0, 1, 0}),
+             WallSpec::plane("y1", Vec3{0, L, 0}, Vec3{0, -1, 0})};
+  std::mt19937 rng(21);
+  std::uniform_real_distribution<double> u(-1, 1);
+  std::vector<Sphere> g;
+  for (int k = 0; k < 8; ++k)
+    g.push_back(Sphere{{0.009 + 0.012 * (k % 2), 0.009 + 0.012 * ((k / 2) % 2), 0.009 + 0.012 * (k / 4)},
+                       {u(rng), u(rng), u(rng)},
+                       {100 * u(rng), 100 * u(rng), 100 * u(rng)},
+                       r,
+                       rho});
+  DemSolver s(p, make_grains(g));
+  const double scale = budget(s).kinetic;
+  const ClosureRun c = closure_run(s, 20000, scale);
+  std::printf("elastic box: %d steps with stored energy, E_el max %.3e J (%.3f of E_k), closure max %.3e\n",
+              c.contact_steps, c.elastic_max, c.elastic_max / scale, c.worst);
+  EXPECT_GT(c.contact_steps, 1000);
+  EXPECT_GT(c.elastic_max, 0.01 * scale);
+  EXPECT_LT(c.worst, 1e-5);
+  const Dissipation d = s.dissipated();
+  EXPECT_EQ(d.normal + d.sliding + d.rolling, 0.0);
+}
+
+TEST(DemSolver, ElasticCollisionClosureIsSecondOrderInDt) {
+  // Two grains colliding head-on at 1 m/s (e = 1): the largest closure error during the contact
+  // is the Verlet energy error, which must fall as dt^2 (ratio 4 when dt is halved; [3, 5]
+  // allows the error's phase within the contact to differ between the two step sizes).
+  const double E = 7e7, rho = 2650, r = 0.004;
+  const double tc = hertz_contact_time(E, 0.3, rho, r, 1.0);
+  double worst[2];
+  for (int k = 0; k < 2; ++k) {
+    const double dt = tc / (200 * (1 << k));
+    auto p = test::two_material_params(E, 0.3, rho, 10 * E, 0.3, 1.0, 0.0, 0.0, dt);
+    p.rolling = RollingModel::none;
+    DemSolver s(p, make_grains({Sphere{{0.0, 0, 0}, {0.5, 0, 0}, {}, r, rho},
+                                Sphere{{2 * r + 1e-4, 0, 0}, {-0.5, 0, 0}, {}, r, rho}}));
+    const double scale = budget(s).kinetic;
+    const ClosureRun c = closure_run(s, static_cast<int>(1.5 * tc / dt + 1e-4 / dt), scale);
+    EXPECT_GT(c.elastic_max, 0.9 * scale);  // the kinetic energy went into the contact and back
+    worst[k] = c.worst;
+  }
+  std::printf("elastic collision closure: dt = t_c/200 %.3e, t_c/400 %.3e, ratio %.3f\n", worst[0], worst[1],
+              worst[0] / worst[1]);
+  EXPECT_LT(worst[0], (M_PI / 200) * (M_PI / 200));
+  EXPECT_GT(worst[0] / worst[1], 3.0);
+  EXPECT_LT(worst[0] / worst[1], 5.0);
+}
+
+// Two equal grains (r = 4 mm, E = 70 MPa) meeting at relative speed 2|v|, w the spin of the first.
+DemSolver pair_collision(double e, double mu, double dt, const Vec3& v, const Vec3& w) {
+  const double E = 7e7, rho = 2650, r = 0.004;
+  auto p = test::two_material_params(E, 0.3, rho, 10 * E, 0.3, e, mu, 0.0, dt);
+  p.rolling = RollingModel::none;
+  return DemSolver(p, make_grains({Sphere{{0.0, 0, 0}, v, w, r, rho},
+                                   Sphere{{2 * r + 1e-4, 0, 0}, -1.0 * v, {}, r, rho}}));
+}
+
+TEST(DemSolver, DampedCollisionBudgetClosesAtEveryStep) {
+  // e = 0.4, head-on: kinetic + elastic + dissipated = initial at every step of the collision.
+  // The normal damping loss is accumulated as gamma_n v_n^2 dt with v_n at the half step (the
+  // velocity the force kernel sees), a rectangle rule: its error is first order, about
+  // (dt / 4) |int gamma_n d(v_n^2)| ~ (dt / t_c) E_k0 mid-contact (the Verlet error of the elastic
+  // part, (pi dt / t_c)^2, is far smaller). Bound 2 dt / t_c, and halving dt must halve the error.
+  const double tc = hertz_contact_time(7e7, 0.3, 2650, 0.004, 1.0);
+  double worst[2];
+  for (int k = 0; k < 2; ++k) {
+    const double dt = tc / (600 * (1 << k));
+    DemSolver s = pair_collision(0.4, 0.5, dt, Vec3{0.5, 0, 0}, Vec3{});
+    const double scale = budget(s).kinetic;
+    const ClosureRun c = closure_run(s, static_cast<int>(2 * tc / dt), scale);
+    const Dissipation d = s.dissipated();
+    EXPECT_GT(d.normal, 0.8 * scale);     // 1 - e^2 = 0.84 of the energy is damped
+    EXPECT_LT(d.sliding, 1e-20 * scale);  // head-on: round-off only
+    EXPECT_LT(c.worst, 2 * dt / tc);
+    worst[k] = c.worst;
+  }
+  std::printf("damped head-on collision: closure max %.3e (dt = t_c/600), %.3e (t_c/1200), ratio %.3f\n",
+              worst[0], worst[1], worst[0] / worst[1]);
+  EXPECT_GT(worst[0] / worst[1], 1.8);
+  EXPECT_LT(worst[0] / worst[1], 2.2);
+}
+
+TEST(DemSolver, ObliqueFrictionalCollisionBudget) {
+  // Oblique, spinning, e = 0.4, mu = 0.5: sliding, tangential damping and the tangential spring
+  // enter. LIGGGHTS' history model is not conservative: its spring force k_t(delta) xi changes
+  // with the overlap at a fixed xi, so k_t |xi|^2 / 2 changes by (1/2) dk_t |xi|^2 without work
+  // being done (and the projection of xi on the rotating tangent plane drops its normal part).
+  // That residual does not depend on dt (measured 4.9e-2 of E_k0 at dt = t_c/600 and 4.8e-2 at
+  // t_c/1200 for this collision). Bound 0.1; without the elastic energy (0.29 of E_k0 stored
+  // mid-contact) the closure would fail it.
+  const double tc = hertz_contact_time(7e7, 0.3, 2650, 0.004, 1.0);
+  const double dt = tc / 600;
+  DemSolver s = pair_collision(0.4, 0.5, dt, Vec3{0.5, 0.3, 0.1}, Vec3{0, 50, 200});
+  const double scale = budget(s).kinetic;
+  const ClosureRun c = closure_run(s, static_cast<int>(2 * tc / dt), scale);
+  const Dissipation d = s.dissipated();
+  std::printf(
+      "oblique collision: closure max %.3e of E_k0, elastic max %.3e, dissipated normal %.4f sliding %.4f\n",
+      c.worst, c.elastic_max / scale, d.normal / scale, d.sliding / scale);
+  EXPECT_GT(d.sliding, 0.1 * scale);
+  EXPECT_GT(c.elastic_max, 0.15 * scale);
+  EXPECT_LT(c.worst, 0.1);
+}
+
+TEST(DemSolver, SlidingDissipationIsTheWorkOfFriction) {
+  // A sphere put at its static overlap on a plane (g normal to it), launched at v0 without spin:
+  // it slides, the slip speed v - r w falling at 3.5 mu g (the Coulomb force mu m g decelerates
+  // it and spins it up), until it rolls at t_s = 2 v0 / (7 mu g). The work of friction is
+  // mu m g s(t), s(t) = v0 t - 1.75 mu g t^2, and m v0^2 / 7 in all. e = 1 (no damping), no
+  // rolling resistance.
+  // E = 70 MPa so that a step of 1e-5 s (0.07 of the Rayleigh time) keeps the run short.
+  const double E = 7e7, rho = 2650, r = 0.004, mu = 0.5, v0 = 1.0, g = 9.81;
+  auto p = test::two_material_params(E, 0.3, rho, 10 * E, 0.3, 1.0, mu, 0.0, 1e-5);
+  p.rolling = RollingModel::none;
+  p.gravity = Vec3{0, 0, -g};
+  p.walls = {WallSpec::plane("bed", Vec3{0, 0, 0}, Vec3{0, 0, 1})};
+  const double m = rho * 4.0 / 3.0 * M_PI * r * r * r;
+  const double Es = mixed_E(E, 0.3, 10 * E, 0.3);
+  const double delta = std::pow(m * g / (4.0 / 3.0 * Es * std::sqrt(r)), 2.0 / 3.0);
+  DemSolver s(p, make_grains({Sphere{{0, 0, r - delta}, {v0, 0, 0}, {}, r, rho}}));
+  const double ts = 2 * v0 / (7 * mu * g);
+  const int n_slide = static_cast<int>(ts / p.dt);
+  double worst = 0;
+  for (int k = 1; k <= 10; ++k) {
+    s.run(n_slide / 10 - (k == 10 ? 10 : 0));  // the last check just before the end of sliding
+    const double t = s.time();
+    const double work = mu * m * g * (v0 * t - 1.75 * mu * g * t * t);
+    worst = std::max(worst, std::fabs(s.dissipated().sliding - work) / work);
+  }
+  s.run(2000);  // rolling: no more slip
+  const double total = m * v0 * v0 / 7;
+  std::printf("sliding sphere: worst relative error of D_sliding during sliding %.3e, at the end %.3e\n",
+              worst, std::fabs(s.dissipated().sliding - total) / total);
+  // Error sources: the spring builds up within one step (F_c / (k_t v0 dt) ~ 0.1), the
+  // half-step phase of the velocities used for the slip (dt / t ~ 2e-3 at the first check, and
+  // it cancels to first order in the integral), the normal force's oscillation about m g at the
+  // static overlap (none: the sphere starts at the Hertz static overlap). 1e-3.
+  EXPECT_LT(worst, 1e-3);
+  EXPECT_NEAR(s.dissipated().sliding, total, 1e-3 * total);
+  EXPECT_EQ(s.dissipated().normal, 0.0);
+}
+
 }  // namespace
 }  // namespace dem
 }  // namespace hdz
