@@ -107,8 +107,19 @@ hdz_component(cfd DEPENDS core_base io)
 hdz_component(coupling DEPENDS dem cfd)
 hdz_component(run DEPENDS io dem analysis cfd coupling)
 if(Kokkos_ENABLE_CUDA)
-  # toml++ does not compile under nvcc 11.8; the scene parser has no kernels.
-  set_source_files_properties(${CMAKE_SOURCE_DIR}/src/io/scene.cpp PROPERTIES COMPILE_OPTIONS --host-only)
+  # Sources that include no Kokkos header are compiled by the host compiler alone (nvcc_wrapper's
+  # --host-only): toml++ does not compile under nvcc 11.8 (the scene parser has no kernels), and
+  # through nvcc each of the others cost 6-17 s of CPU for device passes that find nothing.
+  # Should one of them come to include Kokkos, Kokkos stops its compilation with an #error.
+  set(HDZ_HOST_ONLY_SOURCES src/io/scene.cpp src/io/scene_schema.cpp src/io/h5file.cpp src/run/derived.cpp
+                            src/run/task_graph.cpp)
+  list(TRANSFORM HDZ_HOST_ONLY_SOURCES PREPEND ${CMAKE_SOURCE_DIR}/)
+  set_source_files_properties(${HDZ_HOST_ONLY_SOURCES} ${CMAKE_BINARY_DIR}/generated/default_scene.cpp
+                              PROPERTIES COMPILE_OPTIONS --host-only)
+  # ./hdz builds CUDA as unity files (CMAKE_UNITY_BUILD, docs/gpu.md). A source that defines a
+  # name with internal linkage which another source of its target defines too stays out.
+  set_source_files_properties(${CMAKE_SOURCE_DIR}/src/analysis/postprocess.cpp  # pi
+                              PROPERTIES SKIP_UNITY_BUILD_INCLUSION ON)
 endif()
 add_library(hdz_core INTERFACE)
 target_link_libraries(hdz_core INTERFACE hdz_run)
@@ -120,6 +131,21 @@ if(HDZ_ENABLE_TESTS)
   enable_testing()
   find_package(GTest REQUIRED)
   add_subdirectory(tests)
+  if(Kokkos_ENABLE_CUDA AND NOT CMAKE_VERSION VERSION_LESS 3.18)
+    # The same for the tests: host-only sources (test_main.cpp includes Kokkos and goes through
+    # nvcc), and sources kept out of the unity files (the clashing names in the comment).
+    function(hdz_cuda_test_sources component property)
+      set(d ${CMAKE_SOURCE_DIR}/tests/${component})
+      if(EXISTS ${d}/CMakeLists.txt AND NOT component IN_LIST HDZ_SKIP_TESTS)
+        set(files ${ARGN})
+        list(TRANSFORM files PREPEND ${d}/)
+        set_source_files_properties(${files} DIRECTORY ${d} PROPERTIES ${property})
+      endif()
+    endfunction()
+    hdz_cuda_test_sources(core "COMPILE_OPTIONS;--host-only" test_scene.cpp test_h5file.cpp test_task_graph.cpp)
+    hdz_cuda_test_sources(dem "SKIP_UNITY_BUILD_INCLUSION;ON" test_impacts.cpp)        # Sphere, make_grains
+    hdz_cuda_test_sources(coupling "SKIP_UNITY_BUILD_INCLUSION;ON" test_settling.cpp)  # g0
+  endif()
 endif()
 if(HDZ_ENABLE_BENCHMARKS)
   find_package(benchmark REQUIRED)

@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Build Kokkos (OpenMP + Serial, optionally CUDA) from the Kokkos sources shipped inside Debian's
+# Build Kokkos (OpenMP + Serial, or CUDA + Serial) from the Kokkos sources shipped inside Debian's
 # Trilinos source package, into a private prefix. Debian 12's binary Kokkos is Serial-only.
 #
 # The system's apt configuration is never touched: a private sources list (deb-src, derived from
@@ -50,33 +50,56 @@ if [ "$backend" = cuda ]; then
   # /usr/bin goes first and CMake is told where the toolkit is.
   export NVCC_WRAPPER_DEFAULT_COMPILER=${NVCC_WRAPPER_DEFAULT_COMPILER:-g++-11}
   export PATH=/usr/bin:$PATH
-  # Device code: Kokkos 3.4.1 knows no Hopper option, and Kokkos::Cuda::initialize aborts when the
-  # compute capability major of the running kernels differs from the device's, so sm_80 code alone
-  # (even JIT-compiled from its PTX) refuses to start on an H100/H200. Ampere80 sets the -arch flag
-  # (nvcc_wrapper accepts only one), and nvcc's NVCC_APPEND_FLAGS adds sm_90 machine code to every
-  # object: one binary for A100 (8.0) and H100/H200 (9.0). HDZ_CUDA_GENCODE overrides the extra code.
-  gencode=${HDZ_CUDA_GENCODE--gencode=arch=compute_90,code=sm_90}
-  export NVCC_APPEND_FLAGS="${NVCC_APPEND_FLAGS:+$NVCC_APPEND_FLAGS }$gencode"
-  args+=(-DKokkos_ENABLE_CUDA=ON -DKokkos_ENABLE_CUDA_LAMBDA=ON -DKokkos_ARCH_AMPERE80=ON
-         -DCUDAToolkit_ROOT=/usr -DCMAKE_CXX_COMPILER="$kokkos_src/bin/nvcc_wrapper"
-         -DCMAKE_CXX_FLAGS=-arch=sm_80)
+  # Device code. Kokkos::Cuda::initialize aborts when the compute capability major of the running
+  # kernels differs from the device's, so code for sm_80 (even JIT-compiled from its PTX) refuses
+  # to start on an H100/H200 (9.0), and code for sm_90 on an A100 (8.0). HDZ_CUDA_ARCH lists the
+  # compute capabilities to compile for (no dot; default 90: H100/H200; "80 90" adds the A100 at
+  # the price of a second device compilation of every file). Kokkos 3.4.1 knows no Hopper option:
+  # Ampere80 is set (its tuning is the A100's, and nothing in 3.4.1 changes it for 9.0) and the
+  # compiler below turns Ampere80's -arch=sm_80 into the first architecture of the list.
+  cuda_arch=${HDZ_CUDA_ARCH:-90}
+  read -r -a archs <<<"$cuda_arch"
+  [ ${#archs[@]} -gt 0 ] || { log "HDZ_CUDA_ARCH is empty"; exit 1; }
+  for a in "${archs[@]}"; do
+    [[ $a =~ ^[0-9]{2,3}$ ]] || { log "HDZ_CUDA_ARCH: '$a' is not a compute capability like 90"; exit 1; }
+  done
+  # nvcc_wrapper takes one -arch flag; further architectures go to nvcc itself (NVCC_APPEND_FLAGS).
+  extra=""
+  for a in "${archs[@]:1}"; do extra="${extra:+$extra }-gencode=arch=compute_$a,code=sm_$a"; done
+  # The compiler of Kokkos and of every project built on it: nvcc_wrapper with the toolkit, host
+  # compiler and device code fixed, so that every later rebuild (cmake --build from any shell)
+  # compiles alike. Written before Kokkos is configured, since Kokkos is compiled with it too.
+  mkdir -p "$prefix/bin"
+  cp "$kokkos_src/bin/nvcc_wrapper" "$prefix/bin/"
+  cat >"$prefix/bin/hdz_nvcc" <<EOF
+#!/usr/bin/env bash
+# nvcc_wrapper with the toolkit, host compiler and device code (compute capability $cuda_arch)
+# of this Kokkos. Its Ampere80 flag -arch=sm_80 stands for sm_${archs[0]} (scripts/bootstrap_kokkos.sh).
+export PATH=/usr/bin:\$PATH
+export NVCC_WRAPPER_DEFAULT_COMPILER=$NVCC_WRAPPER_DEFAULT_COMPILER
+export NVCC_APPEND_FLAGS="$extra"
+args=()
+for a in "\$@"; do
+  if [ "\$a" = -arch=sm_80 ]; then args+=(-arch=sm_${archs[0]}); else args+=("\$a"); fi
+done
+exec "$prefix/bin/nvcc_wrapper" "\${args[@]}"
+EOF
+  chmod +x "$prefix/bin/hdz_nvcc"
+  # No OpenMP on the host side: hdz launches every kernel on the default (CUDA) execution space
+  # and has no host kernel of its own, so Serial is the host space. Without the OpenMP backend
+  # Kokkos has fewer files to compile and nothing is compiled with -fopenmp.
+  args=(-DCMAKE_BUILD_TYPE=Release -DCMAKE_CXX_STANDARD=17 -DCMAKE_INSTALL_PREFIX="$prefix"
+        -DKokkos_ENABLE_SERIAL=ON -DKokkos_ENABLE_OPENMP=OFF -DBUILD_SHARED_LIBS=OFF
+        -DCMAKE_POSITION_INDEPENDENT_CODE=ON
+        -DKokkos_ENABLE_CUDA=ON -DKokkos_ENABLE_CUDA_LAMBDA=ON -DKokkos_ARCH_AMPERE80=ON
+        -DCUDAToolkit_ROOT=/usr -DCMAKE_CXX_COMPILER="$prefix/bin/hdz_nvcc"
+        -DCMAKE_CXX_FLAGS=-arch=sm_80)
 fi
 log "configuring Kokkos ($backend) -> $prefix"
 cmake -S "$kokkos_src" -B "$build" "${args[@]}" >"$build.log" 2>&1 || { tail -n 30 "$build.log"; exit 1; }
 cmake --build "$build" -j"$(nproc)" >>"$build.log" 2>&1 || { tail -n 30 "$build.log"; exit 1; }
 cmake --install "$build" >>"$build.log" 2>&1
 rm -rf "$build"
-if [ "$backend" = cuda ]; then
-  # The compiler for projects built on this Kokkos: the environment above, fixed in a script so
-  # that every later rebuild (cmake --build from any shell) compiles alike.
-  cat >"$prefix/bin/hdz_nvcc" <<EOF
-#!/usr/bin/env bash
-# nvcc_wrapper with the toolkit, host compiler and device code this Kokkos was built with.
-export PATH=/usr/bin:\$PATH
-export NVCC_WRAPPER_DEFAULT_COMPILER=$NVCC_WRAPPER_DEFAULT_COMPILER
-export NVCC_APPEND_FLAGS="$NVCC_APPEND_FLAGS"
-exec "$prefix/bin/nvcc_wrapper" "\$@"
-EOF
-  chmod +x "$prefix/bin/hdz_nvcc"
-fi
+# What a CUDA prefix was built for; ./hdz rebuilds Kokkos and the project when the wish changes.
+[ "$backend" = cuda ] && echo "$cuda_arch" >"$prefix/hdz_cuda_arch"
 log "Kokkos ($backend) installed in $prefix"

@@ -1,8 +1,9 @@
 #!/usr/bin/env bash
 # Install Debian's CUDA 11.8 toolkit (package nvidia-cuda-toolkit-gcc, non-free component; it
-# brings g++-11, the newest host compiler CUDA 11.8 accepts). Kokkos 3.4.1 does not build with
-# CUDA 12/13 (Kokkos_Cuda_Half.hpp), so a newer toolkit elsewhere on the machine is not used:
-# callers put /usr/bin first on PATH.
+# brings g++-11, the newest host compiler CUDA 11.8 accepts) and Ninja (ninja-build, which the
+# CUDA build uses: it compiles a target's objects while the libraries it links are still being
+# built). Kokkos 3.4.1 does not build with CUDA 12/13 (Kokkos_Cuda_Half.hpp), so a newer toolkit
+# elsewhere on the machine is not used: callers put /usr/bin first on PATH.
 #
 # The system's apt configuration is never touched: the system's own sources file is copied with
 # "Components: main contrib non-free" into a temporary folder, which also holds the package
@@ -18,7 +19,7 @@ want=11.8
 nvcc_release() { "$1" --version 2>/dev/null | sed -n 's/.*release \([0-9.]*\),.*/\1/p'; }
 
 if [ "${HDZ_CUDA_FORCE:-0}" != 1 ] && [ -x /usr/bin/nvcc ] &&
-  [ "$(nvcc_release /usr/bin/nvcc)" = "$want" ] && command -v g++-11 >/dev/null; then
+  [ "$(nvcc_release /usr/bin/nvcc)" = "$want" ] && command -v g++-11 >/dev/null && command -v ninja >/dev/null; then
   log "CUDA $want already installed (/usr/bin/nvcc)"
   exit 0
 fi
@@ -50,10 +51,10 @@ t0=$(date +%s)
 log "updating a private package list (main contrib non-free)"
 as_root apt-get "${opts[@]}" -qq update
 t1=$(date +%s)
-log "installing nvidia-cuda-toolkit-gcc (CUDA $want + g++-11; about 1.6 GB of downloads)"
+log "installing nvidia-cuda-toolkit-gcc and ninja-build (CUDA $want + g++-11; about 1.6 GB of downloads)"
 # Recommends would add about 0.7 GB more (documentation, profilers' GUIs) that the build needs not.
 as_root env DEBIAN_FRONTEND=noninteractive apt-get "${opts[@]}" -y -qq --no-install-recommends \
-  install nvidia-cuda-toolkit-gcc >"$tmp/install.log" 2>&1 || {
+  install nvidia-cuda-toolkit-gcc ninja-build >"$tmp/install.log" 2>&1 || {
   tail -n 30 "$tmp/install.log" >&2
   exit 1
 }
