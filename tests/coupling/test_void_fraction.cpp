@@ -138,9 +138,9 @@ TEST(CouplingKernel, AxisWeightsArePositivePartitionOfUnityWithExactCentroid) {
   // Unbounded lattice (a periodic axis much longer than the window), b / h from 0.05 to 5 and
   // positions across a cell: sum w = 1 and sum w d = 0 to round-off (1e-14 relative to h), w >= 0.
   const double h = 1.0;
-  for (double bh : {0.05, 0.1, 0.25, 0.5, 0.75, 1.0, 1.5, 2.0, 3.0, 5.0}) {
-    for (int t = 0; t <= 40; ++t) {
-      const double x = 500.0 + t / 40.0;
+  for (double bh : {0.05, 0.1, 0.25, 0.5, 0.6, 0.65, 0.75, 1.0, 1.5, 2.0, 3.0, 5.0}) {
+    for (int t = 0; t <= 400; ++t) {
+      const double x = 500.0 + t / 400.0;
       AxisWeights aw;
       axis_weights(x, h, 1000, true, bh * h, 3.0, aw);
       double s0 = 0.0, s1 = 0.0, wmin = 1.0;
