@@ -20,6 +20,7 @@ int bed_size() { return std::getenv("HDZ_BENCH_SMOKE") ? 2000 : 44088; }
 struct Bed {
   Grains grains;
   ContactSnapshot contacts;
+  dem::ContactList rows;  // the same contacts as the DEM keeps them (CSR rows, overlap > 0)
   AnalysisGeometry geom;
 };
 
@@ -66,6 +67,19 @@ Bed make_bed(int n) {
   }
   Kokkos::deep_copy(b.contacts.pair, hp);
   Kokkos::deep_copy(b.contacts.normal, hn);
+  // Rows: slots 3p .. 3p + 2 of grain p hold its three partners, all in contact. (The snapshot's
+  // normals are random; the rows' come from the positions, as in the run.)
+  b.rows.n_grains = n;
+  b.rows.offsets = IntView<>("bench::offsets", n + 1);
+  b.rows.neighbors = IntView<>("bench::neighbors", nc);
+  b.rows.overlap = ScalarView<>("bench::overlap", nc);
+  auto ho = Kokkos::create_mirror_view(b.rows.offsets);
+  auto hb = Kokkos::create_mirror_view(b.rows.neighbors);
+  for (int p = 0; p <= n; ++p) ho(p) = 3 * p;
+  for (int c = 0; c < nc; ++c) hb(c) = hp(c, 1);
+  Kokkos::deep_copy(b.rows.offsets, ho);
+  Kokkos::deep_copy(b.rows.neighbors, hb);
+  Kokkos::deep_copy(b.rows.overlap, 1e-6);
   return b;
 }
 
@@ -85,33 +99,52 @@ void BM_AnalysisCompute(benchmark::State& state) {
       benchmark::Counter(static_cast<double>(n), benchmark::Counter::kIsIterationInvariantRate);
 }
 
-// The stages of compute() alone (0 window maps, 1 fabric, 2 gauge, 3 energy/tracer sums), to
-// show where the device phase spends its time.
+// The device phase with the contacts read from the DEM's rows (what the run loop calls).
+void BM_AnalysisComputeRows(benchmark::State& state) {
+  const int n = bed_size();
+  Bed b = make_bed(n);
+  InSituAnalysis an(b.geom, AnalysisParams{}, max_grain_diameter(b.grains));
+  an.set_tracer_groups({{"crest", {1, 2, 3, 4, 5, 6, 7, 8, 9, 10}}});
+  Kokkos::fence();
+  for (auto _ : state) {
+    auto frame = an.compute(b.grains, b.rows, 0.0, 0);
+    benchmark::DoNotOptimize(frame.E_kt);
+  }
+  state.counters["grains"] = n;
+  state.counters["grains_per_s"] = benchmark::Counter(n, benchmark::Counter::kIsIterationInvariantRate);
+}
+
+// The stages of compute() alone (0 pass 1 with the snapshot's fabric, 1 pass 1 with the rows'
+// fabric, 2 pass 2, 3 host collection), to show where the device phase spends its time.
 void BM_AnalysisStage(benchmark::State& state) {
   const int n = bed_size();
   Bed b = make_bed(n);
   InSituAnalysis an(b.geom, AnalysisParams{}, max_grain_diameter(b.grains));
   an.set_tracer_groups({{"crest", {1, 2, 3, 4, 5, 6, 7, 8, 9, 10}}});
   AnalysisFrame frame;
+  an.grain_pass(b.grains, nullptr, &b.contacts, frame);
   const int stage = static_cast<int>(state.range(0));
   for (auto _ : state) {
     switch (stage) {
       case 0:
-        an.window_maps(b.grains, frame);
+        an.grain_pass(b.grains, nullptr, &b.contacts, frame);
         break;
       case 1:
-        an.fabric(b.grains, b.contacts, frame);
+        an.grain_pass(b.grains, &b.rows, nullptr, frame);
         break;
       case 2:
-        an.gauge(b.grains, frame);
+        an.fluctuation_pass(b.grains);
         break;
       default:
-        an.sums(b.grains, frame);
+        an.collect(frame);
         break;
     }
     Kokkos::fence();
   }
-  state.SetLabel(stage == 0 ? "window_maps" : stage == 1 ? "fabric" : stage == 2 ? "gauge" : "sums");
+  state.SetLabel(stage == 0   ? "grain_pass (snapshot)"
+                 : stage == 1 ? "grain_pass (rows)"
+                 : stage == 2 ? "fluctuation_pass"
+                              : "collect");
 }
 
 void BM_AnalysisFinalize(benchmark::State& state) {
@@ -129,6 +162,7 @@ void BM_AnalysisFinalize(benchmark::State& state) {
 }
 
 BENCHMARK(BM_AnalysisCompute)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_AnalysisComputeRows)->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK(BM_AnalysisStage)->DenseRange(0, 3)->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK(BM_AnalysisFinalize)->Unit(benchmark::kMillisecond)->UseRealTime();
 

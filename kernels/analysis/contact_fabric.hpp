@@ -36,4 +36,30 @@ KOKKOS_INLINE_FUNCTION int fabric_bin(double nx, double nz) {
   return b < fabric_bins ? (b < 0 ? 0 : b) : fabric_bins - 1;
 }
 
+/// Where one grain-grain contact counts in the fabric histograms (SPEC.md section 5, the
+/// statistical zone): its point (px, pz) must lie in 0 <= z <= H_B and upstream of the barrier
+/// face x_B, in one of `ncol` columns of width dx (column c holds x_B - x in (c, c+1] dx, the face
+/// itself in column 0; a point within 1e-9 dx of a column edge is on the edge), and its normal
+/// (nx, nz) must have an in-plane direction. Gives the column, the bin and the in-plane unit
+/// normal (ux, uz) for the fabric tensor; false if the contact does not count. Shared by the
+/// loop over a contact snapshot and the loop over the DEM's neighbour rows.
+KOKKOS_INLINE_FUNCTION bool fabric_contact(double px, double pz, double nx, double nz, double x_B, double H_B,
+                                           double dx, int ncol, int& col, int& bin, double& ux, double& uz) {
+  if (!(pz >= 0.0 && pz <= H_B)) return false;
+  double q = (x_B - px) / dx;
+  const double qr = static_cast<double>(static_cast<long>(q + 0.5));
+  if (math::fabs(q - qr) < 1e-9) q = qr;  // on a column edge
+  if (q < 0.0) return false;              // downstream of the face
+  col = static_cast<int>(q);
+  if (static_cast<double>(col) == q) col -= 1;  // column c holds (c, c+1] * dx upstream
+  if (col < 0) col = 0;                         // the face itself
+  if (col >= ncol) return false;
+  bin = fabric_bin(nx, nz);
+  if (bin < 0) return false;
+  const double l = math::sqrt(nx * nx + nz * nz);
+  ux = nx / l;
+  uz = nz / l;
+  return true;
+}
+
 }  // namespace hdz::analysis

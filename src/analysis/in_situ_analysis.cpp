@@ -12,83 +12,171 @@ namespace {
 
 constexpr double pi = 3.14159265358979323846;
 
-// Whole-system sums: E_kt, E_kr, E_p, mass, count. An array reduction (one pass, one join
-// tree) so the host backend gives the same bits for a given thread count.
-struct SystemSums {
-  using value_type = double[];
-  using size_type = int;
-  static constexpr int n_values = 5;
-  int value_count = n_values;
-  Vec3View<MemSpace> x, v, w;
-  ScalarView<MemSpace> r, m;
-  double g_sin, g_cos;
-
-  KOKKOS_INLINE_FUNCTION void init(value_type acc) const {
-    for (int k = 0; k < n_values; ++k) acc[k] = 0.0;
-  }
-#if KOKKOS_VERSION >= 40000
-  KOKKOS_INLINE_FUNCTION void join(value_type dst, const value_type src) const {
-#else
-  KOKKOS_INLINE_FUNCTION void join(volatile value_type dst, const volatile value_type src) const {
-#endif
-      for (int k = 0; k < n_values; ++k) dst[k] += src[k];
-} KOKKOS_INLINE_FUNCTION void operator()(int p, value_type acc) const {
-  const double mp = m(p), ip = sphere_inertia(mp, r(p));
-  acc[0] += 0.5 * mp * norm2(load3(v, p));
-  acc[1] += 0.5 * ip * norm2(load3(w, p));
-  acc[2] += mp * (g_cos * x(p, 2) - g_sin * x(p, 0));
-  acc[3] += mp;
-  acc[4] += 1.0;
+// Zero a work array. Where the host can reach it (host backends) by a plain fill on the calling
+// thread: a parallel fill would be one more fork-join of the DEM's threads (docs/analysis.md).
+template <class V>
+void zero_fill(const V& a) {
+  if constexpr (Kokkos::SpaceAccessibility<HostSpace, typename V::memory_space>::accessible)
+    std::fill(a.data(), a.data() + a.size(), 0.0);
+  else
+    Kokkos::deep_copy(a, 0.0);
 }
-};  // namespace
 
-// Sums over one tracked group (membership by binary search in its sorted ids):
-// n, E_kt, E_kr, E_p, E_d, F_fx, F_fz, z.
-struct TracerSums {
+constexpr int n_moments = 7;  // per window in pass 1
+constexpr int n_gauge = 3;    // per gauge bin
+constexpr int n_tensor = 3;   // per fabric column
+constexpr int n_system = 6;   // E_kt, E_kr, E_p, mass, count, front (a maximum)
+constexpr int n_tracer = 8;   // per group: n, E_kt, E_kr, E_p, E_d, F_fx, F_fz, z
+constexpr int front_slot = 5;
+constexpr double no_front = -1e300;
+
+// Arguments of an array reduction's join: volatile before Kokkos 4.
+#if KOKKOS_VERSION >= 40000
+using JoinDst = double*;
+using JoinSrc = const double*;
+#else
+using JoinDst = volatile double*;
+using JoinSrc = const volatile double*;
+#endif
+
+// Pass 1 over the grains, one kernel: each grain scatters its window moments, its gauge bin and
+// (with the DEM's rows) the fabric of its contacts into one flat array, and adds to the system
+// and tracer sums, an array reduction (sums, and maxima for the front and the gauge bins' tops).
+// The reduction runs in one pass with one join tree, so the host backend gives the same bits for
+// a given thread count.
+struct GrainPass {
   using value_type = double[];
   using size_type = int;
-  static constexpr int n_values = 8;
-  int value_count = n_values;
+  int value_count = n_system;
+
   Vec3View<MemSpace> x, v, w, ff;
   ScalarView<MemSpace> r, m, e_d;
   IdView<MemSpace> gid;
-  Kokkos::View<std::int64_t*, MemSpace> members;
-  double g_sin, g_cos;
-  bool has_ed;
+  bool has_ed = false;
+  double g_sin = 0, g_cos = 0;
+  // windows
+  WindowGrid grid;
+  // gauge strip |x - xg| <= half, bins of dz from the bed
+  double xg = 0, half = 0, dz = 0;
+  int nb = 0;
+  // fabric of the neighbour rows (n_rows = 0: none)
+  IntView<MemSpace> offsets, neighbors;
+  ScalarView<MemSpace> overlap;
+  int n_rows = 0;
+  double x_B = 0, H_B = 0, fdx = 0;
+  int ncol = 0;
+  // tracers
+  Kokkos::View<std::int64_t*, MemSpace> ids;
+  Kokkos::View<int*, MemSpace> id_offsets;
+  int n_groups = 0;
+  // scatter target; the gauge bins' tops (maxima) are the last nb values of the reduction
+  Kokkos::Experimental::ScatterView<double*, Kokkos::LayoutRight, ExecSpace> acc;
+  int off_gauge = 0, off_hist = 0, off_tensor = 0, off_top = 0;
 
-  KOKKOS_INLINE_FUNCTION void init(value_type acc) const {
-    for (int k = 0; k < n_values; ++k) acc[k] = 0.0;
+  KOKKOS_INLINE_FUNCTION bool is_max(int k) const { return k == front_slot || k >= off_top; }
+  KOKKOS_INLINE_FUNCTION void init(value_type s) const {
+    for (int k = 0; k < value_count; ++k) s[k] = is_max(k) ? no_front : 0.0;
   }
-#if KOKKOS_VERSION >= 40000
-  KOKKOS_INLINE_FUNCTION void join(value_type dst, const value_type src) const {
-#else
-  KOKKOS_INLINE_FUNCTION void join(volatile value_type dst, const volatile value_type src) const {
-#endif
-      for (int k = 0; k < n_values; ++k) dst[k] += src[k];
-} KOKKOS_INLINE_FUNCTION bool member(std::int64_t id) const {
-  int lo = 0, hi = static_cast<int>(members.extent(0));
-  while (lo < hi) {
-    const int mid = (lo + hi) / 2;
-    if (members(mid) < id)
-      lo = mid + 1;
-    else
-      hi = mid;
+  KOKKOS_INLINE_FUNCTION void join(JoinDst dst, JoinSrc src) const {
+    for (int k = 0; k < value_count; ++k) {
+      if (is_max(k))
+        dst[k] = dst[k] > src[k] ? dst[k] : src[k];
+      else
+        dst[k] += src[k];
+    }
   }
-  return lo < static_cast<int>(members.extent(0)) && members(lo) == id;
-}
-KOKKOS_INLINE_FUNCTION void operator()(int p, value_type acc) const {
-  if (!member(gid(p))) return;
-  const double mp = m(p);
-  acc[0] += 1.0;
-  acc[1] += 0.5 * mp * norm2(load3(v, p));
-  acc[2] += 0.5 * sphere_inertia(mp, r(p)) * norm2(load3(w, p));
-  acc[3] += mp * (g_cos * x(p, 2) - g_sin * x(p, 0));
-  acc[4] += has_ed ? e_d(p) : 0.0;
-  acc[5] += ff(p, 0);
-  acc[6] += ff(p, 2);
-  acc[7] += x(p, 2);
-}
-};  // namespace hdz::analysis
+
+  KOKKOS_INLINE_FUNCTION bool member(int g, std::int64_t id) const {
+    int lo = id_offsets(g), hi = id_offsets(g + 1);
+    const int end = hi;
+    while (lo < hi) {
+      const int mid = (lo + hi) / 2;
+      if (ids(mid) < id)
+        lo = mid + 1;
+      else
+        hi = mid;
+    }
+    return lo < end && ids(lo) == id;
+  }
+
+  KOKKOS_INLINE_FUNCTION void operator()(int p, value_type s) const {
+    const double mp = m(p), rp = r(p), ip = sphere_inertia(mp, rp);
+    const double xp = x(p, 0), zp = x(p, 2);
+    // System sums and the front.
+    s[0] += 0.5 * mp * norm2(load3(v, p));
+    s[1] += 0.5 * ip * norm2(load3(w, p));
+    s[2] += mp * (g_cos * zp - g_sin * xp);
+    s[3] += mp;
+    s[4] += 1.0;
+    const double e = xp + rp;
+    s[front_slot] = s[front_slot] > e ? s[front_slot] : e;
+    // Tracked groups.
+    for (int g = 0; g < n_groups; ++g) {
+      if (!member(g, gid(p))) continue;
+      double* t = s + n_system + n_tracer * g;
+      t[0] += 1.0;
+      t[1] += 0.5 * mp * norm2(load3(v, p));
+      t[2] += 0.5 * sphere_inertia(mp, rp) * norm2(load3(w, p));
+      t[3] += mp * (g_cos * zp - g_sin * xp);
+      t[4] += has_ed ? e_d(p) : 0.0;
+      t[5] += ff(p, 0);
+      t[6] += ff(p, 2);
+      t[7] += zp;
+    }
+    const double vol = (4.0 / 3.0) * pi * rp * rp * rp;
+    // Windows containing the grain's centre (first-pass moments).
+    int i_lo, i_hi, j_lo, j_hi;
+    if (grid.windows_of(xp, zp, i_lo, i_hi, j_lo, j_hi)) {
+      auto a = acc.access();
+      const double speed = norm(load3(v, p)), spin = norm(load3(w, p));
+      for (int j = j_lo; j <= j_hi; ++j)
+        for (int i = i_lo; i <= i_hi; ++i) {
+          const int q = n_moments * grid.index(i, j);
+          a(q + 0) += 1.0;
+          a(q + 1) += mp;
+          a(q + 2) += speed;
+          a(q + 3) += spin;
+          a(q + 4) += vol;
+          a(q + 5) += mp * v(p, 0);
+          a(q + 6) += mp * v(p, 2);
+        }
+    }
+    // Gauge bin.
+    if (math::fabs(xp - xg) <= half && zp >= 0.0) {
+      const int b = static_cast<int>(zp / dz);
+      if (b < nb) {
+        auto a = acc.access();
+        a(off_gauge + n_gauge * b + 0) += vol;
+        a(off_gauge + n_gauge * b + 1) += mp;
+        a(off_gauge + n_gauge * b + 2) += mp * v(p, 0);
+        const double t = zp + rp;
+        s[off_top + b] = s[off_top + b] > t ? s[off_top + b] : t;
+      }
+    }
+    // Fabric of the grain's row. A contact point lies within r_p of x_p, so a grain farther than
+    // 2 r_p from the statistical zone's bounding box has no contact in it.
+    if (p < n_rows && xp <= x_B + 2 * rp && xp >= x_B - ncol * fdx - 2 * rp && zp >= -2 * rp &&
+        zp <= H_B + 2 * rp) {
+      auto a = acc.access();
+      const Vec3 xi = load3(x, p);
+      for (int c = offsets(p); c < offsets(p + 1); ++c) {
+        if (overlap(c) <= 0) continue;
+        const int j = neighbors(c);
+        const Vec3 d = xi - load3(x, j);
+        const double inv = 1.0 / norm(d);
+        const double f = rp / (rp + r(j));
+        const double px = xp + f * (x(j, 0) - xp), pz = zp + f * (x(j, 2) - zp);
+        int col, bin;
+        double ux, uz;
+        if (!fabric_contact(px, pz, inv * d.x, inv * d.z, x_B, H_B, fdx, ncol, col, bin, ux, uz)) continue;
+        a(off_hist + fabric_bins * col + bin) += 1.0;
+        a(off_tensor + n_tensor * col + 0) += ux * ux;
+        a(off_tensor + n_tensor * col + 1) += ux * uz;
+        a(off_tensor + n_tensor * col + 2) += uz * uz;
+      }
+    }
+  }
+};
 
 }  // namespace
 
@@ -150,42 +238,45 @@ InSituAnalysis::InSituAnalysis(const AnalysisGeometry& geometry, const AnalysisP
   if (grid_.n_windows() <= 0) throw std::invalid_argument("hdz::analysis: the map has no window");
 
   const int nw = grid_.n_windows();
-  mom1_ = MomentView("hdz::analysis::moments1", nw, 7);
-  mom2_ = MomentView("hdz::analysis::moments2", nw, 2);
-  out_ = MomentView("hdz::analysis::window_out", nw, 7);
-  sv1_ = SumScatter(mom1_);
-  sv2_ = SumScatter(mom2_);
-
   // Fabric columns of half a stride: L_d from the zonation is a multiple of s/2 (docs), so the
   // zone limit falls on a column edge.
   fabric_dx_ = 0.5 * s;
   fabric_cols_ = static_cast<int>(std::ceil(params_.map_upstream / fabric_dx_ - 1e-9));
-  fab_hist_ = CountView("hdz::analysis::fabric_hist", fabric_cols_, fabric_bins);
-  sv_fab_ = CountScatter(fab_hist_);
-  fab_tensor_ = MomentView("hdz::analysis::fabric_tensor", fabric_cols_, 3);
-  sv_fab_tensor_ = SumScatter(fab_tensor_);
-
   gauge_dz_ = window;
   gauge_len_ = params_.gauge_length;
   gauge_bins_ = static_cast<int>(std::ceil(params_.gauge_height / gauge_dz_ - 1e-9));
-  gauge_sums_ = MomentView("hdz::analysis::gauge_sums", gauge_bins_, 3);
-  sv_gauge_ = SumScatter(gauge_sums_);
-  gauge_top_ = Kokkos::View<double*, Kokkos::LayoutRight, MemSpace>("hdz::analysis::gauge_top", gauge_bins_);
-  sv_gauge_top_ = MaxScatter(gauge_top_);
+
+  off_gauge_ = n_moments * nw;
+  off_hist_ = off_gauge_ + n_gauge * gauge_bins_;
+  off_tensor_ = off_hist_ + fabric_bins * fabric_cols_;
+  acc1_ = FlatView("hdz::analysis::pass1_sums", off_tensor_ + n_tensor * fabric_cols_);
+  acc2_ = FlatView("hdz::analysis::pass2_sums", 2 * nw);
+  sv_acc1_ = FlatScatter(acc1_);
+  sv_acc2_ = FlatScatter(acc2_);
+  gauge_top_ = Kokkos::View<double*, HostSpace>("hdz::analysis::gauge_top", gauge_bins_);
+  set_tracer_groups({});
 }
 
 void InSituAnalysis::set_tracer_groups(const std::vector<TracerGroup>& groups) {
   groups_ = groups;
-  group_gids_.clear();
+  std::vector<std::int64_t> all;
+  std::vector<int> off{0};
   for (auto& g : groups_) {
     std::sort(g.gids.begin(), g.gids.end());
     g.gids.erase(std::unique(g.gids.begin(), g.gids.end()), g.gids.end());
-    Kokkos::View<std::int64_t*, MemSpace> d("hdz::analysis::tracer_ids", g.gids.size());
-    auto h = Kokkos::create_mirror_view(d);
-    for (std::size_t k = 0; k < g.gids.size(); ++k) h(k) = g.gids[k];
-    Kokkos::deep_copy(d, h);
-    group_gids_.push_back(d);
+    all.insert(all.end(), g.gids.begin(), g.gids.end());
+    off.push_back(static_cast<int>(all.size()));
   }
+  tracer_ids_ = Kokkos::View<std::int64_t*, MemSpace>("hdz::analysis::tracer_ids", all.size());
+  tracer_offsets_ = Kokkos::View<int*, MemSpace>("hdz::analysis::tracer_offsets", off.size());
+  auto hi = Kokkos::create_mirror_view(tracer_ids_);
+  auto ho = Kokkos::create_mirror_view(tracer_offsets_);
+  for (std::size_t k = 0; k < all.size(); ++k) hi(k) = all[k];
+  for (std::size_t k = 0; k < off.size(); ++k) ho(k) = off[k];
+  Kokkos::deep_copy(tracer_ids_, hi);
+  Kokkos::deep_copy(tracer_offsets_, ho);
+  sums_ = Kokkos::View<double*, HostSpace>("hdz::analysis::pass1_reduction",
+                                           n_system + n_tracer * groups_.size() + gauge_bins_);
 }
 
 AnalysisFrame InSituAnalysis::compute(const Grains& grains, const ContactSnapshot& contacts, double time,
@@ -196,57 +287,151 @@ AnalysisFrame InSituAnalysis::compute(const Grains& grains, const ContactSnapsho
   frame.time = time;
   frame.normalization = params_.normalization;
   frame.grid = grid_;
-  window_maps(grains, frame);
-  fabric(grains, contacts, frame);
-  gauge(grains, frame);
-  sums(grains, frame);
+  grain_pass(grains, nullptr, &contacts, frame);
+  fluctuation_pass(grains);
+  collect(frame);
   Kokkos::Profiling::popRegion();
   return frame;
 }
 
-void InSituAnalysis::window_maps(const Grains& grains, AnalysisFrame& frame) {
-  Kokkos::Profiling::pushRegion("hdz::analysis::window_maps");
+AnalysisFrame InSituAnalysis::compute(const Grains& grains, const dem::ContactList& contacts, double time,
+                                      std::int64_t step) {
+  Kokkos::Profiling::pushRegion("hdz::analysis::compute");
+  AnalysisFrame frame;
+  frame.step = step;
+  frame.time = time;
+  frame.normalization = params_.normalization;
+  frame.grid = grid_;
+  grain_pass(grains, &contacts, nullptr, frame);
+  fluctuation_pass(grains);
+  collect(frame);
+  Kokkos::Profiling::popRegion();
+  return frame;
+}
+
+void InSituAnalysis::grain_pass(const Grains& grains, const dem::ContactList* rows,
+                                const ContactSnapshot* snapshot, AnalysisFrame& frame) {
+  Kokkos::Profiling::pushRegion("hdz::analysis::grain_pass");
+  const int n = grains.n_owned;
+  zero_fill(acc1_);
+  sv_acc1_.reset();
+
+  const double th = geom_.theta_deg * pi / 180.0;
+  GrainPass f;
+  const int off_top = n_system + n_tracer * static_cast<int>(groups_.size());
+  f.value_count = off_top + gauge_bins_;
+  f.off_top = off_top;
+  f.x = grains.x;
+  f.v = grains.v;
+  f.w = grains.w;
+  f.ff = grains.f_fluid;
+  f.r = grains.r;
+  f.m = grains.m;
+  f.gid = grains.gid;
+  f.has_ed = e_diss_.extent(0) >= static_cast<std::size_t>(n) && n > 0;
+  f.e_d = f.has_ed ? e_diss_ : ScalarView<MemSpace>();
+  f.g_sin = geom_.g * std::sin(th);
+  f.g_cos = geom_.g * std::cos(th);
+  f.grid = grid_;
+  f.xg = geom_.x_gauge;
+  f.half = 0.5 * gauge_len_;
+  f.dz = gauge_dz_;
+  f.nb = gauge_bins_;
+  if (rows) {
+    f.offsets = rows->offsets;
+    f.neighbors = rows->neighbors;
+    f.overlap = rows->overlap;
+    f.n_rows = std::min(rows->n_grains, n);
+  }
+  f.x_B = geom_.x_B;
+  f.H_B = geom_.H_B;
+  f.fdx = fabric_dx_;
+  f.ncol = fabric_cols_;
+  f.ids = tracer_ids_;
+  f.id_offsets = tracer_offsets_;
+  f.n_groups = static_cast<int>(groups_.size());
+  f.acc = sv_acc1_;
+  f.off_gauge = off_gauge_;
+  f.off_hist = off_hist_;
+  f.off_tensor = off_tensor_;
+  Kokkos::parallel_reduce("hdz::analysis::grain_pass", Kokkos::RangePolicy<ExecSpace>(0, n), f, sums_);
+  if (snapshot) snapshot_fabric(grains, *snapshot);
+  Kokkos::Experimental::contribute(acc1_, sv_acc1_);
+  for (int b = 0; b < gauge_bins_; ++b) gauge_top_(b) = sums_(off_top + b);
+
+  frame.E_kt = sums_(0);
+  frame.E_kr = sums_(1);
+  frame.E_p = sums_(2);
+  frame.mass = sums_(3);
+  frame.n_grains = sums_(4);
+  frame.x_front = n > 0 ? sums_(front_slot) : nan;
+  frame.tracers.clear();
+  for (std::size_t k = 0; k < groups_.size(); ++k) {
+    const int o = n_system + n_tracer * static_cast<int>(k);
+    TracerSample t;
+    t.n = sums_(o);
+    if (t.n > 0) {
+      t.E_kt = sums_(o + 1) / t.n;
+      t.E_kr = sums_(o + 2) / t.n;
+      t.E_p = sums_(o + 3) / t.n;
+      t.E_d = f.has_ed ? sums_(o + 4) / t.n : nan;
+      t.F_fx = sums_(o + 5) / t.n;
+      t.F_fz = sums_(o + 6) / t.n;
+      t.z_rel = sums_(o + 7) / t.n / geom_.H_B;
+    }
+    frame.tracers.push_back(t);
+  }
+  Kokkos::Profiling::popRegion();
+}
+
+void InSituAnalysis::snapshot_fabric(const Grains& grains, const ContactSnapshot& contacts) {
+  const int nc = contacts.n;
+  if (nc <= 0) return;
+  auto pair = contacts.pair;
+  auto nrm = contacts.normal;
+  auto pt = contacts.point;
+  const bool has_point = contacts.point.extent(0) >= static_cast<std::size_t>(nc);
+  auto x = grains.x;
+  auto r = grains.r;
+  auto acc = sv_acc1_;
+  const double x_B = geom_.x_B, H_B = geom_.H_B, dx = fabric_dx_;
+  const int ncol = fabric_cols_, off_hist = off_hist_, off_tensor = off_tensor_;
+  Kokkos::parallel_for(
+      "hdz::analysis::contact_fabric", Kokkos::RangePolicy<ExecSpace>(0, nc), KOKKOS_LAMBDA(int c) {
+        const int i = pair(c, 0), j = pair(c, 1);
+        if (i < 0 || j < 0) return;  // wall contacts are not grain-grain fabric
+        double px, pz;
+        if (has_point) {
+          px = pt(c, 0);
+          pz = pt(c, 2);
+        } else {
+          const double f = r(i) / (r(i) + r(j));
+          px = x(i, 0) + f * (x(j, 0) - x(i, 0));
+          pz = x(i, 2) + f * (x(j, 2) - x(i, 2));
+        }
+        int col, bin;
+        double ux, uz;
+        if (!fabric_contact(px, pz, nrm(c, 0), nrm(c, 2), x_B, H_B, dx, ncol, col, bin, ux, uz)) return;
+        auto a = acc.access();
+        a(off_hist + fabric_bins * col + bin) += 1.0;
+        a(off_tensor + n_tensor * col + 0) += ux * ux;
+        a(off_tensor + n_tensor * col + 1) += ux * uz;
+        a(off_tensor + n_tensor * col + 2) += uz * uz;
+      });
+}
+
+void InSituAnalysis::fluctuation_pass(const Grains& grains) {
+  Kokkos::Profiling::pushRegion("hdz::analysis::fluctuation_pass");
   const int n = grains.n_owned;
   const WindowGrid grid = grid_;
-  const int nw = grid.n_windows();
   auto x = grains.x;
   auto v = grains.v;
   auto w = grains.w;
   auto r = grains.r;
   auto m = grains.m;
-  auto mom1 = mom1_;
-  auto mom2 = mom2_;
-  auto out = out_;
-  auto sv1 = sv1_;
-  auto sv2 = sv2_;
-
-  // Pass 1: linear moments of every window containing the grain (centre-in-window rule).
-  Kokkos::deep_copy(mom1, 0.0);
-  sv1.reset();
-  Kokkos::parallel_for(
-      "hdz::analysis::window_moments", Kokkos::RangePolicy<ExecSpace>(0, n), KOKKOS_LAMBDA(int p) {
-        int i_lo, i_hi, j_lo, j_hi;
-        if (!grid.windows_of(x(p, 0), x(p, 2), i_lo, i_hi, j_lo, j_hi)) return;
-        auto acc = sv1.access();
-        const double mp = m(p), rp = r(p);
-        const double speed = norm(load3(v, p)), spin = norm(load3(w, p));
-        const double vol = (4.0 / 3.0) * 3.14159265358979323846 * rp * rp * rp;
-        for (int j = j_lo; j <= j_hi; ++j)
-          for (int i = i_lo; i <= i_hi; ++i) {
-            const int q = grid.index(i, j);
-            acc(q, 0) += 1.0;
-            acc(q, 1) += mp;
-            acc(q, 2) += speed;
-            acc(q, 3) += spin;
-            acc(q, 4) += vol;
-            acc(q, 5) += mp * v(p, 0);
-            acc(q, 6) += mp * v(p, 2);
-          }
-      });
-  Kokkos::Experimental::contribute(mom1, sv1);
-
-  // Pass 2: fluctuations about the window means <|u|>, <|w|> of pass 1.
-  Kokkos::deep_copy(mom2, 0.0);
+  auto mom1 = acc1_;
+  auto sv2 = sv_acc2_;
+  zero_fill(acc2_);
   sv2.reset();
   Kokkos::parallel_for(
       "hdz::analysis::window_fluctuations", Kokkos::RangePolicy<ExecSpace>(0, n), KOKKOS_LAMBDA(int p) {
@@ -258,30 +443,28 @@ void InSituAnalysis::window_maps(const Grains& grains, AnalysisFrame& frame) {
         for (int j = j_lo; j <= j_hi; ++j)
           for (int i = i_lo; i <= i_hi; ++i) {
             const int q = grid.index(i, j);
-            const double nq = mom1(q, 0);
-            const double du = speed - mom1(q, 2) / nq, dw = spin - mom1(q, 3) / nq;
-            acc(q, 0) += mp * du * du;
-            acc(q, 1) += ip * dw * dw;
+            const double nq = mom1(n_moments * q);
+            const double du = speed - mom1(n_moments * q + 2) / nq, dw = spin - mom1(n_moments * q + 3) / nq;
+            acc(2 * q + 0) += mp * du * du;
+            acc(2 * q + 1) += ip * dw * dw;
           }
       });
-  Kokkos::Experimental::contribute(mom2, sv2);
+  Kokkos::Experimental::contribute(acc2_, sv2);
+  Kokkos::Profiling::popRegion();
+}
+
+void InSituAnalysis::collect(AnalysisFrame& frame) {
+  Kokkos::Profiling::pushRegion("hdz::analysis::collect");
+  // On a host backend these are the arrays themselves (no copy).
+  auto h1 = Kokkos::create_mirror_view_and_copy(HostSpace(), acc1_);
+  auto h2 = Kokkos::create_mirror_view_and_copy(HostSpace(), acc2_);
 
   // Window values: temperatures (SPEC's formulas), solid fraction over the window's full-width
   // volume, mass-weighted mean velocity.
+  const int nw = grid_.n_windows();
   const Normalization norm_kind = params_.normalization;
-  const double vol_window = grid.window_size() * grid.window_size() * geom_.W;
-  Kokkos::parallel_for(
-      "hdz::analysis::window_temperatures", Kokkos::RangePolicy<ExecSpace>(0, nw), KOKKOS_LAMBDA(int q) {
-        const double nq = mom1(q, 0), sm = mom1(q, 1);
-        out(q, 0) = nq;
-        out(q, 1) = modified_granular_temperature(norm_kind, nq, sm, mom2(q, 0), mom2(q, 1));
-        out(q, 2) = translational_temperature(norm_kind, nq, sm, mom2(q, 0));
-        out(q, 3) = rotational_temperature(norm_kind, nq, sm, mom2(q, 1));
-        out(q, 4) = mom1(q, 4) / vol_window;
-        out(q, 5) = sm > 0 ? mom1(q, 5) / sm : 0.0;
-        out(q, 6) = sm > 0 ? mom1(q, 6) / sm : 0.0;
-      });
-  auto h = Kokkos::create_mirror_view_and_copy(HostSpace(), out);
+  const double vol_window = grid_.window_size() * grid_.window_size() * geom_.W;
+  const double min_n = params_.min_grains;
   frame.count.resize(nw);
   frame.T_s.resize(nw);
   frame.T_t.resize(nw);
@@ -289,203 +472,42 @@ void InSituAnalysis::window_maps(const Grains& grains, AnalysisFrame& frame) {
   frame.phi.resize(nw);
   frame.vx.resize(nw);
   frame.vz.resize(nw);
-  const double min_n = params_.min_grains;
   for (int q = 0; q < nw; ++q) {
-    const bool empty = h(q, 0) < min_n;  // too few grains to define a temperature: empty, not 0
-    frame.count[q] = h(q, 0);
-    frame.T_s[q] = empty ? nan : h(q, 1);
-    frame.T_t[q] = empty ? nan : h(q, 2);
-    frame.T_r[q] = empty ? nan : h(q, 3);
-    frame.phi[q] = h(q, 4);
-    frame.vx[q] = h(q, 0) > 0 ? h(q, 5) : nan;
-    frame.vz[q] = h(q, 0) > 0 ? h(q, 6) : nan;
+    const double* mo = &h1(n_moments * q);
+    const double nq = mo[0], sm = mo[1], du2 = h2(2 * q), dw2 = h2(2 * q + 1);
+    const bool empty = nq < min_n;  // too few grains to define a temperature: empty, not 0
+    frame.count[q] = nq;
+    frame.T_s[q] = empty ? nan : modified_granular_temperature(norm_kind, nq, sm, du2, dw2);
+    frame.T_t[q] = empty ? nan : translational_temperature(norm_kind, nq, sm, du2);
+    frame.T_r[q] = empty ? nan : rotational_temperature(norm_kind, nq, sm, dw2);
+    frame.phi[q] = mo[4] / vol_window;
+    frame.vx[q] = nq > 0 ? (sm > 0 ? mo[5] / sm : 0.0) : nan;
+    frame.vz[q] = nq > 0 ? (sm > 0 ? mo[6] / sm : 0.0) : nan;
   }
-  Kokkos::Profiling::popRegion();
-}
 
-void InSituAnalysis::fabric(const Grains& grains, const ContactSnapshot& contacts, AnalysisFrame& frame) {
-  Kokkos::Profiling::pushRegion("hdz::analysis::fabric");
-  auto hist = fab_hist_;
-  auto tens = fab_tensor_;
-  auto sv_h = sv_fab_;
-  auto sv_t = sv_fab_tensor_;
-  Kokkos::deep_copy(hist, 0);
-  Kokkos::deep_copy(tens, 0.0);
-  sv_h.reset();
-  sv_t.reset();
-  const int nc = contacts.n;
-  if (nc > 0) {
-    auto pair = contacts.pair;
-    auto nrm = contacts.normal;
-    auto pt = contacts.point;
-    const bool has_point = contacts.point.extent(0) >= static_cast<std::size_t>(nc);
-    auto x = grains.x;
-    auto r = grains.r;
-    const double x_B = geom_.x_B, H_B = geom_.H_B, dx = fabric_dx_;
-    const int ncol = fabric_cols_;
-    Kokkos::parallel_for(
-        "hdz::analysis::contact_fabric", Kokkos::RangePolicy<ExecSpace>(0, nc), KOKKOS_LAMBDA(int c) {
-          const int i = pair(c, 0), j = pair(c, 1);
-          if (i < 0 || j < 0) return;  // wall contacts are not grain-grain fabric
-          double px, pz;
-          if (has_point) {
-            px = pt(c, 0);
-            pz = pt(c, 2);
-          } else {
-            const double f = r(i) / (r(i) + r(j));
-            px = x(i, 0) + f * (x(j, 0) - x(i, 0));
-            pz = x(i, 2) + f * (x(j, 2) - x(i, 2));
-          }
-          if (!(pz >= 0.0 && pz <= H_B)) return;
-          double q = (x_B - px) / dx;
-          const double qr = static_cast<double>(static_cast<long>(q + 0.5));
-          if (math::fabs(q - qr) < 1e-9) q = qr;  // on a column edge (see fabric_edge_snap)
-          if (q < 0.0) return;                    // downstream of the face
-          int col = static_cast<int>(q);
-          if (static_cast<double>(col) == q) col -= 1;  // column c holds (c, c+1] * dx upstream
-          if (col < 0) col = 0;                         // the face itself
-          if (col >= ncol) return;
-          const int b = fabric_bin(nrm(c, 0), nrm(c, 2));
-          if (b < 0) return;
-          const double l = math::sqrt(nrm(c, 0) * nrm(c, 0) + nrm(c, 2) * nrm(c, 2));
-          const double ux = nrm(c, 0) / l, uz = nrm(c, 2) / l;
-          auto ah = sv_h.access();
-          auto at = sv_t.access();
-          ah(col, b) += 1;
-          at(col, 0) += ux * ux;
-          at(col, 1) += ux * uz;
-          at(col, 2) += uz * uz;
-        });
-  }
-  Kokkos::Experimental::contribute(hist, sv_h);
-  Kokkos::Experimental::contribute(tens, sv_t);
-  auto hh = Kokkos::create_mirror_view_and_copy(HostSpace(), hist);
-  auto ht = Kokkos::create_mirror_view_and_copy(HostSpace(), tens);
-  frame.fabric_dx = fabric_dx_;
-  frame.fabric_cols = fabric_cols_;
-  frame.fabric_hist.resize(static_cast<std::size_t>(fabric_cols_) * fabric_bins);
-  frame.fabric_tensor.resize(static_cast<std::size_t>(fabric_cols_) * 3);
-  for (int c = 0; c < fabric_cols_; ++c) {
-    for (int b = 0; b < fabric_bins; ++b) frame.fabric_hist[c * fabric_bins + b] = hh(c, b);
-    for (int k = 0; k < 3; ++k) frame.fabric_tensor[c * 3 + k] = ht(c, k);
-  }
-  Kokkos::Profiling::popRegion();
-}
-
-void InSituAnalysis::gauge(const Grains& grains, AnalysisFrame& frame) {
-  Kokkos::Profiling::pushRegion("hdz::analysis::gauge");
-  auto sums = gauge_sums_;
-  auto top = gauge_top_;
-  auto sv_s = sv_gauge_;
-  auto sv_top = sv_gauge_top_;
-  Kokkos::deep_copy(sums, 0.0);
-  Kokkos::deep_copy(top, 0.0);
-  sv_s.reset();
-  sv_top.reset();
-  auto x = grains.x;
-  auto v = grains.v;
-  auto r = grains.r;
-  auto m = grains.m;
-  const double xg = geom_.x_gauge, half = 0.5 * gauge_len_, dz = gauge_dz_;
+  // Gauge.
   const int nb = gauge_bins_;
-  Kokkos::parallel_for(
-      "hdz::analysis::gauge", Kokkos::RangePolicy<ExecSpace>(0, grains.n_owned), KOKKOS_LAMBDA(int p) {
-        if (!(math::fabs(x(p, 0) - xg) <= half) || !(x(p, 2) >= 0.0)) return;
-        const int b = static_cast<int>(x(p, 2) / dz);
-        if (b >= nb) return;
-        const double rp = r(p);
-        auto as = sv_s.access();
-        auto at = sv_top.access();
-        as(b, 0) += (4.0 / 3.0) * 3.14159265358979323846 * rp * rp * rp;
-        as(b, 1) += m(p);
-        as(b, 2) += m(p) * v(p, 0);
-        at(b).update(x(p, 2) + rp);
-      });
-  Kokkos::Experimental::contribute(sums, sv_s);
-  Kokkos::Experimental::contribute(top, sv_top);
-  auto hs = Kokkos::create_mirror_view_and_copy(HostSpace(), sums);
-  auto ht = Kokkos::create_mirror_view_and_copy(HostSpace(), top);
-  frame.gauge_dz = dz;
-  const double vol_bin = gauge_len_ * dz * geom_.W;
+  frame.gauge_dz = gauge_dz_;
+  const double vol_bin = gauge_len_ * gauge_dz_ * geom_.W;
   frame.gauge_phi.resize(nb);
   frame.gauge_mass.resize(nb);
   frame.gauge_mvx.resize(nb);
   frame.gauge_top.resize(nb);
   for (int b = 0; b < nb; ++b) {
-    frame.gauge_phi[b] = hs(b, 0) / vol_bin;
-    frame.gauge_mass[b] = hs(b, 1);
-    frame.gauge_mvx[b] = hs(b, 2);
-    // An atomic (GPU) ScatterMax resets its target to the lowest double; an empty bin has top 0.
-    frame.gauge_top[b] = hs(b, 1) > 0 ? ht(b) : 0.0;
+    const double* g = &h1(off_gauge_ + n_gauge * b);
+    frame.gauge_phi[b] = g[0] / vol_bin;
+    frame.gauge_mass[b] = g[1];
+    frame.gauge_mvx[b] = g[2];
+    frame.gauge_top[b] = g[1] > 0 ? gauge_top_(b) : 0.0;  // an empty bin has top 0
   }
-  Kokkos::Profiling::popRegion();
-}
 
-void InSituAnalysis::sums(const Grains& grains, AnalysisFrame& frame) {
-  Kokkos::Profiling::pushRegion("hdz::analysis::sums");
-  const double th = geom_.theta_deg * pi / 180.0;
-  const double g_sin = geom_.g * std::sin(th), g_cos = geom_.g * std::cos(th);
-  const int n = grains.n_owned;
-  {
-    SystemSums f;
-    f.x = grains.x;
-    f.v = grains.v;
-    f.w = grains.w;
-    f.r = grains.r;
-    f.m = grains.m;
-    f.g_sin = g_sin;
-    f.g_cos = g_cos;
-    Kokkos::View<double*, HostSpace> res("hdz::analysis::system_sums", SystemSums::n_values);
-    Kokkos::parallel_reduce("hdz::analysis::system_sums", Kokkos::RangePolicy<ExecSpace>(0, n), f, res);
-    frame.E_kt = res(0);
-    frame.E_kr = res(1);
-    frame.E_p = res(2);
-    frame.mass = res(3);
-    frame.n_grains = res(4);
-  }
-  {
-    auto x = grains.x;
-    auto r = grains.r;
-    double front = -1e300;
-    Kokkos::parallel_reduce(
-        "hdz::analysis::front", Kokkos::RangePolicy<ExecSpace>(0, n),
-        KOKKOS_LAMBDA(int p, double& acc) {
-          const double e = x(p, 0) + r(p);
-          acc = acc > e ? acc : e;
-        },
-        Kokkos::Max<double>(front));
-    frame.x_front = n > 0 ? front : nan;
-  }
-  frame.tracers.clear();
-  for (std::size_t k = 0; k < groups_.size(); ++k) {
-    TracerSums f;
-    f.x = grains.x;
-    f.v = grains.v;
-    f.w = grains.w;
-    f.ff = grains.f_fluid;
-    f.r = grains.r;
-    f.m = grains.m;
-    f.gid = grains.gid;
-    f.members = group_gids_[k];
-    f.has_ed = e_diss_.extent(0) >= static_cast<std::size_t>(n) && n > 0;
-    f.e_d = f.has_ed ? e_diss_ : ScalarView<MemSpace>();
-    f.g_sin = g_sin;
-    f.g_cos = g_cos;
-    Kokkos::View<double*, HostSpace> res("hdz::analysis::tracer_sums", TracerSums::n_values);
-    Kokkos::parallel_reduce("hdz::analysis::tracer_sums", Kokkos::RangePolicy<ExecSpace>(0, n), f, res);
-    TracerSample s;
-    s.n = res(0);
-    if (s.n > 0) {
-      s.E_kt = res(1) / s.n;
-      s.E_kr = res(2) / s.n;
-      s.E_p = res(3) / s.n;
-      s.E_d = f.has_ed ? res(4) / s.n : nan;
-      s.F_fx = res(5) / s.n;
-      s.F_fz = res(6) / s.n;
-      s.z_rel = res(7) / s.n / geom_.H_B;
-    }
-    frame.tracers.push_back(s);
-  }
+  // Fabric per column.
+  frame.fabric_dx = fabric_dx_;
+  frame.fabric_cols = fabric_cols_;
+  const double* hist = h1.data() + off_hist_;
+  const double* tensor = h1.data() + off_tensor_;
+  frame.fabric_hist.assign(hist, hist + static_cast<std::size_t>(fabric_cols_) * fabric_bins);
+  frame.fabric_tensor.assign(tensor, tensor + static_cast<std::size_t>(fabric_cols_) * n_tensor);
   Kokkos::Profiling::popRegion();
 }
 

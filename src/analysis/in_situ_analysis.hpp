@@ -11,6 +11,7 @@
 #include <Kokkos_ScatterView.hpp>
 
 #include "src/analysis/analysis_types.hpp"
+#include "src/dem/dem_solver.hpp"
 #include "src/dem/grains.hpp"
 
 namespace hdz::analysis {
@@ -45,40 +46,49 @@ class InSituAnalysis {
   /// Reads grains.{x, v, w, r, m, f_fluid, gid} of the owned grains and the contacts.
   AnalysisFrame compute(const Grains& grains, const ContactSnapshot& contacts, double time,
                         std::int64_t step);
+  /// The same with the grain-grain contacts read in place from the DEM's neighbour rows (slots
+  /// with overlap > 0, normal (x_i - x_j)/|x_i - x_j|, point at r_i/(r_i + r_j) on the line of
+  /// centres): no snapshot is built, and the fabric is summed in the pass over the grains. What
+  /// the run loop calls.
+  AnalysisFrame compute(const Grains& grains, const dem::ContactList& contacts, double time,
+                        std::int64_t step);
 
-  // The stages of compute(), each filling its part of the frame. Public only because CUDA
-  // forbids extended device lambdas in private member functions; call compute().
-  void window_maps(const Grains& grains, AnalysisFrame& frame);
-  void fabric(const Grains& grains, const ContactSnapshot& contacts, AnalysisFrame& frame);
-  void gauge(const Grains& grains, AnalysisFrame& frame);
-  void sums(const Grains& grains, AnalysisFrame& frame);
+  // The stages of compute(). Public only because CUDA forbids extended device lambdas in private
+  // member functions; call compute(). Few kernels on purpose: on a host backend every kernel is a
+  // fork-join of the DEM's thread pool, and with busy cores each join can wait for a descheduled
+  // thread (measured: the launches, not the arithmetic, were the cost of the analysis).
+  /// Pass 1 over the grains (one kernel): window moments, gauge bins, fabric of the grains' rows
+  /// (if `rows`), system and tracer sums, front; then the snapshot's fabric (if `snapshot`).
+  void grain_pass(const Grains& grains, const dem::ContactList* rows, const ContactSnapshot* snapshot,
+                  AnalysisFrame& frame);
+  void snapshot_fabric(const Grains& grains, const ContactSnapshot& contacts);
+  /// Pass 2 over the grains: fluctuations about the window means of pass 1.
+  void fluctuation_pass(const Grains& grains);
+  /// Host: window values (temperatures from the moments), gauge and fabric arrays of the frame.
+  void collect(AnalysisFrame& frame);
 
  private:
-  using MomentView = Kokkos::View<double**, Kokkos::LayoutRight, MemSpace>;
-  using CountView = Kokkos::View<int**, Kokkos::LayoutRight, MemSpace>;
-  using SumScatter = Kokkos::Experimental::ScatterView<double**, Kokkos::LayoutRight, ExecSpace>;
-  using CountScatter = Kokkos::Experimental::ScatterView<int**, Kokkos::LayoutRight, ExecSpace>;
-  using MaxScatter = Kokkos::Experimental::ScatterView<double*, Kokkos::LayoutRight, ExecSpace,
-                                                       Kokkos::Experimental::ScatterMax>;
+  using FlatView = Kokkos::View<double*, Kokkos::LayoutRight, MemSpace>;
+  using FlatScatter = Kokkos::Experimental::ScatterView<double*, Kokkos::LayoutRight, ExecSpace>;
 
   AnalysisGeometry geom_;
   AnalysisParams params_;
   WindowGrid grid_;
   std::vector<TracerGroup> groups_;
-  std::vector<Kokkos::View<std::int64_t*, MemSpace>> group_gids_;  // sorted, per group
+  Kokkos::View<std::int64_t*, MemSpace> tracer_ids_;  // the groups' sorted ids, concatenated
+  Kokkos::View<int*, MemSpace> tracer_offsets_;       // group g: [offsets(g), offsets(g + 1))
   ScalarView<MemSpace> e_diss_;
 
   // Work arrays, allocated once (a call must not allocate on the run loop's critical path).
-  MomentView mom1_, mom2_, out_;
-  SumScatter sv1_, sv2_;
-  CountView fab_hist_;
-  CountScatter sv_fab_;
-  MomentView fab_tensor_;
-  SumScatter sv_fab_tensor_;
-  MomentView gauge_sums_;
-  SumScatter sv_gauge_;
-  Kokkos::View<double*, Kokkos::LayoutRight, MemSpace> gauge_top_;
-  MaxScatter sv_gauge_top_;
+  // acc1_: pass-1 sums, one flat array so that one scatter serves them all: window moments
+  // (n_windows x 7: count, mass, sum |u|, sum |w|, volume, m v_x, m v_z), gauge bins (x 3: volume,
+  // mass, m v_x), fabric histogram (columns x 36) and fabric tensor (columns x 3).
+  // acc2_: pass-2 sums (n_windows x 2: sum m u'^2, sum I w'^2).
+  FlatView acc1_, acc2_;
+  FlatScatter sv_acc1_, sv_acc2_;
+  int off_gauge_ = 0, off_hist_ = 0, off_tensor_ = 0;
+  Kokkos::View<double*, HostSpace> sums_;       // result of the pass-1 reduction
+  Kokkos::View<double*, HostSpace> gauge_top_;  // the gauge bins' tops, from sums_
   double fabric_dx_ = 0, gauge_dz_ = 0, gauge_len_ = 0;
   int fabric_cols_ = 0, gauge_bins_ = 0;
 };

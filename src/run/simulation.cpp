@@ -228,9 +228,9 @@ struct Simulation::Impl {
 
   // Device phase: contacts and window sums of the current state; host phase on the worker.
   void analysis_sync(long long step) {
-    gather_contacts(dem->contacts(), dem->grains(), contacts);
-    auto frame =
-        std::make_shared<analysis::AnalysisFrame>(ana->compute(dem->grains(), contacts, dem->time(), step));
+    // The fabric reads the DEM's neighbour rows in place: no contact snapshot is gathered.
+    auto frame = std::make_shared<analysis::AnalysisFrame>(
+        ana->compute(dem->grains(), dem->contacts(), dem->time(), step));
     auto diss = dem->dissipated();
     frame->energy_in.dissipated_normal = diss.normal;
     frame->energy_in.dissipated_sliding = diss.sliding;
