@@ -5,6 +5,7 @@
 #include <exception>
 
 #include "hdz/config.hpp"
+#include "src/dem/deposition.hpp"
 #include "src/io/scene.hpp"
 #include "src/run/derived.hpp"
 #include "src/run/simulation.hpp"
@@ -85,6 +86,9 @@ int run_main(int argc, char** argv) {
   } catch (const hdz::SceneError& e) {
     std::fprintf(stderr, "hdz: error: %s\n", e.what());
     return 2;
+  } catch (const hdz::dem::DepositionCancelled&) {
+    std::fprintf(stderr, "hdz: interrupted while generating the sample; nothing was written\n");
+    return 130;
   } catch (const std::exception& e) {
     std::fprintf(stderr, "hdz: error: %s\n", e.what());
     return 1;

@@ -5,8 +5,11 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstdio>
+#include <memory>
 #include <random>
 #include <stdexcept>
+#include <string>
 #include <unordered_map>
 
 #include "src/dem/dem_solver.hpp"
@@ -117,6 +120,24 @@ HostGrains random_insertion(const DepositionParams& p, double z_top) {
   return g;
 }
 
+double settle_shrink(const DepositionParams& p) {
+  if (p.settle_shrink >= 0) return p.settle_shrink;
+  if (!(p.E_final > p.E_settle * (1 + 1e-12))) return 0.0;
+  // Hertz estimate of the lateral overlap strain at mid-depth of the settled sample: pressure
+  // p = rho phi g H / 2 (phi = 0.58), lateral force K p d^2 on a contact (K = 0.5), pair R* = r/2.
+  double vol = p.solid_volume, rsum = 0;
+  for (double r : p.radii) rsum += r;
+  const double r = rsum / std::max<std::size_t>(1, p.radii.size());
+  if (p.n_grains > 0) vol = p.n_grains * 4.0 / 3.0 * M_PI * r * r * r;
+  const double area = (p.hi.x - p.lo.x) * (p.hi.y - p.lo.y);
+  const double phi = 0.58, H = vol / (phi * area);
+  const double pressure = p.density * phi * std::fabs(p.gravity.z) * 0.5 * H;
+  const double F = 0.5 * pressure * 4 * r * r;
+  const double Es = p.E_settle / (2 * (1 - 0.3 * 0.3));
+  const double delta = std::pow(3 * F / (4 * Es * std::sqrt(0.5 * r)), 2.0 / 3.0);
+  return delta / (2 * r);
+}
+
 HostGrains generate_deposition(const DepositionParams& p, DepositionReport* report) {
   const auto t0 = std::chrono::steady_clock::now();
   double vol = p.solid_volume;
@@ -130,46 +151,122 @@ HostGrains generate_deposition(const DepositionParams& p, DepositionReport* repo
   }
   const double area = (p.hi.x - p.lo.x) * (p.hi.y - p.lo.y);
   const double z_top = p.lo.z + vol / (p.phi_insert * area);
-  HostGrains g = random_insertion(p, z_top);
-
-  DemParams dp;
-  dp.materials = {Material{p.E_settle, 0.3, p.density, false},
-                  Material{10 * p.E_settle, 0.3, p.density, true}};
-  dp.set_pair(0, 0, p.restitution, p.friction, p.rolling_friction);
-  dp.set_pair(0, 1, p.restitution, p.friction, p.rolling_friction);
-  dp.set_pair(1, 1, p.restitution, p.friction, p.rolling_friction);
-  dp.gravity = p.gravity;
-  dp.rolling = RollingModel::cdt;
-  double rmin = 1e30;
-  for (int i = 0; i < g.n_owned; ++i) {
-    rmin = std::min(rmin, g.r(i));
+  HostGrains g;
+  const bool cached = p.load_settled && p.load_settled(g);
+  // Settled soft, the packing holds lateral overlaps that a stiffer packing cannot hold in the
+  // same box (the walls lock them in and the gate face releases them violently): it is settled in
+  // a box narrower by the lateral overlap strain, and the relaxation widens the box to its size.
+  const double shrink = settle_shrink(p);
+  DepositionParams ps = p;
+  for (int d = 0; d < 2; ++d) {
+    const double lo = d == 0 ? p.lo.x : p.lo.y, hi = d == 0 ? p.hi.x : p.hi.y;
+    const double c = 0.5 * shrink * (hi - lo);
+    (d == 0 ? ps.lo.x : ps.lo.y) = lo + c;
+    (d == 0 ? ps.hi.x : ps.hi.y) = hi - c;
   }
-  dp.skin = 0.5 * rmin;
-  dp.sort_interval = 500;
-  dp.dt = p.dt_fraction * rayleigh_time(rmin, p.density, p.E_settle, 0.3);
-  dp.force_dt = true;
-  dp.dt_warn = 1.0;
-  dp.track_dissipation = false;
-  dp.walls = {WallSpec::plane("bed", p.lo, Vec3{0, 0, 1}), WallSpec::plane("x0", p.lo, Vec3{1, 0, 0}),
-              WallSpec::plane("x1", p.hi, Vec3{-1, 0, 0}), WallSpec::plane("y0", p.lo, Vec3{0, 1, 0}),
-              WallSpec::plane("y1", p.hi, Vec3{0, -1, 0})};
+  if (!cached) g = random_insertion(ps, z_top);
+
+  double rmin = 1e30;
+  for (int i = 0; i < g.n_owned; ++i) rmin = std::min(rmin, g.r(i));
+  // The settling run at stiffness E: grains material 0, walls ten times stiffer (as in the run).
+  auto params_at = [&](double E, RollingModel rolling, const DepositionParams& box) {
+    DemParams dp;
+    dp.materials = {Material{E, 0.3, p.density, false}, Material{10 * E, 0.3, p.density, true}};
+    dp.set_pair(0, 0, p.restitution, p.friction, p.rolling_friction);
+    dp.set_pair(0, 1, p.restitution, p.friction, p.rolling_friction);
+    dp.set_pair(1, 1, p.restitution, p.friction, p.rolling_friction);
+    dp.gravity = p.gravity;
+    dp.rolling = rolling;
+    dp.skin = 0.5 * rmin;
+    dp.sort_interval = 500;
+    dp.dt = p.dt_fraction * rayleigh_time(rmin, p.density, E, 0.3);
+    dp.force_dt = true;
+    dp.dt_warn = 1.0;
+    dp.track_dissipation = false;
+    dp.walls = {WallSpec::plane("bed", box.lo, Vec3{0, 0, 1}), WallSpec::plane("x0", box.lo, Vec3{1, 0, 0}),
+                WallSpec::plane("x1", box.hi, Vec3{-1, 0, 0}), WallSpec::plane("y0", box.lo, Vec3{0, 1, 0}),
+                WallSpec::plane("y1", box.hi, Vec3{0, -1, 0})};
+    return dp;
+  };
+  // Runs in chunks until the mean kinetic energy per grain falls below ke_stop (not before
+  // min_steps) or max_steps; returns the steps taken.
+  auto last_report = std::chrono::steady_clock::now();
+  auto settle = [&](DemSolver& solver, int min_steps, int max_steps, const char* stage, double E) {
+    const int chunk = 200;
+    int steps = 0;
+    while (steps < max_steps) {
+      solver.run(chunk);
+      steps += chunk;
+      if (p.cancelled && p.cancelled())
+        throw DepositionCancelled("hdz::dem::deposition: stopped on request during the " +
+                                  std::string(stage));
+      const auto now = std::chrono::steady_clock::now();
+      const bool report_now =
+          p.progress && std::chrono::duration<double>(now - last_report).count() >= p.progress_seconds;
+      if (steps < min_steps && !report_now) continue;
+      const Energies e = solver.energies();
+      const double ke = (e.kinetic_translational + e.kinetic_rotational) / solver.n_grains();
+      if (report_now) {
+        last_report = now;
+        char buf[256];
+        std::snprintf(
+            buf, sizeof buf,
+            "deposition: %s at E = %.3g Pa: %.4f s simulated (%d of at most %d steps), kinetic energy "
+            "%.2e J per grain (stop below %.1e), %.0f s wall",
+            stage, E, steps * solver.params().dt, steps, max_steps, ke, p.ke_stop,
+            std::chrono::duration<double>(now - t0).count());
+        p.progress(buf);
+      }
+      if (steps >= min_steps && ke < p.ke_stop) break;
+    }
+    return steps;
+  };
   // Material index 0 inside the settling run; restored below.
   for (int i = 0; i < g.n_owned; ++i) g.mat(i) = 0;
-  DemSolver solver(dp, g);
-  const int chunk = 200;
-  const int max_steps = static_cast<int>(p.max_time / dp.dt);
-  // Do not stop before the top of the column could have fallen to the bed.
-  const int min_steps = static_cast<int>(std::sqrt(2 * (z_top - p.lo.z) / std::fabs(p.gravity.z)) / dp.dt);
+  double E = p.E_settle;
+  DemParams dp = params_at(E, RollingModel::cdt, ps);
+  std::unique_ptr<DemSolver> solver;
   int steps = 0;
-  while (steps < max_steps) {
-    solver.run(chunk);
-    steps += chunk;
-    if (steps < min_steps) continue;
-    const Energies e = solver.energies();
-    if ((e.kinetic_translational + e.kinetic_rotational) / solver.n_grains() < p.ke_stop) break;
+  if (!cached) {
+    solver = std::make_unique<DemSolver>(dp, g);
+    // Do not stop before the top of the column could have fallen to the top of the densest
+    // packing it can form (random close packing, 0.64): at the start it is at rest too.
+    const double fall = std::max(0.0, z_top - (p.lo.z + vol / (0.64 * area)));
+    steps = settle(*solver, static_cast<int>(std::sqrt(2 * fall / std::fabs(p.gravity.z)) / dp.dt),
+                   static_cast<int>(p.max_time / dp.dt), "settling", E);
+    g = HostGrains(solver->grains().capacity(), "hdz::dem::deposition");
+    deep_copy_grains(g, solver->grains());
+    if (p.save_settled) p.save_settled(g);
   }
-  HostGrains out(solver.grains().capacity(), "hdz::dem::deposition");
-  deep_copy_grains(out, solver.grains());
+  const double settle_time = steps * dp.dt;
+  int relax_stages = 0, relax_steps = 0;
+  bool relax_converged = true;
+  double relax_time = 0, overlap_settled = -1;
+  // Equal geometric steps of at most stiffen_factor from E_settle to E_final. Each stage starts
+  // from a copy of the grains (a cached settled sample enters here exactly as a computed one).
+  const int n_stages =
+      p.E_final > E * (1 + 1e-12)
+          ? static_cast<int>(std::ceil(std::log(p.E_final / E) / std::log(p.stiffen_factor) - 1e-9))
+          : 0;
+  const double factor = n_stages > 0 ? std::pow(p.E_final / E, 1.0 / n_stages) : 1.0;
+  for (int k = 1; k <= n_stages; ++k) {
+    E = k == n_stages ? p.E_final : E * factor;
+    dp = params_at(E, RollingModel::cdt, p);
+    solver = std::make_unique<DemSolver>(dp, g);  // contact history restarts (grains at rest)
+    if (k == 1) overlap_settled = solver->max_overlap_ratio();
+    const int n = settle(*solver, static_cast<int>(p.relax_min_time / dp.dt),
+                         static_cast<int>(p.relax_max_time / dp.dt), "relaxation", E);
+    if (n >= static_cast<int>(p.relax_max_time / dp.dt)) relax_converged = false;
+    ++relax_stages;
+    relax_steps += n;
+    relax_time += n * dp.dt;
+    g = HostGrains(solver->grains().capacity(), "hdz::dem::deposition");
+    deep_copy_grains(g, solver->grains());
+  }
+  if (!solver) solver = std::make_unique<DemSolver>(dp, g);  // cached and not relaxed
+  if (overlap_settled < 0) overlap_settled = solver->max_overlap_ratio();
+  HostGrains out(solver->grains().capacity(), "hdz::dem::deposition");
+  deep_copy_grains(out, solver->grains());
   double top = 0;
   for (int i = 0; i < out.n_owned; ++i) top = std::max(top, out.x(i, 2) + out.r(i));
   if (report) {
@@ -185,11 +282,20 @@ HostGrains generate_deposition(const DepositionParams& p, DepositionReport* repo
       if (out.x(i, 2) < zc) vs += 4.0 / 3.0 * M_PI * std::pow(out.r(i), 3);
     }
     const double core = area * (zc - p.lo.z);
-    report->settle_time = steps * dp.dt;
+    report->from_cache = cached;
+    report->shrink = shrink;
+    report->settle_time = settle_time;
     report->steps = steps;
+    report->max_overlap_settled = overlap_settled;
+    report->relax_stages = relax_stages;
+    report->relax_converged = relax_converged;
+    report->relax_steps = relax_steps;
+    report->relax_time = relax_time;
+    const Energies e = solver->energies();
+    report->ke_per_grain = (e.kinetic_translational + e.kinetic_rotational) / std::max(1, solver->n_grains());
     report->height = top - p.lo.z;
     report->solid_fraction = core > 0 ? vs / core : 0.0;
-    report->max_overlap = solver.max_overlap_ratio();
+    report->max_overlap = solver->max_overlap_ratio();
     report->wall_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   }
   for (int i = 0; i < out.n_owned; ++i) {

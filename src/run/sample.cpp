@@ -1,14 +1,21 @@
 // Sample generation dispatch, see sample.hpp.
 #include "src/run/sample.hpp"
 
+#include <unistd.h>
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <random>
+#include <sstream>
 
+#include <Kokkos_Core.hpp>
+
+#include "hdz/config.hpp"
 #include "src/dem/deposition.hpp"
 #include "src/io/grain_import.hpp"
+#include "src/io/h5file.hpp"
+#include "src/run/simulation.hpp"
 
 namespace hdz {
 
@@ -67,6 +74,94 @@ HostGrains make_sample(const Scene& s, const SceneDerived& d, std::string& log) 
   return make_deposited_sample(s, d, log);
 }
 
+namespace {
+// Bump when the insertion or the settling changes what they produce for the same parameters.
+constexpr int kSettlingVersion = 2;
+
+std::string settled_cache_path(const std::string& output_dir, const dem::DepositionParams& p) {
+  // Everything that shapes the settled sample, and what makes a run reproducible (the build's
+  // version and compiler, the backend and the thread count).
+  std::ostringstream k;
+  k.precision(17);
+  k << "settled v" << kSettlingVersion << " " << HDZ_VERSION << " " << HDZ_CXX_COMPILER << " " << HDZ_BACKEND
+    << " threads " << Kokkos::DefaultExecutionSpace().concurrency() << " box " << p.lo.x << " " << p.lo.y
+    << " " << p.lo.z << " " << p.hi.x << " " << p.hi.y << " " << p.hi.z << " n " << p.n_grains << " V "
+    << p.solid_volume << " rho " << p.density << " seed " << p.seed << " phi " << p.phi_insert << " E "
+    << p.E_settle << " e " << p.restitution << " mu " << p.friction << " mur " << p.rolling_friction << " dt "
+    << p.dt_fraction << " tmax " << p.max_time << " ke " << p.ke_stop << " g " << p.gravity.x << " "
+    << p.gravity.y << " " << p.gravity.z << " shrink " << dem::settle_shrink(p) << " radii";
+  for (double r : p.radii) k << " " << r;
+  k << " w";
+  for (double w : p.mass_fractions) k << " " << w;
+  std::uint64_t h = 1469598103934665603ull;  // FNV-1a
+  for (unsigned char c : k.str()) {
+    h ^= c;
+    h *= 1099511628211ull;
+  }
+  char hex[17];
+  std::snprintf(hex, sizeof hex, "%016llx", static_cast<unsigned long long>(h));
+  return output_dir + "/samples/settled-" + hex + ".h5";
+}
+
+bool read_settled(const std::string& path, HostGrains& g) {
+  if (!std::filesystem::exists(path)) return false;
+  io::H5File f(path, io::H5File::Mode::read);
+  const auto x = f.read_doubles("/grains/x"), v = f.read_doubles("/grains/v"),
+             w = f.read_doubles("/grains/w");
+  const auto r = f.read_doubles("/grains/radius"), m = f.read_doubles("/grains/mass");
+  const auto id = f.read_ints("/grains/id");
+  const int n = static_cast<int>(r.size());
+  if (x.size() != 3 * r.size() || v.size() != x.size() || w.size() != x.size() || m.size() != r.size() ||
+      id.size() != r.size())
+    throw std::runtime_error(path + ": inconsistent cached sample (delete the file to deposit anew)");
+  g = HostGrains(n, "hdz::sample");
+  g.n_owned = n;
+  for (int i = 0; i < n; ++i) {
+    for (int d = 0; d < 3; ++d) {
+      g.x(i, d) = x[3 * i + d];
+      g.v(i, d) = v[3 * i + d];
+      g.w(i, d) = w[3 * i + d];
+    }
+    g.r(i) = r[i];
+    g.m(i) = m[i];
+    g.gid(i) = id[i];
+    g.mat(i) = 0;
+  }
+  return true;
+}
+
+void write_settled(const std::string& path, const HostGrains& g) {
+  std::filesystem::create_directories(std::filesystem::path(path).parent_path());
+  // A private name first, then an atomic rename: concurrent runs never see half a file.
+  const std::string tmp = path + "." + std::to_string(::getpid());
+  const int n = g.n_owned;
+  const auto un = static_cast<std::uint64_t>(n);
+  std::vector<double> x(3 * n), v(3 * n), w(3 * n), r(n), m(n);
+  std::vector<std::int64_t> id(n);
+  for (int i = 0; i < n; ++i) {
+    for (int d = 0; d < 3; ++d) {
+      x[3 * i + d] = g.x(i, d);
+      v[3 * i + d] = g.v(i, d);
+      w[3 * i + d] = g.w(i, d);
+    }
+    r[i] = g.r(i);
+    m[i] = g.m(i);
+    id[i] = g.gid(i);
+  }
+  {
+    io::H5File f(tmp, io::H5File::Mode::create);
+    f.write_array("/grains/x", x, {un, 3});
+    f.write_array("/grains/v", v, {un, 3});
+    f.write_array("/grains/w", w, {un, 3});
+    f.write_array("/grains/radius", r, {un});
+    f.write_array("/grains/mass", m, {un});
+    f.write_array("/grains/id", id, {un});
+    f.close();
+  }
+  std::filesystem::rename(tmp, path);
+}
+}  // namespace
+
 HostGrains make_deposited_sample(const Scene& s, const SceneDerived& d, std::string& log) {
   dem::DepositionParams p;
   p.lo = {0, 0, 0};
@@ -81,9 +176,19 @@ HostGrains make_deposited_sample(const Scene& s, const SceneDerived& d, std::str
                    : std::min(s.real("grains.youngs_modulus"), p.E_settle);
   if (s.is_set("sample.settle_time")) p.max_time = s.real("sample.settle_time");
   p.gravity = {0, 0, -s.real("geometry.gravity")};
+  const double E = s.real("grains.youngs_modulus");
+  if (s.boolean("sample.relax")) p.E_final = E;
+  p.progress = [](const std::string& line) { std::fprintf(stderr, "hdz: %s\n", line.c_str()); };
+  p.cancelled = [] { return stop_requested(); };
+  std::string cache_file;
+  if (s.boolean("sample.cache")) {
+    cache_file = settled_cache_path(s.string("run.output_dir"), p);
+    p.load_settled = [cache_file](HostGrains& g) { return read_settled(cache_file, g); };
+    p.save_settled = [cache_file](const HostGrains& g) { write_settled(cache_file, g); };
+  }
   dem::DepositionReport rep;
   HostGrains g = dem::generate_deposition(p, &rep);
-  char buf[320];
+  char buf[512];
   std::snprintf(
       buf, sizeof buf,
       "hdz: sample: %d grains deposited (seed %llu): %d steps, %.3f s settled, height %.4f m, solid fraction "
@@ -91,14 +196,38 @@ HostGrains make_deposited_sample(const Scene& s, const SceneDerived& d, std::str
       rep.n_grains, static_cast<unsigned long long>(p.seed), rep.steps, rep.settle_time, rep.height,
       rep.solid_fraction, rep.max_overlap, rep.wall_seconds);
   log = buf;
-  const double E = s.real("grains.youngs_modulus");
-  if (E > 10 * p.E_settle) {
+  if (rep.from_cache)
+    log = "hdz: sample: " + std::to_string(rep.n_grains) + " grains, settled sample read from " + cache_file +
+          " (sample.cache = false to deposit anew)";
+  else if (!cache_file.empty())
+    log += "\nhdz: sample: settled sample cached in " + cache_file;
+  if (rep.relax_stages > 0) {
+    std::snprintf(
+        buf, sizeof buf,
+        "\nhdz: sample: settled in a box narrower by %.2g %%, then relaxed from E = %.3g Pa to the grains' "
+        "%.3g Pa in %d stiffness steps (%d steps, %.4f s simulated): largest overlap %.2e r -> %.2e r, "
+        "kinetic "
+        "energy %.1e J per grain",
+        100 * rep.shrink, p.E_settle, E, rep.relax_stages, rep.relax_steps, rep.relax_time,
+        rep.max_overlap_settled, rep.max_overlap, rep.ke_per_grain);
+    log += buf;
+    if (!rep.relax_converged) {
+      std::snprintf(
+          buf, sizeof buf,
+          "\nhdz: warning: a relaxation stage reached its %.3g s limit above %.1e J per grain; the run "
+          "starts from a sample still moving that much (hold the gate with geometry.gate_release_time "
+          "to let it settle in the run)",
+          p.relax_max_time, p.ke_stop);
+      log += buf;
+    }
+  }
+  if (E > 10 * p.E_settle && rep.relax_stages == 0) {
     std::snprintf(
         buf, sizeof buf,
         "\nhdz: warning: the sample settled at E = %.3g Pa, %.0fx softer than the grains: its overlaps are "
         "too deep for E = %.3g Pa and push the grains apart in the first steps (set "
         "sample.settle_youngs_modulus, or hold the gate closed with geometry.gate_release_time to let it "
-        "relax)",
+        "relax, or leave sample.relax on)",
         p.E_settle, E / p.E_settle, E);
     log += buf;
   }

@@ -5,6 +5,7 @@
 #include <cmath>
 #include <cstring>
 
+#include "src/dem/dem_solver.hpp"
 #include "src/dem/deposition.hpp"
 
 namespace hdz {
@@ -56,6 +57,83 @@ TEST(Deposition, ReproducibleMassFractionsAtRest) {
   std::printf(
       "deposition: %d grains, %.3f s simulated in %d steps, %.2f s wall, phi %.3f, max overlap %.4f\n",
       rep.n_grains, rep.settle_time, rep.steps, rep.wall_seconds, rep.solid_fraction, rep.max_overlap);
+}
+
+// Mean kinetic energy per grain after `time` at stiffness E with the deposition box's walls and
+// gravity: what a run at that stiffness sees in its first steps.
+double kinetic_after(const HostGrains& g0, const DepositionParams& p, double E, double time) {
+  DemParams dp;
+  dp.materials = {Material{E, 0.3, p.density, false}, Material{10 * E, 0.3, p.density, true}};
+  dp.set_pair(0, 0, 0.4, 0.7, 0.15);
+  dp.set_pair(0, 1, 0.4, 0.5, 0.15);
+  dp.set_pair(1, 1, 0.4, 0.5, 0.15);
+  dp.skin = 0.5 * p.radii[0];
+  dp.dt = 0.1 * rayleigh_time(p.radii[0], p.density, E, 0.3);
+  // The x1 wall removed at the start, as the run removes the gate: a sample that holds overlaps
+  // its stiffness cannot is pushed out through that face.
+  dp.walls = {WallSpec::plane("bed", p.lo, Vec3{0, 0, 1}), WallSpec::plane("x0", p.lo, Vec3{1, 0, 0}),
+              WallSpec::plane("y0", p.lo, Vec3{0, 1, 0}), WallSpec::plane("y1", p.hi, Vec3{0, -1, 0})};
+  dp.gravity = Vec3{0, 0, 0};  // only the elastic release, not the collapse of the open face
+  HostGrains g(g0.capacity(), "test");
+  Kokkos::deep_copy(g.x, g0.x);
+  Kokkos::deep_copy(g.r, g0.r);
+  Kokkos::deep_copy(g.m, g0.m);
+  Kokkos::deep_copy(g.gid, g0.gid);
+  g.n_owned = g0.n_owned;
+  DemSolver s(dp, g);
+  s.run(static_cast<int>(time / dp.dt));
+  const Energies e = s.energies();
+  return (e.kinetic_translational + e.kinetic_rotational) / s.n_grains();
+}
+
+TEST(Deposition, RelaxationToTheRunStiffnessRemovesThePop) {
+  DepositionParams p = params(5);
+  p.E_final = 100 * p.E_settle;
+  p.relax_max_time = 0.05;  // time enough for each stage to come to rest (checked below)
+  DepositionReport rep;
+  const HostGrains relaxed = generate_deposition(p, &rep);
+  const HostGrains soft = generate_deposition(params(5));
+  EXPECT_EQ(rep.relax_stages, 2);  // 100x in steps of at most 10x
+  EXPECT_TRUE(rep.relax_converged);
+  EXPECT_LT(rep.ke_per_grain, p.ke_stop);
+  // Hertz at a fixed load: delta ~ E^(-2/3), so the deepest overlap shrinks by 100^(-2/3) = 0.046;
+  // the bound 0.1 leaves room for the packing's rearrangement (the deepest contact is an extreme).
+  EXPECT_LT(rep.max_overlap, 0.1 * rep.max_overlap_settled);
+  // 2 ms at the run's stiffness (several wave transits of the 5 cm column): the relaxed sample
+  // stays at rest, the one settled 100x softer is pushed apart by its overlaps.
+  const double ke_relaxed = kinetic_after(relaxed, p, p.E_final, 2e-3);
+  const double ke_soft = kinetic_after(soft, p, p.E_final, 2e-3);
+  std::printf("kinetic energy per grain after 2 ms at E = %.3g Pa: relaxed %.3e J, unrelaxed %.3e J\n",
+              p.E_final, ke_relaxed, ke_soft);
+  EXPECT_LT(ke_relaxed, p.ke_stop);
+  EXPECT_GT(ke_soft, 100 * ke_relaxed);
+}
+
+TEST(Deposition, ACachedSettledSampleRelaxesToTheSameState) {
+  DepositionParams p = params(6);
+  p.E_final = 10 * p.E_settle;
+  HostGrains saved;
+  p.save_settled = [&](const HostGrains& g) {
+    saved = HostGrains(g.capacity(), "test");
+    deep_copy_grains(saved, g);
+  };
+  const HostGrains a = generate_deposition(p);
+  ASSERT_GT(saved.n_owned, 0);
+  DepositionParams q = params(6);
+  q.E_final = p.E_final;
+  bool loaded = false;
+  q.load_settled = [&](HostGrains& g) {
+    g = HostGrains(saved.capacity(), "test");
+    deep_copy_grains(g, saved);
+    return loaded = true;
+  };
+  DepositionReport rep;
+  const HostGrains b = generate_deposition(q, &rep);
+  EXPECT_TRUE(loaded);
+  EXPECT_TRUE(rep.from_cache);
+  EXPECT_EQ(rep.steps, 0);
+  ASSERT_EQ(a.n_owned, b.n_owned);
+  EXPECT_EQ(std::memcmp(a.x.data(), b.x.data(), sizeof(double) * 3 * a.n_owned), 0);
 }
 
 }  // namespace
