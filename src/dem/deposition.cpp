@@ -123,15 +123,16 @@ HostGrains random_insertion(const DepositionParams& p, double z_top) {
 double settle_shrink(const DepositionParams& p) {
   if (p.settle_shrink >= 0) return p.settle_shrink;
   if (!(p.E_final > p.E_settle * (1 + 1e-12))) return 0.0;
-  // Hertz estimate of the lateral overlap strain at mid-depth of the settled sample: pressure
-  // p = rho phi g H / 2 (phi = 0.58), lateral force K p d^2 on a contact (K = 0.5), pair R* = r/2.
+  // Hertz estimate of the lateral overlap strain at the bottom of the settled sample, where it is
+  // largest: pressure p = rho phi g H (phi = 0.58), lateral force K p d^2 on a contact (K = 0.5),
+  // pair R* = r/2. (With the mid-depth pressure the bottom corners stayed locked: measured on DM.)
   double vol = p.solid_volume, rsum = 0;
   for (double r : p.radii) rsum += r;
   const double r = rsum / std::max<std::size_t>(1, p.radii.size());
   if (p.n_grains > 0) vol = p.n_grains * 4.0 / 3.0 * M_PI * r * r * r;
   const double area = (p.hi.x - p.lo.x) * (p.hi.y - p.lo.y);
   const double phi = 0.58, H = vol / (phi * area);
-  const double pressure = p.density * phi * std::fabs(p.gravity.z) * 0.5 * H;
+  const double pressure = p.density * phi * std::fabs(p.gravity.z) * H;
   const double F = 0.5 * pressure * 4 * r * r;
   const double Es = p.E_settle / (2 * (1 - 0.3 * 0.3));
   const double delta = std::pow(3 * F / (4 * Es * std::sqrt(0.5 * r)), 2.0 / 3.0);

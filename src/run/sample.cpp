@@ -76,7 +76,7 @@ HostGrains make_sample(const Scene& s, const SceneDerived& d, std::string& log) 
 
 namespace {
 // Bump when the insertion or the settling changes what they produce for the same parameters.
-constexpr int kSettlingVersion = 2;
+constexpr int kSettlingVersion = 3;
 
 std::string settled_cache_path(const std::string& output_dir, const dem::DepositionParams& p) {
   // Everything that shapes the settled sample, and what makes a run reproducible (the build's
