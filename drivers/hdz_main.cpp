@@ -79,6 +79,13 @@ int run_main(int argc, char** argv) {
       return 2;
     }
     opt.progress = no_progress ? 0 : -1;
+    // The same command with --resume (and without --stop-after): the scene overrides and the
+    // output folder must be given again for the checkpoint's scene hash to match.
+    opt.resume_command = "hdz run";
+    if (!scene_path.empty()) opt.resume_command += " " + scene_path;
+    for (const auto& kv : sets) opt.resume_command += " --set " + kv;
+    if (!opt.output_dir.empty()) opt.resume_command += " --out " + opt.output_dir;
+    opt.resume_command += " --resume";
     hdz::install_signal_handlers();
     hdz::Simulation sim(std::move(scene), opt);
     auto res = sim.run();

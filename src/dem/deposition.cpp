@@ -136,7 +136,8 @@ double settle_shrink(const DepositionParams& p) {
   const double F = 0.5 * pressure * 4 * r * r;
   const double Es = p.E_settle / (2 * (1 - 0.3 * 0.3));
   const double delta = std::pow(3 * F / (4 * Es * std::sqrt(0.5 * r)), 2.0 / 3.0);
-  return delta / (2 * r);
+  // The stiff grains keep (E_settle / E_final)^(2/3) of that strain: only the rest is removed.
+  return delta / (2 * r) * (1 - std::pow(p.E_settle / p.E_final, 2.0 / 3.0));
 }
 
 HostGrains generate_deposition(const DepositionParams& p, DepositionReport* report) {

@@ -518,8 +518,8 @@ struct Simulation::Impl {
     res.checkpoint_file = chk_path;
     if (interrupted) {
       say("hdz: interrupted at step " + std::to_string(step) +
-          (g_signal ? " by signal " + std::to_string(g_signal.load()) : "") + "; resume with: hdz run " +
-          scene.name() + " --resume");
+          (g_signal ? " by signal " + std::to_string(g_signal.load()) : "") + "; resume with: " +
+          (opt.resume_command.empty() ? "hdz run " + scene.name() + " --resume" : opt.resume_command));
       res.exit_code = 130;
     } else {
       say("hdz: finished: " + res.output_file);

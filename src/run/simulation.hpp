@@ -17,7 +17,8 @@ struct RunOptions {
   int progress = -1;       ///< 1 on, 0 off, -1: when stderr is a terminal
   bool quiet = false;      ///< no thermo lines on stdout
   long long stop_after_steps =
-      0;  ///< stop (checkpoint, as on a signal) after this many steps of this segment
+      0;                       ///< stop (checkpoint, as on a signal) after this many steps of this segment
+  std::string resume_command;  ///< printed when interrupted (empty: "hdz run <scene> --resume")
 };
 
 /// What a finished (or interrupted) run reports; also written to summary.json.
