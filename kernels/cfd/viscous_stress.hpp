@@ -129,6 +129,57 @@ KOKKOS_INLINE_FUNCTION bool viscous_interior(const MacGrid& g, const FlagView& s
   return true;
 }
 
+// --- Two-pass form of the same operator (FluidSolver::apply_viscous) ---
+// Pass 1 stores each stress once: 2 mu d_d u_d at the cell centres (three arrays) and
+// mu_edge S_de on the edges (three families); pass 2 takes their differences at the faces. Every
+// face of a cell or edge reads the same stored value, so the result equals viscous_divergence
+// (the summation order of the edge viscosity aside) at about a third of the stencil work, and
+// the boundary logic runs once per cell and edge instead of once per face and neighbour.
+
+/// Edge family of the axis pair (d, e), d != e: 0 = xy, 1 = xz, 2 = yz.
+KOKKOS_INLINE_FUNCTION int edge_family(int d, int e) { return d + e - 1; }
+/// The axes (d < e) of family f and the third axis, along which an edge index is a cell index.
+KOKKOS_INLINE_FUNCTION void edge_axes(int f, int& d, int& e, int& t) {
+  d = f == 2 ? 1 : 0;
+  e = f == 0 ? 1 : 2;
+  t = 2 - f;
+}
+
+/// True where the edge (family axes d < e, node a along d, node b along e, cell I[t]) is
+/// surrounded by four in-range fluid cells and is not on the open top: its shear is the plain
+/// difference of four active faces (edge_shear_inner).
+template <class FlagView>
+KOKKOS_INLINE_FUNCTION bool edge_inner(const MacGrid& g, const FlagView& solid, int d, int e, const int* I, int a,
+                                       int b) {
+  if (g.flat(d) || g.flat(e)) return false;
+  if (a < 1 || a > g.n[d] - 1 || b < 1 || b > g.n[e] - 1) return false;
+  for (int p = -1; p <= 0; ++p)
+    for (int q = -1; q <= 0; ++q) {
+      int C[3] = {I[0], I[1], I[2]};
+      C[d] = a + p;
+      C[e] = b + q;
+      if (solid(C[0], C[1], C[2])) return false;
+    }
+  return true;
+}
+
+/// edge_shear where edge_inner holds.
+KOKKOS_INLINE_FUNCTION double edge_shear_inner(const MacGrid& g, const FaceSet<>& U, int d, int e, const int* I,
+                                               int a, int b) {
+  int K[3] = {I[0], I[1], I[2]};
+  K[d] = a;
+  K[e] = b - 1;
+  int K1[3] = {K[0], K[1], K[2]};
+  K1[e] += 1;
+  int L[3] = {I[0], I[1], I[2]};
+  L[d] = a - 1;
+  L[e] = b;
+  int L1[3] = {L[0], L[1], L[2]};
+  L1[d] += 1;
+  return (U.c[d](K1[0], K1[1], K1[2]) - U.c[d](K[0], K[1], K[2])) / g.h[e] +
+         (U.c[e](L1[0], L1[1], L1[2]) - U.c[e](L[0], L[1], L[2])) / g.h[d];
+}
+
 /// Jacobi estimate of the diagonal of (rho/dt) - div(2 mu D) at the face (D; I).
 template <class FlagView>
 KOKKOS_INLINE_FUNCTION double viscous_diagonal(const MacGrid& g, const Field3<>& mu, const FlagView& solid,

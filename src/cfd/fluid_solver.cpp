@@ -11,11 +11,49 @@
 #include "src/cfd/launch.hpp"
 
 namespace hdz::cfd {
+namespace detail {
+/// Two sums in one reduction (the CG update's r.r and r.z).
+struct Sum2 {
+  double v[2];
+  KOKKOS_INLINE_FUNCTION Sum2() { v[0] = v[1] = 0.0; }
+  KOKKOS_INLINE_FUNCTION Sum2& operator+=(const Sum2& o) {
+    v[0] += o.v[0];
+    v[1] += o.v[1];
+    return *this;
+  }
+  KOKKOS_INLINE_FUNCTION void operator+=(const volatile Sum2& o) volatile {
+    v[0] += o.v[0];
+    v[1] += o.v[1];
+  }
+};
+}  // namespace detail
+}  // namespace hdz::cfd
+
+namespace Kokkos {
+template <>
+struct reduction_identity<hdz::cfd::detail::Sum2> {
+  KOKKOS_FORCEINLINE_FUNCTION static hdz::cfd::detail::Sum2 sum() { return hdz::cfd::detail::Sum2(); }
+};
+}  // namespace Kokkos
+
+namespace hdz::cfd {
+
+using detail::Sum2;
 
 namespace {
 
 Ext3 face_policy(const MacGrid& g, int d) { return Ext3{{g.nface(d, 0), g.nface(d, 1), g.nface(d, 2)}}; }
 Ext3 cell_policy(const MacGrid& g) { return Ext3{{g.n[0], g.n[1], g.n[2]}}; }
+// Edges of family f (edge_family): nodes along its two axes, cells along the third.
+Ext3 edge_policy(const MacGrid& g, int f) {
+  int d, e, t;
+  edge_axes(f, d, e, t);
+  Ext3 x;
+  x.n[d] = g.nface(d, d);
+  x.n[e] = g.nface(e, e);
+  x.n[t] = g.n[t];
+  return x;
+}
 
 // Density of the face (D; I): mean of the two cells (the open top face: the cell below).
 KOKKOS_INLINE_FUNCTION double face_density(const MacGrid& g, const Field3<>& rho, int D, const int* I) {
@@ -69,6 +107,15 @@ FluidSolver::FluidSolver(const FluidParams& prm) : prm_(prm) {
     cg_q_.c[d] = Field3<>("hdz::cfd::cg_q_" + s, e0, e1, e2);
     diag_.c[d] = Field3<>("hdz::cfd::cg_diag_" + s, e0, e1, e2);
   }
+  for (int f = 0; f < 3; ++f) {
+    const Ext3 x = edge_policy(g_, f);
+    const char* fam[3] = {"xy", "xz", "yz"};
+    const std::string s(fam[f]);
+    tau_cell_[f] = Field3<>("hdz::cfd::tau_cell_" + std::string(names[f]), nx, ny, nz);
+    tau_edge_[f] = Field3<>("hdz::cfd::tau_edge_" + s, x.n[0], x.n[1], x.n[2]);
+    mu_edge_[f] = Field3<>("hdz::cfd::mu_edge_" + s, x.n[0], x.n[1], x.n[2]);
+    edge_inner_[f] = Flag3<>("hdz::cfd::edge_inner_" + s, x.n[0], x.n[1], x.n[2]);
+  }
   // Solid blocks: cells whose centre lies inside a box.
   auto hs = Kokkos::create_mirror_view(solid_);
   for (int i = 0; i < nx; ++i)
@@ -118,6 +165,19 @@ void FluidSolver::build_masks() {
           }
           m(i, j, k) = v;
           interior(i, j, k) = (v == face_unknown && viscous_interior(g, solid, D, I)) ? 1 : 0;
+        });
+  }
+  for (int f = 0; f < 3; ++f) {
+    int d, e, t;
+    edge_axes(f, d, e, t);
+    const Flag3<> inner = edge_inner_[f];
+    const bool top = g.top_open;
+    for3(
+        "hdz::cfd::build_edge_flags", edge_policy(g, f), KOKKOS_LAMBDA(int i, int j, int k) {
+          const int I[3] = {i, j, k};
+          // The free-surface edges (node n_z along z of an open top) take edge_shear's rule.
+          const bool surface = top && ((e == 2 && I[e] == g.n[2]) || (d == 2 && I[d] == g.n[2]));
+          inner(i, j, k) = (!surface && edge_inner(g, solid, d, e, I, I[d], I[e])) ? 1 : 0;
         });
   }
 }
@@ -416,7 +476,162 @@ void FluidSolver::initialise_pressure() {
   pressure_ready_ = true;
 }
 
-void FluidSolver::apply_viscous(const FaceSet<>& x, const FaceSet<>& y, double dt, double bc) {
+void FluidSolver::update_edge_viscosity() {
+  const MacGrid g = g_;
+  const Field3<> mu = mu_;
+  const Flag3<> solid = solid_;
+  for (int f = 0; f < 3; ++f) {
+    int d, e, t;
+    edge_axes(f, d, e, t);
+    if (g.flat(d) && g.flat(e)) continue;  // no equation reads this family
+    const Field3<> me = mu_edge_[f];
+    for3(
+        "hdz::cfd::edge_viscosity", edge_policy(g, f), KOKKOS_LAMBDA(int i, int j, int k) {
+          const int I[3] = {i, j, k};
+          me(i, j, k) = edge_viscosity(g, mu, solid, d, e, I, I[d], I[e]);
+        });
+  }
+}
+
+// The two-pass viscous operator, one instantiation per axis so that every stencil offset is a
+// compile-time constant (runtime-indexed offsets cost about half the kernel's time).
+namespace {
+
+// 2 mu d_D u_D at the centres of the fluid cells.
+template <int D>
+void cell_stress(const MacGrid& g, const FaceSet<>& X, const MaskSet& M, const Field3<>& mu, const Flag3<>& solid,
+                 const Field3<>& tc, double bc) {
+  constexpr int ox = D == 0, oy = D == 1, oz = D == 2;
+  const Field3<> q = X.c[D];
+  const Flag3<> m = M.c[D];
+  const int nf = g.nface(D, D);
+  const double ih = 1.0 / g.h[D];
+  for3(
+      "hdz::cfd::viscous_cell_stress", cell_policy(g), KOKKOS_LAMBDA(int i, int j, int k) {
+        if (solid(i, j, k)) {
+          tc(i, j, k) = 0.0;
+          return;
+        }
+        const int ib = i + ox, jb = j + oy, kb = k + oz;
+        const int b = D == 0 ? ib : (D == 1 ? jb : kb);
+        // Both faces in range and not walls: the plain difference (what face_gradient returns
+        // there); otherwise its ghost rules.
+        const double grad = (b < nf && m(i, j, k) != face_wall && m(ib, jb, kb) != face_wall)
+                                ? (q(ib, jb, kb) - q(i, j, k)) * ih
+                                : face_gradient(g, q, m, D, D, i, j, k, bc);
+        tc(i, j, k) = 2.0 * mu(i, j, k) * grad;
+      });
+}
+
+// mu_e S_de on the edges of family F.
+template <int F>
+void edge_stress(const MacGrid& g, const FaceSet<>& X, const MaskSet& M, const Field3<>& me,
+                 const Flag3<>& inner, const Field3<>& te, double bc) {
+  constexpr int d = F == 2 ? 1 : 0, e = F == 0 ? 1 : 2;
+  constexpr int dx = d == 0, dy = d == 1, dz = d == 2;
+  constexpr int ex = e == 0, ey = e == 1, ez = e == 2;
+  const Field3<> qd = X.c[d], qe = X.c[e];
+  const double ihd = 1.0 / g.h[d], ihe = 1.0 / g.h[e];
+  for3(
+      "hdz::cfd::viscous_edge_stress", edge_policy(g, F), KOKKOS_LAMBDA(int i, int j, int k) {
+        double s;
+        if (inner(i, j, k)) {  // edge_shear_inner with constant offsets
+          s = (qd(i, j, k) - qd(i - ex, j - ey, k - ez)) * ihe + (qe(i, j, k) - qe(i - dx, j - dy, k - dz)) * ihd;
+        } else {
+          const int I[3] = {i, j, k};
+          s = edge_shear(g, X, M, d, e, I, I[d], I[e], bc);
+        }
+        te(i, j, k) = me(i, j, k) * s;
+      });
+}
+
+// y = (rho/dt) x - div(2 mu D x) on the unknown faces of component D from the stored stresses;
+// returns x.y over them.
+template <int D>
+double viscous_apply_dir(const MacGrid& g, const MaskSet& M, const Field3<>& rho, const FaceSet<>& X,
+                         const Field3<>& tc, const Field3<>& te1, const Field3<>& te2, const Field3<>& y,
+                         double idt) {
+  constexpr int E1 = (D + 1) % 3, E2 = (D + 2) % 3;
+  constexpr int ox = D == 0, oy = D == 1, oz = D == 2;
+  constexpr int ax = E1 == 0, ay = E1 == 1, az = E1 == 2;
+  constexpr int bx = E2 == 0, by = E2 == 1, bz = E2 == 2;
+  const Field3<> q = X.c[D];
+  const Flag3<> m = M.c[D];
+  const bool fD = g.flat(D), f1 = g.flat(E1), f2 = g.flat(E2);
+  const bool pD = g.periodic[D], p1 = g.periodic[E1], p2 = g.periodic[E2];
+  const int nD = g.n[D], n1 = g.n[E1], n2 = g.n[E2];
+  const double ihD = 1.0 / g.h[D], ih1 = 1.0 / g.h[E1], ih2 = 1.0 / g.h[E2];
+  double xy = 0.0;
+  reduce3(
+      "hdz::cfd::viscous_apply", face_policy(g, D),
+      KOKKOS_LAMBDA(int i, int j, int k, double& acc) {
+        if (m(i, j, k) != face_unknown) {
+          y(i, j, k) = 0.0;
+          return;
+        }
+        const int I[3] = {i, j, k};
+        double div = 0.0;
+        if (!fD) {  // cells I and I - e_D (wrapped on a periodic axis)
+          int il = i - ox, jl = j - oy, kl = k - oz;
+          if (pD && I[D] == 0) {
+            il += ox * nD;
+            jl += oy * nD;
+            kl += oz * nD;
+          }
+          div += (tc(i, j, k) - tc(il, jl, kl)) * ihD;
+        }
+        if (!f1) {  // edges at nodes I[E1] and I[E1] + 1 (wrapped)
+          int iu = i + ax, ju = j + ay, ku = k + az;
+          if (p1 && I[E1] + 1 == n1) {
+            iu -= ax * n1;
+            ju -= ay * n1;
+            ku -= az * n1;
+          }
+          div += (te1(iu, ju, ku) - te1(i, j, k)) * ih1;
+        }
+        if (!f2) {
+          int iu = i + bx, ju = j + by, ku = k + bz;
+          if (p2 && I[E2] + 1 == n2) {
+            iu -= bx * n2;
+            ju -= by * n2;
+            ku -= bz * n2;
+          }
+          div += (te2(iu, ju, ku) - te2(i, j, k)) * ih2;
+        }
+        const double xv = q(i, j, k);
+        const double yv = face_density(g, rho, D, I) * idt * xv - div;
+        y(i, j, k) = yv;
+        acc += xv * yv;
+      },
+      xy);
+  return xy;
+}
+
+}  // namespace
+
+void FluidSolver::viscous_stresses(const FaceSet<>& x, double bc) {
+  const MacGrid g = g_;
+  const MaskSet M{{mask_[0], mask_[1], mask_[2]}};
+  if (!g.flat(0)) cell_stress<0>(g, x, M, mu_, solid_, tau_cell_[0], bc);
+  if (!g.flat(1)) cell_stress<1>(g, x, M, mu_, solid_, tau_cell_[1], bc);
+  if (!g.flat(2)) cell_stress<2>(g, x, M, mu_, solid_, tau_cell_[2], bc);
+  if (!(g.flat(0) && g.flat(1))) edge_stress<0>(g, x, M, mu_edge_[0], edge_inner_[0], tau_edge_[0], bc);
+  if (!(g.flat(0) && g.flat(2))) edge_stress<1>(g, x, M, mu_edge_[1], edge_inner_[1], tau_edge_[1], bc);
+  if (!(g.flat(1) && g.flat(2))) edge_stress<2>(g, x, M, mu_edge_[2], edge_inner_[2], tau_edge_[2], bc);
+}
+
+double FluidSolver::apply_viscous(const FaceSet<>& x, const FaceSet<>& y, double dt, double bc) {
+  viscous_stresses(x, bc);
+  const MacGrid g = g_;
+  const MaskSet M{{mask_[0], mask_[1], mask_[2]}};
+  const double idt = 1.0 / dt;
+  // Families: xy = 0, xz = 1, yz = 2; component D reads the families (D, D+1) and (D, D+2).
+  return viscous_apply_dir<0>(g, M, rho_, x, tau_cell_[0], tau_edge_[0], tau_edge_[1], y.c[0], idt) +
+         viscous_apply_dir<1>(g, M, rho_, x, tau_cell_[1], tau_edge_[2], tau_edge_[0], y.c[1], idt) +
+         viscous_apply_dir<2>(g, M, rho_, x, tau_cell_[2], tau_edge_[1], tau_edge_[2], y.c[2], idt);
+}
+
+void FluidSolver::apply_viscous_facewise(const FaceSet<>& x, const FaceSet<>& y, double dt, double bc) {
   const MacGrid g = g_;
   const MaskSet M{{mask_[0], mask_[1], mask_[2]}};
   const Field3<> mu = mu_, rho = rho_;
@@ -428,7 +643,7 @@ void FluidSolver::apply_viscous(const FaceSet<>& x, const FaceSet<>& y, double d
     const int D = d;
     const Field3<> yd = y.c[d];
     for3(
-        "hdz::cfd::viscous_apply", face_policy(g, d), KOKKOS_LAMBDA(int i, int j, int k) {
+        "hdz::cfd::viscous_apply_facewise", face_policy(g, d), KOKKOS_LAMBDA(int i, int j, int k) {
           if (M.c[D](i, j, k) != face_unknown) {
             yd(i, j, k) = 0.0;
             return;
@@ -465,6 +680,7 @@ void FluidSolver::viscous_solve(double dt) {
   const Field3<> mu = mu_, rho = rho_;
   const Flag3<> solid = solid_;
   const double idt = 1.0 / dt;
+  update_edge_viscosity();
   // Initial residual r = (rho/dt) u* - A(u*), the lid and the open-top velocities included (bc=1).
   apply_viscous(us_, cg_q_, dt, 1.0);
   double bnorm2 = 0.0;
@@ -500,22 +716,32 @@ void FluidSolver::viscous_solve(double dt) {
   int it = 0;
   while (rn > target && it < prm_.viscous_max_iter) {
     ++it;
-    apply_viscous(cg_p_, cg_q_, dt, 0.0);
-    const double pq = face_dot(cg_p_, cg_q_);
+    // q = A p and p.q in one pass; the update returns r.r and r.z (faces that are not unknowns
+    // hold r = z = p = 0 and add nothing).
+    const double pq = apply_viscous(cg_p_, cg_q_, dt, 0.0);
     if (!(pq > 0.0)) break;
     const double al = rz / pq;
+    double rr = 0.0, rz_new = 0.0;
     for (int d = 0; d < 3; ++d) {
       const Field3<> x = us_.c[d], q = cg_q_.c[d], r = cg_r_.c[d], z = cg_z_.c[d], p = cg_p_.c[d],
                      dg = diag_.c[d];
-      for3(
-          "hdz::cfd::viscous_cg_update", face_policy(g, d), KOKKOS_LAMBDA(int i, int j, int k) {
+      Sum2 part;
+      reduce3(
+          "hdz::cfd::viscous_cg_update", face_policy(g, d),
+          KOKKOS_LAMBDA(int i, int j, int k, Sum2& acc) {
             x(i, j, k) += al * p(i, j, k);
-            r(i, j, k) -= al * q(i, j, k);
-            z(i, j, k) = r(i, j, k) / dg(i, j, k);
-          });
+            const double rv = r(i, j, k) - al * q(i, j, k);
+            const double zv = rv / dg(i, j, k);
+            r(i, j, k) = rv;
+            z(i, j, k) = zv;
+            acc.v[0] += rv * rv;
+            acc.v[1] += rv * zv;
+          },
+          Kokkos::Sum<Sum2>(part));
+      rr += part.v[0];
+      rz_new += part.v[1];
     }
-    rn = std::sqrt(face_dot(cg_r_, cg_r_));
-    const double rz_new = face_dot(cg_r_, cg_z_);
+    rn = std::sqrt(rr);
     const double bt = rz_new / rz;
     rz = rz_new;
     for (int d = 0; d < 3; ++d) {

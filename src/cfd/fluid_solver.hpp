@@ -147,7 +147,14 @@ class FluidSolver {
   void build_masks();
   void update_density();
   void apply_forcing(double dt);
-  void apply_viscous(const FaceSet<>& x, const FaceSet<>& y, double dt, double bc);
+  /// y = (rho/dt) x - div(2 mu D(x)) on the unknown faces (two passes: stresses, then their
+  /// differences; needs update_edge_viscosity() after the viscosity changed). Returns x.y over
+  /// the unknown faces (the CG's p.Ap).
+  double apply_viscous(const FaceSet<>& x, const FaceSet<>& y, double dt, double bc);
+  /// The same operator face by face (the reference the two-pass form is tested against).
+  void apply_viscous_facewise(const FaceSet<>& x, const FaceSet<>& y, double dt, double bc);
+  void update_edge_viscosity();
+  void viscous_stresses(const FaceSet<>& x, double bc);
   double face_dot(const FaceSet<>& a, const FaceSet<>& b) const;
 
  private:
@@ -160,6 +167,10 @@ class FluidSolver {
   Flag3<> solid_;
   Flag3<> mask_[3];      // FaceMaskValue per face
   Flag3<> interior_[3];  // 1 where the viscous stencil needs no boundary logic
+  // Two-pass viscous operator: cell stresses 2 mu d_d u_d, edge stresses mu_e S_de, the edge
+  // viscosities, and 1 on the edges whose shear needs no boundary logic (edge families xy, xz, yz).
+  Field3<> tau_cell_[3], tau_edge_[3], mu_edge_[3];
+  Flag3<> edge_inner_[3];
   Field3<> alpha_, alpha0_, wy_, rho_, mu_, p_, phi_, div_, eps_;
   Kokkos::View<double*** [3], MemSpace> fp_;
   FaceSet<> u_, us_, eps_face_, flux_;

@@ -1,0 +1,133 @@
+// The two-pass viscous operator (stresses stored once per cell and edge, then differenced at
+// the faces) against the face-by-face reference form of the same discretisation, on grids that
+// exercise every boundary rule: no-slip walls, a solid block, an open top, a moving lid,
+// periodic axes and a flat (one periodic cell) axis. Both are linear maps of the same
+// stencil; they differ only in the summation order of the edge viscosity, so they must agree to
+// round-off (relative 1e-12 of the largest term), with and without the lid's boundary values.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <random>
+#include <string>
+
+#include "src/cfd/fluid_solver.hpp"
+
+using namespace hdz::cfd;
+
+namespace {
+
+void fill_random(FluidSolver& s, const FaceSet<>& x, unsigned seed) {
+  std::mt19937 rng(seed);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  for (int d = 0; d < 3; ++d) {
+    auto h = Kokkos::create_mirror_view(x.c[d]);
+    for (std::size_t i = 0; i < h.extent(0); ++i)
+      for (std::size_t j = 0; j < h.extent(1); ++j)
+        for (std::size_t k = 0; k < h.extent(2); ++k) h(i, j, k) = u(rng);
+    Kokkos::deep_copy(x.c[d], h);
+  }
+  // A viscosity field with large contrasts (the capped slurry against air).
+  auto mh = Kokkos::create_mirror_view(s.viscosity());
+  std::uniform_real_distribution<double> lg(-5.0, 4.0);
+  for (std::size_t i = 0; i < mh.extent(0); ++i)
+    for (std::size_t j = 0; j < mh.extent(1); ++j)
+      for (std::size_t k = 0; k < mh.extent(2); ++k) mh(i, j, k) = std::pow(10.0, lg(rng));
+  Kokkos::deep_copy(s.viscosity(), mh);
+}
+
+FaceSet<> make_faces(const MacGrid& g, const char* name) {
+  FaceSet<> f;
+  for (int d = 0; d < 3; ++d) f.c[d] = Field3<>(std::string(name), g.nface(d, 0), g.nface(d, 1), g.nface(d, 2));
+  return f;
+}
+
+void compare(const FluidParams& p, unsigned seed) {
+  FluidSolver s(p);
+  s.fill_slurry();
+  const MacGrid& g = s.grid();
+  FaceSet<> x = make_faces(g, "x"), y1 = make_faces(g, "y1"), y2 = make_faces(g, "y2");
+  fill_random(s, x, seed);
+  s.update_edge_viscosity();
+  for (double bc : {0.0, 1.0}) {
+    const double dt = 1e-3;
+    s.apply_viscous(x, y1, dt, bc);
+    s.apply_viscous_facewise(x, y2, dt, bc);
+    double scale = 0.0, err = 0.0;
+    for (int d = 0; d < 3; ++d) {
+      auto a = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), y1.c[d]);
+      auto b = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), y2.c[d]);
+      for (std::size_t i = 0; i < a.extent(0); ++i)
+        for (std::size_t j = 0; j < a.extent(1); ++j)
+          for (std::size_t k = 0; k < a.extent(2); ++k) {
+            scale = std::max(scale, std::fabs(b(i, j, k)));
+            err = std::max(err, std::fabs(a(i, j, k) - b(i, j, k)));
+          }
+    }
+    ASSERT_GT(scale, 0.0);
+    EXPECT_LE(err, 1e-12 * scale) << "bc = " << bc << ", largest term " << scale;
+  }
+}
+
+}  // namespace
+
+TEST(CfdViscousOperator, TwoPassEqualsFacewiseWithWallsSolidAndOpenTop) {
+  FluidParams p;
+  p.n[0] = 12;
+  p.n[1] = 5;
+  p.n[2] = 7;
+  p.length[0] = 1.2;
+  p.length[1] = 0.4;
+  p.length[2] = 0.6;
+  Box b;
+  b.lo[0] = 0.7;
+  b.hi[0] = 0.9;
+  b.lo[1] = -1.0;
+  b.hi[1] = 1.0;
+  b.lo[2] = -1.0;
+  b.hi[2] = 0.3;
+  p.solids.push_back(b);
+  compare(p, 1);
+}
+
+TEST(CfdViscousOperator, TwoPassEqualsFacewiseWithLidAndPeriodicX) {
+  FluidParams p;
+  p.n[0] = 8;
+  p.n[1] = 4;
+  p.n[2] = 6;
+  p.periodic_x = true;
+  p.top_open = false;
+  p.lid_velocity[0] = 1.0;
+  p.lid_velocity[1] = 0.5;
+  compare(p, 2);
+}
+
+TEST(CfdViscousOperator, TwoPassEqualsFacewiseOnAFlatAxis) {
+  FluidParams p;  // 2-D: one periodic cell across y, gravity in the plane
+  p.n[0] = 10;
+  p.n[1] = 1;
+  p.n[2] = 6;
+  p.periodic_y = true;
+  Box b;
+  b.lo[0] = 0.5;
+  b.hi[0] = 0.6;
+  b.lo[1] = -1.0;
+  b.hi[1] = 1.0;
+  b.lo[2] = -1.0;
+  b.hi[2] = 0.5;
+  p.solids.push_back(b);
+  compare(p, 3);
+}
+
+TEST(CfdViscousOperator, TwoPassEqualsFacewiseFullyPeriodicPlane) {
+  FluidParams p;  // the Poiseuille set-up: periodic x and y, walls at z = 0 and a lid at rest
+  p.n[0] = 1;
+  p.n[1] = 1;
+  p.n[2] = 16;
+  p.periodic_x = p.periodic_y = true;
+  p.top_open = false;
+  p.gravity[0] = 1.0;
+  p.gravity[1] = 0.0;
+  p.gravity[2] = 0.0;
+  compare(p, 4);
+}
