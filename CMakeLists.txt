@@ -45,12 +45,14 @@ else()
   message(WARNING "hdz: this Kokkos has neither OpenMP nor CUDA; kernels run serially")
 endif()
 
-execute_process(COMMAND git describe --always --dirty --tags
-                WORKING_DIRECTORY ${CMAKE_SOURCE_DIR} OUTPUT_VARIABLE HDZ_GIT_VERSION
-                OUTPUT_STRIP_TRAILING_WHITESPACE ERROR_QUIET)
-if(NOT HDZ_GIT_VERSION)
-  set(HDZ_GIT_VERSION "unknown")
-endif()
+# The source version is taken at build time, not at configure time (cmake/git_version.cmake).
+set(HDZ_GIT_VERSION_CPP ${CMAKE_BINARY_DIR}/generated/git_version.cpp)
+execute_process(COMMAND ${CMAKE_COMMAND} -DSRC=${CMAKE_SOURCE_DIR} -DOUT=${HDZ_GIT_VERSION_CPP}
+                -P ${CMAKE_SOURCE_DIR}/cmake/git_version.cmake)
+add_custom_target(hdz_git_version
+                  COMMAND ${CMAKE_COMMAND} -DSRC=${CMAKE_SOURCE_DIR} -DOUT=${HDZ_GIT_VERSION_CPP}
+                          -P ${CMAKE_SOURCE_DIR}/cmake/git_version.cmake
+                  BYPRODUCTS ${HDZ_GIT_VERSION_CPP} VERBATIM)
 configure_file(cmake/config.hpp.in ${CMAKE_BINARY_DIR}/include/hdz/config.hpp @ONLY)
 
 add_library(hdz_warnings INTERFACE)
@@ -106,6 +108,9 @@ hdz_component(analysis DEPENDS core_base io dem)
 hdz_component(cfd DEPENDS core_base io)
 hdz_component(coupling DEPENDS dem cfd)
 hdz_component(run DEPENDS io dem analysis cfd coupling)
+target_sources(hdz_run PRIVATE ${HDZ_GIT_VERSION_CPP})
+add_dependencies(hdz_run hdz_git_version)
+set_source_files_properties(${HDZ_GIT_VERSION_CPP} PROPERTIES SKIP_UNITY_BUILD_INCLUSION ON)
 if(Kokkos_ENABLE_CUDA)
   # Sources that include no Kokkos header are compiled by the host compiler alone (nvcc_wrapper's
   # --host-only): toml++ does not compile under nvcc 11.8 (the scene parser has no kernels), and
@@ -115,7 +120,7 @@ if(Kokkos_ENABLE_CUDA)
                             src/run/task_graph.cpp)
   list(TRANSFORM HDZ_HOST_ONLY_SOURCES PREPEND ${CMAKE_SOURCE_DIR}/)
   set_source_files_properties(${HDZ_HOST_ONLY_SOURCES} ${CMAKE_BINARY_DIR}/generated/default_scene.cpp
-                              PROPERTIES COMPILE_OPTIONS --host-only)
+                              ${HDZ_GIT_VERSION_CPP} PROPERTIES COMPILE_OPTIONS --host-only)
   # ./hdz builds CUDA as unity files (CMAKE_UNITY_BUILD, docs/gpu.md). A source that defines a
   # name with internal linkage which another source of its target defines too stays out.
   set_source_files_properties(${CMAKE_SOURCE_DIR}/src/analysis/postprocess.cpp  # pi
@@ -153,5 +158,5 @@ if(HDZ_ENABLE_BENCHMARKS)
 endif()
 
 feature_summary(WHAT ALL)
-message(STATUS "hdz ${PROJECT_VERSION} (${HDZ_GIT_VERSION}): backend ${HDZ_BACKEND}, "
+message(STATUS "hdz ${PROJECT_VERSION}: backend ${HDZ_BACKEND}, "
                "MPI ${HDZ_ENABLE_MPI}, build ${CMAKE_BUILD_TYPE}")

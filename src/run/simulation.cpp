@@ -272,7 +272,7 @@ struct Simulation::Impl {
     out.write_attr("/scene", "hash", scene.hash());
     out.write_attr("/scene", "file", scene.name());
     out.write_attr("/build", "version", std::string(HDZ_VERSION));
-    out.write_attr("/build", "git", std::string(HDZ_GIT_VERSION));
+    out.write_attr("/build", "git", std::string(hdz::git_version()));
     out.write_attr("/build", "backend", std::string(HDZ_BACKEND));
     out.write_attr("/build", "compiler", std::string(HDZ_CXX_COMPILER));
     out.write_attr("/build", "threads", static_cast<std::int64_t>(ExecSpace().concurrency()));
@@ -460,7 +460,7 @@ struct Simulation::Impl {
   RunResult run() {
     RunResult res;
     t_start = t_last_chk = t_last_progress = clock_type::now();
-    say("hdz " + std::string(HDZ_VERSION) + " (" + HDZ_GIT_VERSION + ", " + HDZ_BACKEND + ", " +
+    say("hdz " + std::string(HDZ_VERSION) + " (" + hdz::git_version() + ", " + HDZ_BACKEND + ", " +
         std::to_string(ExecSpace().concurrency()) + " threads): scene " + scene.name() + " hash " +
         scene.hash());
     say("hdz: deterministic: the same scene, seed, build and thread count give the same answer (state hash "
@@ -583,7 +583,7 @@ struct Simulation::Impl {
     js << "  \"scene\": \"" << scene.name() << "\",\n";
     js << "  \"scene_hash\": \"" << scene.hash() << "\",\n";
     js << "  \"status\": \"" << (interrupted ? "interrupted" : "completed") << "\",\n";
-    js << "  \"version\": \"" << HDZ_VERSION << " " << HDZ_GIT_VERSION << "\",\n";
+    js << "  \"version\": \"" << HDZ_VERSION << " " << hdz::git_version() << "\",\n";
     js << "  \"backend\": \"" << HDZ_BACKEND << "\",\n";
     js << "  \"threads\": " << ExecSpace().concurrency() << ",\n";
     js << "  \"steps\": " << r.steps << ",\n";

@@ -1,0 +1,151 @@
+#!/usr/bin/env python3
+"""Headline summary of a reference case from its runs, as docs/results/<case>/summary.json.
+
+usage: case_summary.py --out FILE [--main LABEL] LABEL=RUN [LABEL=RUN ...]
+
+Each RUN is a run directory (summary.json and NAME.h5, or NAME.h5.partial while it runs). For every
+run the keys are:
+  x_B [m]                     barrier position (/analysis attribute of the run)
+  N_Fr_pre, h_pre [m], v_pre [m/s], HB_over_h_pre, t_impact [s]
+                              the incoming flow at the gauge when the front passed (pre-impact)
+  L_d_final [m]               dead-zone length at the last analysis frame
+  L_d_max [m]                 its largest value over the run
+  alpha_max [deg], t_alpha_max [s]
+                              the largest impact angle over the frames where a dead zone exists
+  alpha_final [deg]
+  Tr_share                    rotational share T_r/(T_t + T_r) over the dead zone, last frame
+  Tr_share_mean               its mean over the frames after impact where it is defined
+  energy_closure_rel_final    the energy budget's relative closure at the last frame
+  wall_s, simulated_s, grain_steps_per_s, threads, status
+  config                      Young's modulus [Pa], step [s], grains, scene, its hash, build
+The top level repeats the keys of the --main run (default: the first) and lists all under "runs".
+"""
+import argparse
+import json
+import math
+import os
+import sys
+
+import numpy as np
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from hdz_plot import open_run  # noqa: E402
+
+
+def finite(x):
+    return x is not None and isinstance(x, float) and math.isfinite(x)
+
+
+def num(x):
+    """JSON-safe number: None for NaN / inf."""
+    if x is None:
+        return None
+    x = float(x)
+    return x if math.isfinite(x) else None
+
+
+def run_summary(run):
+    with open(os.path.join(run, "summary.json")) as f:
+        js = json.load(f)
+    h5 = None
+    for cand in sorted(os.listdir(run)):
+        if cand.startswith("checkpoint"):
+            continue
+        if cand.endswith(".h5") or cand.endswith(".h5.partial"):
+            h5 = os.path.join(run, cand)
+            if cand.endswith(".h5"):
+                break
+    if h5 is None:
+        sys.exit(f"case_summary: {run}: no output file")
+    f, tmp = open_run(h5)
+    try:
+        ts = f["timeseries"]
+        n = min(len(ts[k]) for k in ("time", "L_d", "alpha", "Tr_share"))
+        t = ts["time"][:n]
+        L = ts["L_d"][:n]
+        a = ts["alpha"][:n]
+        tr = ts["Tr_share"][:n]
+        clo = ts["energy_closure_rel"][:n] if "energy_closure_rel" in ts else None
+        an = f["analysis"].attrs
+        att = {k: float(an[k]) for k in an.keys() if np.ndim(an[k]) == 0 and np.issubdtype(np.asarray(an[k]).dtype, np.number)}
+        run_attrs = f["run"].attrs
+        dt = float(run_attrs["timestep"]) if "timestep" in run_attrs else None
+        build = {k: (v.decode() if isinstance(v, bytes) else (v.item() if hasattr(v, "item") else v))
+                 for k, v in f["build"].attrs.items()}
+    finally:
+        f.close()
+        if tmp:
+            os.unlink(tmp)
+    ok = np.isfinite(a)
+    i_max = int(np.nanargmax(np.where(ok, a, -np.inf))) if ok.any() else None
+    t_imp = att.get("t_impact")
+    after = np.isfinite(tr) & (t >= (t_imp if finite(t_imp) else np.inf))
+    out = {
+        "x_B": num(att.get("x_B")),
+        "N_Fr_pre": num(att.get("N_Fr_pre_impact")),
+        "h_pre": num(att.get("h_pre_impact")),
+        "v_pre": num(att.get("v_pre_impact")),
+        "HB_over_h_pre": num(att.get("HB_over_h_pre_impact")),
+        "t_impact": num(t_imp),
+        "L_d_final": num(L[-1]) if n else None,
+        "L_d_max": num(np.nanmax(L)) if n else None,
+        "alpha_max": num(a[i_max]) if i_max is not None else None,
+        "t_alpha_max": num(t[i_max]) if i_max is not None else None,
+        "alpha_final": num(a[-1]) if n else None,
+        "Tr_share": num(tr[-1]) if n else None,
+        "Tr_share_mean": num(np.mean(tr[after])) if after.any() else None,
+        "energy_closure_rel_final": num(clo[-1]) if clo is not None and len(clo) else None,
+        "time_last_frame": num(t[-1]) if n else None,
+        "wall_s": num(js.get("wall_s")),
+        "simulated_s": num(js.get("simulated_s")),
+        "grain_steps_per_s": num(js.get("grain_steps_per_s")),
+        "threads": js.get("threads"),
+        "status": js.get("status"),
+        "config": {
+            "scene": js.get("scene"),
+            "scene_hash": js.get("scene_hash"),
+            "n_grains": js.get("n_grains"),
+            "timestep_s": dt,
+            "version": js.get("version"),
+            "build": build,
+        },
+    }
+    return out
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--out", required=True)
+    ap.add_argument("--main", default=None, help="label of the run whose keys go to the top level")
+    ap.add_argument("--set", action="append", default=[], metavar="LABEL:KEY=VALUE",
+                    help="record a configuration value of a run (e.g. '70 MPa:youngs_modulus_Pa=7e7')")
+    ap.add_argument("runs", nargs="+", metavar="LABEL=RUN")
+    args = ap.parse_args()
+    runs = {}
+    for spec in args.runs:
+        label, _, path = spec.partition("=")
+        runs[label] = run_summary(path)
+        runs[label]["run_dir"] = os.path.basename(os.path.normpath(path))
+    for s in args.set:
+        label, _, kv = s.partition(":")
+        k, _, v = kv.partition("=")
+        try:
+            v = float(v)
+        except ValueError:
+            pass
+        runs[label]["config"][k] = v
+    main_label = args.main or next(iter(runs))
+    top = dict(runs[main_label])
+    top["main_run"] = main_label
+    top["runs"] = runs
+    os.makedirs(os.path.dirname(os.path.abspath(args.out)), exist_ok=True)
+    tmp = args.out + ".tmp"
+    with open(tmp, "w") as f:
+        json.dump(top, f, indent=2, sort_keys=False)
+        f.write("\n")
+    os.replace(tmp, args.out)  # never a half-written summary
+    print(args.out)
+
+
+if __name__ == "__main__":
+    main()
