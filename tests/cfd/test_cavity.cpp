@@ -3,7 +3,8 @@
 // periodic cell across y), the lid is the top wall moving with u = 1; Ghia's y is our z, their v
 // our w. Re = 100 at 32 x 32 (t = 10, the flow is steady to plotting accuracy) runs in CI.
 // Re = 1000 needs a finer grid and a longer transient than CI affords: it is a DISABLED_ test
-// (48 x 48, t = 40; run with --gtest_also_run_disabled_tests).
+// (48 x 48, t = 40; run with --gtest_also_run_disabled_tests). Run once it fails: max|u - Ghia| =
+// 0.159, max |v - Ghia| = 0.179 against the 0.10 asserted (docs/cfd.md); not yet understood.
 #include <gtest/gtest.h>
 
 #include <cmath>
