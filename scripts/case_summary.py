@@ -10,11 +10,16 @@ run the keys are:
                               the incoming flow at the gauge when the front passed (pre-impact)
   L_d_final [m]               dead-zone length at the last analysis frame
   L_d_max [m]                 its largest value over the run
+  L_d_map_limit [m], L_d_reached_map_edge
+                              the maps' upstream extent from x_B, and whether the zone reached it
+                              (then L_d is a lower bound, and alpha is not taken from those frames)
   alpha_max [deg], t_alpha_max [s]
-                              the largest impact angle over the frames where a dead zone exists
+                              the largest impact angle over the frames where the dead zone is at
+                              least h_pre (and two windows) long, before the arrest (alpha_max_any: all)
+  t_arrest [s]                when the flow stops: from then on E_kt < 1e-3 of its peak
   alpha_final [deg]
   Tr_share                    rotational share T_r/(T_t + T_r) over the dead zone, last frame
-  Tr_share_mean               its mean over the frames after impact where it is defined
+  Tr_share_mean               its mean from impact to arrest
   energy_closure_rel_final    the energy budget's relative closure at the last frame
   wall_s, simulated_s, grain_steps_per_s, threads, status
   config                      Young's modulus [Pa], step [s], grains, scene, its hash, build
@@ -60,14 +65,21 @@ def run_summary(run):
     f, tmp = open_run(h5)
     try:
         ts = f["timeseries"]
-        n = min(len(ts[k]) for k in ("time", "L_d", "alpha", "Tr_share"))
+        n = min(len(ts[k]) for k in ("time", "L_d", "alpha", "Tr_share", "E_kt"))
         t = ts["time"][:n]
         L = ts["L_d"][:n]
         a = ts["alpha"][:n]
         tr = ts["Tr_share"][:n]
+        ts_ekt = ts["E_kt"][:n]
         clo = ts["energy_closure_rel"][:n] if "energy_closure_rel" in ts else None
         an = f["analysis"].attrs
         att = {k: float(an[k]) for k in an.keys() if np.ndim(an[k]) == 0 and np.issubdtype(np.asarray(an[k]).dtype, np.number)}
+        # Upstream extent of the maps: a dead zone cannot be measured longer than that.
+        L_lim = None
+        if "fields" in f and len(f["fields"]):
+            g0 = f["fields"][sorted(f["fields"].keys(), key=int)[0]]
+            if "x" in g0:
+                L_lim = float(att.get("x_B", np.nan) - np.min(g0["x"][()]))
         run_attrs = f["run"].attrs
         dt = float(run_attrs["timestep"]) if "timestep" in run_attrs else None
         build = {k: (v.decode() if isinstance(v, bytes) else (v.item() if hasattr(v, "item") else v))
@@ -76,10 +88,33 @@ def run_summary(run):
         f.close()
         if tmp:
             os.unlink(tmp)
-    ok = np.isfinite(a)
-    i_max = int(np.nanargmax(np.where(ok, a, -np.inf))) if ok.any() else None
+    # alpha_max over the frames where the dead zone is at least as long as the incoming depth h
+    # (alpha is fitted to the boundary within h of the bed; a zone of one or two windows gives it
+    # from two or three points: up to 180 deg of noise); the largest over all frames is kept as
+    # alpha_max_any.
     t_imp = att.get("t_impact")
-    after = np.isfinite(tr) & (t >= (t_imp if finite(t_imp) else np.inf))
+    ekt = ts_ekt
+    win = att.get("window", float("nan"))
+    # Arrest: the first frame after impact from which E_kt stays below 1e-3 of its peak.
+    t_arrest = None
+    if n and finite(t_imp):
+        low = ekt < 1e-3 * np.nanmax(ekt)
+        idx = np.nonzero(~low)[0]
+        last_high = idx[-1] if len(idx) else -1
+        if last_high + 1 < n and t[last_high + 1] > t_imp:
+            t_arrest = float(t[last_high + 1])
+    # After the arrest every temperature is round-off, T/max T is noise and so is the zone: the
+    # angle and the rotational share are taken while the flow moves (impact to arrest).
+    moving = t <= (t_arrest if t_arrest is not None else np.inf)
+    h_pre = att.get("h_pre_impact")
+    l_min = max(2.0 * win if finite(win) else 0.0, h_pre if finite(h_pre) else 0.0)
+    # While L_d stands at the map's upstream edge the zone's true length and angle are unknown.
+    inside = (L < L_lim - att.get("stride", 0.0)) if L_lim is not None else np.ones(n, bool)
+    formed = np.isfinite(a) & moving & inside & (L >= l_min)
+    i_max = int(np.argmax(np.where(formed, a, -np.inf))) if formed.any() else None
+    ok = np.isfinite(a)
+    i_any = int(np.argmax(np.where(ok, a, -np.inf))) if ok.any() else None
+    after = np.isfinite(tr) & (t >= (t_imp if finite(t_imp) else np.inf)) & moving
     out = {
         "x_B": num(att.get("x_B")),
         "N_Fr_pre": num(att.get("N_Fr_pre_impact")),
@@ -89,9 +124,15 @@ def run_summary(run):
         "t_impact": num(t_imp),
         "L_d_final": num(L[-1]) if n else None,
         "L_d_max": num(np.nanmax(L)) if n else None,
+        "L_d_map_limit": num(L_lim),
+        "L_d_reached_map_edge": bool(n and L_lim is not None and np.nanmax(L) >= L_lim - att.get("stride", 0.0)),
+        "t_L_d_map_edge": num(t[np.argmax(~inside)]) if n and (~inside).any() else None,
         "alpha_max": num(a[i_max]) if i_max is not None else None,
         "t_alpha_max": num(t[i_max]) if i_max is not None else None,
+        "alpha_max_any": num(a[i_any]) if i_any is not None else None,
+        "t_alpha_max_any": num(t[i_any]) if i_any is not None else None,
         "alpha_final": num(a[-1]) if n else None,
+        "t_arrest": num(t_arrest),
         "Tr_share": num(tr[-1]) if n else None,
         "Tr_share_mean": num(np.mean(tr[after])) if after.any() else None,
         "energy_closure_rel_final": num(clo[-1]) if clo is not None and len(clo) else None,

@@ -157,8 +157,18 @@ def main():
     table([(i, 0) for i in range(1, len(runs))], "Against the reference (the stiffest run):")
     table([(i, i - 1) for i in range(2, len(runs))], "Against the next stiffer run (longer windows):")
     text = "\n".join(lines)
-    with open(os.path.join(a.out, "stiffness_study.md"), "w") as f:
-        f.write(text + "\n")
+    # The tables go between the markers; the discussion written around them is kept.
+    path = os.path.join(a.out, "stiffness_study.md")
+    begin, end = "<!-- tables: written by scripts/stiffness_study.py -->", "<!-- end of tables -->"
+    block = begin + "\n\n" + text + "\n" + end
+    old_text = open(path).read() if os.path.exists(path) else ""
+    if begin in old_text and end in old_text:
+        new_text = old_text[:old_text.index(begin)] + block + old_text[old_text.index(end) + len(end):]
+    else:
+        new_text = block + "\n"
+    with open(path + ".tmp", "w") as f:
+        f.write(new_text)
+    os.replace(path + ".tmp", path)
     print(text)
     try:
         import matplotlib
@@ -166,15 +176,18 @@ def main():
         import matplotlib.pyplot as plt
     except ImportError:
         return
-    fig, ax = plt.subplots(1, 3, figsize=(13, 3.8))
+    fig, ax = plt.subplots(1, 4, figsize=(16, 3.8))
     for lab, d in zip(labels, runs):
         ax[0].plot(d["time"], d["x_front"], label=lab)
         ax[1].plot(d["time"], d["E_kt"], label=lab)
         with np.errstate(invalid="ignore", divide="ignore"):
             ax[2].plot(d["time"], d["E_kr"] / (d["E_kr"] + d["E_kt"]), label=lab)
+        if d["L_d"] is not None:
+            ax[3].plot(d["time"], d["L_d"], label=lab)
     ax[0].set_ylabel("front x [m]")
     ax[1].set_ylabel("E_kt [J]")
     ax[2].set_ylabel("E_kr / (E_kt + E_kr)")
+    ax[3].set_ylabel("L_d [m]")
     for x in ax:
         x.set_xlabel("t [s]")
         x.set_xscale("log")
