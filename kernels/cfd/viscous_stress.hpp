@@ -149,8 +149,8 @@ KOKKOS_INLINE_FUNCTION void edge_axes(int f, int& d, int& e, int& t) {
 /// surrounded by four in-range fluid cells and is not on the open top: its shear is the plain
 /// difference of four active faces (edge_shear_inner).
 template <class FlagView>
-KOKKOS_INLINE_FUNCTION bool edge_inner(const MacGrid& g, const FlagView& solid, int d, int e, const int* I, int a,
-                                       int b) {
+KOKKOS_INLINE_FUNCTION bool edge_inner(const MacGrid& g, const FlagView& solid, int d, int e, const int* I,
+                                       int a, int b) {
   if (g.flat(d) || g.flat(e)) return false;
   if (a < 1 || a > g.n[d] - 1 || b < 1 || b > g.n[e] - 1) return false;
   for (int p = -1; p <= 0; ++p)
@@ -164,8 +164,8 @@ KOKKOS_INLINE_FUNCTION bool edge_inner(const MacGrid& g, const FlagView& solid, 
 }
 
 /// edge_shear where edge_inner holds.
-KOKKOS_INLINE_FUNCTION double edge_shear_inner(const MacGrid& g, const FaceSet<>& U, int d, int e, const int* I,
-                                               int a, int b) {
+KOKKOS_INLINE_FUNCTION double edge_shear_inner(const MacGrid& g, const FaceSet<>& U, int d, int e,
+                                               const int* I, int a, int b) {
   int K[3] = {I[0], I[1], I[2]};
   K[d] = a;
   K[e] = b - 1;

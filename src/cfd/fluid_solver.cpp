@@ -499,8 +499,8 @@ namespace {
 
 // 2 mu d_D u_D at the centres of the fluid cells.
 template <int D>
-void cell_stress(const MacGrid& g, const FaceSet<>& X, const MaskSet& M, const Field3<>& mu, const Flag3<>& solid,
-                 const Field3<>& tc, double bc) {
+void cell_stress(const MacGrid& g, const FaceSet<>& X, const MaskSet& M, const Field3<>& mu,
+                 const Flag3<>& solid, const Field3<>& tc, double bc) {
   constexpr int ox = D == 0, oy = D == 1, oz = D == 2;
   const Field3<> q = X.c[D];
   const Flag3<> m = M.c[D];
@@ -536,7 +536,8 @@ void edge_stress(const MacGrid& g, const FaceSet<>& X, const MaskSet& M, const F
       "hdz::cfd::viscous_edge_stress", edge_policy(g, F), KOKKOS_LAMBDA(int i, int j, int k) {
         double s;
         if (inner(i, j, k)) {  // edge_shear_inner with constant offsets
-          s = (qd(i, j, k) - qd(i - ex, j - ey, k - ez)) * ihe + (qe(i, j, k) - qe(i - dx, j - dy, k - dz)) * ihd;
+          s = (qd(i, j, k) - qd(i - ex, j - ey, k - ez)) * ihe +
+              (qe(i, j, k) - qe(i - dx, j - dy, k - dz)) * ihd;
         } else {
           const int I[3] = {i, j, k};
           s = edge_shear(g, X, M, d, e, I, I[d], I[e], bc);

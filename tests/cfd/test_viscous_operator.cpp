@@ -38,7 +38,8 @@ void fill_random(FluidSolver& s, const FaceSet<>& x, unsigned seed) {
 
 FaceSet<> make_faces(const MacGrid& g, const char* name) {
   FaceSet<> f;
-  for (int d = 0; d < 3; ++d) f.c[d] = Field3<>(std::string(name), g.nface(d, 0), g.nface(d, 1), g.nface(d, 2));
+  for (int d = 0; d < 3; ++d)
+    f.c[d] = Field3<>(std::string(name), g.nface(d, 0), g.nface(d, 1), g.nface(d, 2));
   return f;
 }
 
