@@ -546,6 +546,15 @@ void edge_stress(const MacGrid& g, const FaceSet<>& X, const MaskSet& M, const F
       });
 }
 
+// f at the index (i,j,k) + s e_A (s = +1 or -1), wrapped on a periodic axis of n cells.
+template <int A>
+KOKKOS_INLINE_FUNCTION double shifted(const Field3<>& f, int i, int j, int k, int s, bool periodic, int n) {
+  int I[3] = {i, j, k};
+  I[A] += s;
+  if (periodic) I[A] = I[A] < 0 ? I[A] + n : (I[A] >= n ? I[A] - n : I[A]);
+  return f(I[0], I[1], I[2]);
+}
+
 // y = (rho/dt) x - div(2 mu D x) on the unknown faces of component D from the stored stresses;
 // returns x.y over them.
 template <int D>
@@ -553,9 +562,6 @@ double viscous_apply_dir(const MacGrid& g, const MaskSet& M, const Field3<>& rho
                          const Field3<>& tc, const Field3<>& te1, const Field3<>& te2, const Field3<>& y,
                          double idt) {
   constexpr int E1 = (D + 1) % 3, E2 = (D + 2) % 3;
-  constexpr int ox = D == 0, oy = D == 1, oz = D == 2;
-  constexpr int ax = E1 == 0, ay = E1 == 1, az = E1 == 2;
-  constexpr int bx = E2 == 0, by = E2 == 1, bz = E2 == 2;
   const Field3<> q = X.c[D];
   const Flag3<> m = M.c[D];
   const bool fD = g.flat(D), f1 = g.flat(E1), f2 = g.flat(E2);
@@ -572,33 +578,10 @@ double viscous_apply_dir(const MacGrid& g, const MaskSet& M, const Field3<>& rho
         }
         const int I[3] = {i, j, k};
         double div = 0.0;
-        if (!fD) {  // cells I and I - e_D (wrapped on a periodic axis)
-          int il = i - ox, jl = j - oy, kl = k - oz;
-          if (pD && I[D] == 0) {
-            il += ox * nD;
-            jl += oy * nD;
-            kl += oz * nD;
-          }
-          div += (tc(i, j, k) - tc(il, jl, kl)) * ihD;
-        }
-        if (!f1) {  // edges at nodes I[E1] and I[E1] + 1 (wrapped)
-          int iu = i + ax, ju = j + ay, ku = k + az;
-          if (p1 && I[E1] + 1 == n1) {
-            iu -= ax * n1;
-            ju -= ay * n1;
-            ku -= az * n1;
-          }
-          div += (te1(iu, ju, ku) - te1(i, j, k)) * ih1;
-        }
-        if (!f2) {
-          int iu = i + bx, ju = j + by, ku = k + bz;
-          if (p2 && I[E2] + 1 == n2) {
-            iu -= bx * n2;
-            ju -= by * n2;
-            ku -= bz * n2;
-          }
-          div += (te2(iu, ju, ku) - te2(i, j, k)) * ih2;
-        }
+        // Cells I and I - e_D; edges at nodes I[E] and I[E] + 1 (wrapped on a periodic axis).
+        if (!fD) div += (tc(i, j, k) - shifted<D>(tc, i, j, k, -1, pD, nD)) * ihD;
+        if (!f1) div += (shifted<E1>(te1, i, j, k, 1, p1, n1) - te1(i, j, k)) * ih1;
+        if (!f2) div += (shifted<E2>(te2, i, j, k, 1, p2, n2) - te2(i, j, k)) * ih2;
         const double xv = q(i, j, k);
         const double yv = face_density(g, rho, D, I) * idt * xv - div;
         y(i, j, k) = yv;
