@@ -64,8 +64,10 @@ HostGrains b1_bed() {
   return g;
 }
 
-std::unique_ptr<DemSolver> make(int bed) {
-  return std::make_unique<DemSolver>(bench_params(), bed == 0 ? mono_bed() : b1_bed());
+std::unique_ptr<DemSolver> make(int bed, bool track_dissipation = false) {
+  DemParams p = bench_params();
+  p.track_dissipation = track_dissipation;
+  return std::make_unique<DemSolver>(p, bed == 0 ? mono_bed() : b1_bed());
 }
 
 void counters(benchmark::State& st, const DemSolver& s, double per_iter_grain_steps) {
@@ -112,7 +114,7 @@ void BM_Integrate(benchmark::State& st) {
 }
 
 void BM_Step(benchmark::State& st) {
-  auto s = make(static_cast<int>(st.range(0)));
+  auto s = make(static_cast<int>(st.range(0)), st.range(1) != 0);
   for (auto _ : st) {
     Kokkos::fence();
     s->step();
@@ -121,11 +123,12 @@ void BM_Step(benchmark::State& st) {
   counters(st, *s, s->n_grains());
 }
 
-// Argument: 0 = monodisperse bed, 1 = B1-like bed.
+// Argument: 0 = monodisperse bed, 1 = B1-like bed; BM_Step's second: the dissipation counters
+// (the energy budget's per-grain dissipative force sums) off / on.
 BENCHMARK(BM_ContactForces)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK(BM_NeighbourBuild)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK(BM_Integrate)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond)->UseRealTime();
-BENCHMARK(BM_Step)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_Step)->ArgsProduct({{0, 1}, {0, 1}})->Unit(benchmark::kMillisecond)->UseRealTime();
 
 }  // namespace
 

@@ -83,10 +83,22 @@ KOKKOS_INLINE_FUNCTION ElasticEnergy contact_elastic_energy(const PairCoeff& c, 
 }
 
 /// What one contact contributes: force on i (the force on j is -F), torques on i and j.
+///
+/// Dissipation is reported two ways. `diss` is the loss of the step evaluated with the
+/// velocities the law sees (the half-step velocities of velocity Verlet: a rectangle rule, first
+/// order in dt). The parts that are rate forces — `fn_damp`, `ft_damp`, `m_rate` — are also
+/// returned as forces, so that the solver can count their work with the end-of-step velocities
+/// (W = F . v_{n+1} dt is exactly the kinetic energy they remove over the step's two half kicks);
+/// `cap` is the loss where a spring is cut back to its limit (the slip cone, the EPSD2 cap), which
+/// is not a rate force.
 struct ContactResult {
   Vec3 F, Ti, Tj;
   Dissipation diss;
   double fn_elastic = 0;  ///< k_n delta, the elastic normal force [N]
+  double fn_damp = 0;     ///< normal damping force on i along en, -gamma_n v_n [N]
+  Vec3 ft_damp;           ///< tangential damping force on i while sticking, -gamma_t v_t [N] (0 in slip)
+  Vec3 m_rate;            ///< CDT rolling torque on i [N m] (0 for EPSD2, which is a spring)
+  Dissipation cap;        ///< spring cut-back losses: sliding (slip cone), rolling (EPSD2 cap) [J]
 };
 
 /// The pair's kinematic state at the contact. en points from j to i (wall: from the wall
@@ -128,6 +140,7 @@ KOKKOS_FORCEINLINE_FUNCTION ContactResult hertz_mindlin(const PairCoeff& c, cons
   const double fn_el = kn * s.delta;
   const double Fn = fn_el - gamman * vn;
   out.fn_elastic = fn_el;
+  out.fn_damp = -gamman * vn;
   out.diss.normal = gamman * vn * vn * dt;
 
   // Tangential spring: integrate, then project onto the current tangent plane.
@@ -144,11 +157,13 @@ KOKKOS_FORCEINLINE_FUNCTION ContactResult hertz_mindlin(const PairCoeff& c, cons
       Ft = ratio * Ft;
       shear = (-1.0 / kt) * Ft;
       out.diss.sliding = Ft_friction * (Ft_shear - Ft_friction) / kt;
+      out.cap.sliding = out.diss.sliding;
     } else {
       Ft = Vec3{};
     }
   } else {
-    Ft = Ft - gammat * vtr;
+    out.ft_damp = -gammat * vtr;
+    Ft = Ft + out.ft_damp;
     out.diss.sliding = gammat * dot(vtr, vtr) * dt;  // tangential damping while sticking
   }
 
@@ -168,6 +183,7 @@ KOKKOS_FORCEINLINE_FUNCTION ContactResult hertz_mindlin(const PairCoeff& c, cons
       M = M - dot(M, en) * en;
       out.Ti = out.Ti - M;
       out.Tj = out.Tj + M;
+      out.m_rate = -1.0 * M;
       out.diss.rolling = dot(M, wr) * dt;
     }
   } else if (rolling == RollingModel::epsd2) {
@@ -183,6 +199,7 @@ KOKKOS_FORCEINLINE_FUNCTION ContactResult hertz_mindlin(const PairCoeff& c, cons
     if (Mmag > Mmax) {
       const double ratio = Mmax / Mmag;
       out.diss.rolling = Mmax * (Mmag - Mmax) / kr;
+      out.cap.rolling = out.diss.rolling;
       roll = ratio * roll;
     }
     out.Ti = out.Ti + roll;

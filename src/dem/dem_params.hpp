@@ -61,10 +61,16 @@ struct DemParams {
   double x_end = std::numeric_limits<double>::infinity();  ///< outflow plane, grains x > x_end removed
   std::vector<WallSpec> walls;
   bool track_dissipation = true;  ///< accumulate the dissipated energies every step
-  bool force_dt = false;          ///< accept dt above dt_refuse * Rayleigh time
-  double dt_warn = 0.2;           ///< warn above this fraction of the Rayleigh time
-  double dt_refuse = 0.5;         ///< refuse above this fraction (Hertzian contacts of the
-                                  ///< smallest grain resolved by < ~10 steps; see docs/dem.md)
+  /// How the rate losses (damping, CDT rolling) are counted. false: with the velocities the
+  /// contact law sees (half step; first order in dt, and a torque chattering about rest adds a
+  /// positive count every step). true: per half kick with the end-of-step velocities (exact for
+  /// the kinetic energy they remove), at the cost of a per-grain sum of 12 force and torque
+  /// components in the contact kernel (measured: about as much again as the DEM step; docs/dem.md).
+  bool exact_dissipation = false;
+  bool force_dt = false;   ///< accept dt above dt_refuse * Rayleigh time
+  double dt_warn = 0.2;    ///< warn above this fraction of the Rayleigh time
+  double dt_refuse = 0.5;  ///< refuse above this fraction (Hertzian contacts of the
+                           ///< smallest grain resolved by < ~10 steps; see docs/dem.md)
 
   int n_materials() const { return static_cast<int>(materials.size()); }
   void set_pair(int a, int b, double e, double mu, double mu_r) {

@@ -13,6 +13,20 @@ namespace hdz {
 namespace dem {
 namespace detail {
 /// Three sums in one reduction (Kokkos 3.4 needs the volatile join).
+struct Sum6 {
+  double v[6];
+  KOKKOS_INLINE_FUNCTION Sum6() {
+    for (int k = 0; k < 6; ++k) v[k] = 0;
+  }
+  KOKKOS_INLINE_FUNCTION Sum6& operator+=(const Sum6& o) {
+    for (int k = 0; k < 6; ++k) v[k] += o.v[k];
+    return *this;
+  }
+  KOKKOS_INLINE_FUNCTION void operator+=(const volatile Sum6& o) volatile {
+    for (int k = 0; k < 6; ++k) v[k] += o.v[k];
+  }
+};
+
 struct Sum3 {
   double v[3];
   KOKKOS_INLINE_FUNCTION Sum3() { v[0] = v[1] = v[2] = 0; }
@@ -37,11 +51,16 @@ template <>
 struct reduction_identity<hdz::dem::detail::Sum3> {
   KOKKOS_FORCEINLINE_FUNCTION static hdz::dem::detail::Sum3 sum() { return hdz::dem::detail::Sum3(); }
 };
+template <>
+struct reduction_identity<hdz::dem::detail::Sum6> {
+  KOKKOS_FORCEINLINE_FUNCTION static hdz::dem::detail::Sum6 sum() { return hdz::dem::detail::Sum6(); }
+};
 }  // namespace Kokkos
 
 namespace hdz {
 namespace dem {
 using detail::Sum3;
+using detail::Sum6;
 
 namespace {
 // A View of V's shape with the default layout of memory space MS (host mirrors of GPU Views are
@@ -126,6 +145,7 @@ void DemSolver::set_grains(const HostGrains& hg) {
   t_pair_ = Vec3View<>("hdz::dem::t_pair", cap);
   f_scatter_ = Scatter3(f_pair_);
   t_scatter_ = Scatter3(t_pair_);
+  allocate_dissipation(cap);
   list_ = NeighborList();
   step_ = 0;
   last_sort_step_ = 0;
@@ -134,6 +154,21 @@ void DemSolver::set_grains(const HostGrains& hg) {
   rebuild(false);
   // Initial forces, as LIGGGHTS' setup: the springs are not advanced.
   compute_forces_impl(false);
+  for (int k = 0; k < 3; ++k) dissipated_[k] = diss_pending_[k] = 0.0;
+  if (params_.track_dissipation && params_.exact_dissipation) count_dissipative_work(true);
+}
+
+void DemSolver::allocate_dissipation(int capacity) {
+  diss_ready_ = false;
+  if (!(params_.track_dissipation && params_.exact_dissipation)) {
+    diss_force_ = DissView();
+    diss_pair_ = DissView();
+    diss_scatter_ = Scatter12();
+    return;
+  }
+  diss_force_ = DissView("hdz::dem::dissipative_force", capacity);
+  diss_pair_ = DissView("hdz::dem::dissipative_force_pair", capacity);
+  diss_scatter_ = Scatter12(diss_pair_);
 }
 
 void DemSolver::check_time_step() {
@@ -238,8 +273,53 @@ void DemSolver::integrate_final() {
           w(i, d) += dtirotate * t(i, d);
         }
       });
+  if (diss_ready_) count_dissipative_work(false);
   ++step_;
   Kokkos::Profiling::popRegion();
+}
+
+// The kinetic energy that a force F of step n+1 (acting on v, and a torque on w) changes over its
+// two half kicks, v_{n+1/2} -> v_{n+1} (integrate_final) and v_{n+1} -> v_{n+3/2} (the next
+// integrate_initial), is exactly (dt/2) F . (v_{n+1} -+ (dt/4m) F_tot) for the first and the second
+// (F_tot the grain's whole force, which makes both kicks): together F . v_{n+1} dt. Counted so, the
+// dissipated energy at an integer step is exact to round-off for the rate forces (damping, CDT
+// rolling): the budget then closes to the Verlet error of the conservative forces (second order),
+// and a torque that chatters about rest no longer adds a positive F . v_{n+1/2} dt every step. The
+// second half is held in `diss_pending_` until its kick has happened (it is part of a checkpoint).
+void DemSolver::count_dissipative_work(bool setup) {
+  auto v = g_.v;
+  auto w = g_.w;
+  auto f = g_.f;
+  auto t = g_.t;
+  auto m = g_.m;
+  auto r = g_.r;
+  auto df = diss_force_;
+  const double q = 0.25 * params_.dt;
+  Sum6 sum;
+  Kokkos::parallel_reduce(
+      "hdz::dem::dissipative_work", Kokkos::RangePolicy<ExecSpace>(0, g_.n_owned),
+      KOKKOS_LAMBDA(int i, Sum6& acc) {
+        const double qm = q / m(i), qi = q / (0.4 * r(i) * r(i) * m(i));
+        const Vec3 vi = load3(v, i), wi = load3(w, i);
+        const Vec3 dv = qm * load3(f, i), dw = qi * load3(t, i);  // (dt/4m) F_tot, (dt/4I) T_tot
+        const Vec3 fn{df(i, 0), df(i, 1), df(i, 2)}, ft{df(i, 3), df(i, 4), df(i, 5)};
+        const Vec3 tt{df(i, 6), df(i, 7), df(i, 8)}, tr{df(i, 9), df(i, 10), df(i, 11)};
+        acc.v[0] += dot(fn, vi);
+        acc.v[1] += dot(ft, vi) + dot(tt, wi);
+        acc.v[2] += dot(tr, wi);
+        acc.v[3] += dot(fn, dv);
+        acc.v[4] += dot(ft, dv) + dot(tt, dw);
+        acc.v[5] += dot(tr, dw);
+      },
+      Kokkos::Sum<Sum6>(sum));
+  const double h = 0.5 * params_.dt;
+  for (int k = 0; k < 3; ++k) {
+    const double first = -h * (sum.v[k] - sum.v[k + 3]);
+    const double second = -h * (sum.v[k] + sum.v[k + 3]);
+    if (!setup) dissipated_[k] += diss_pending_[k] + first;
+    diss_pending_[k] = second;
+  }
+  diss_ready_ = false;
 }
 
 void DemSolver::neighbour_update() {
@@ -377,6 +457,19 @@ void DemSolver::compute_forces() { compute_forces_impl(true); }
 
 void DemSolver::compute_forces_impl(bool update_history) {
   Kokkos::Profiling::pushRegion("hdz::dem::compute_forces");
+  // The counting mode is a template argument: a runtime switch in the innermost loop cost 13-15 %
+  // of the contact kernel with the count off (registers kept for the unused per-grain sums).
+  if (!params_.track_dissipation)
+    contact_kernel<DissCount::none>(update_history);
+  else if (params_.exact_dissipation)
+    contact_kernel<DissCount::end_of_step>(update_history);
+  else
+    contact_kernel<DissCount::half_step>(update_history);
+  Kokkos::Profiling::popRegion();
+}
+
+template <DemSolver::DissCount Count>
+void DemSolver::contact_kernel(bool update_history) {
   auto x = g_.x;
   auto v = g_.v;
   auto w = g_.w;
@@ -407,12 +500,22 @@ void DemSolver::compute_forces_impl(bool update_history) {
   const bool with_roll = rolling == RollingModel::epsd2;
   f_scatter_.reset();
   t_scatter_.reset();
+  // Exact count: the rate forces are kept per grain for count_dissipative_work, also at setup
+  // (no history update), where the second half kick of the initial force is counted and the
+  // cut-back losses are not.
+  constexpr bool track = Count != DissCount::none;
+  constexpr bool exact = Count == DissCount::end_of_step;
+  const bool half_step = Count == DissCount::half_step && update_history;
+  auto dfv = diss_force_;
+  auto dsc = diss_scatter_;
+  if (exact) diss_scatter_.reset();
   Sum3 diss;
   Kokkos::parallel_reduce(
       "hdz::dem::contact_forces", Kokkos::RangePolicy<ExecSpace>(0, g_.n_owned),
       KOKKOS_LAMBDA(int i, Sum3& acc) {
         auto fa = fs.access();
         auto ta = ts.access();
+        double Di[12] = {0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0};  // i's rate-dissipative forces
         const Vec3 xi = load3(x, i);
         const Vec3 vi = load3(v, i);
         const Vec3 wi = load3(w, i);
@@ -457,9 +560,29 @@ void DemSolver::compute_forces_impl(bool update_history) {
           if (update_history) {
             store3(shear, s, sh);
             if (with_roll) store3(roll, s, ro);
+          }
+          if (half_step) {
             acc.v[0] += c.diss.normal;
             acc.v[1] += c.diss.sliding;
             acc.v[2] += c.diss.rolling;
+          }
+          if (exact) {
+            // Rate forces to the work count (i and j sides); spring cut-backs counted here.
+            acc.v[1] += c.cap.sliding;
+            acc.v[2] += c.cap.rolling;
+            const Vec3 fnd = c.fn_damp * st.en;
+            const Vec3 ent = cross(st.en, c.ft_damp);
+            const double dj[12] = {-fnd.x,       -fnd.y,       -fnd.z,      -c.ft_damp.x,
+                                   -c.ft_damp.y, -c.ft_damp.z, -rj * ent.x, -rj * ent.y,
+                                   -rj * ent.z,  -c.m_rate.x,  -c.m_rate.y, -c.m_rate.z};
+            const double di[12] = {fnd.x,       fnd.y,       fnd.z,       c.ft_damp.x,
+                                   c.ft_damp.y, c.ft_damp.z, -ri * ent.x, -ri * ent.y,
+                                   -ri * ent.z, c.m_rate.x,  c.m_rate.y,  c.m_rate.z};
+            auto da = dsc.access();
+            for (int k = 0; k < 12; ++k) {
+              Di[k] += di[k];
+              da(j, k) += dj[k];
+            }
           }
           Fi = Fi + c.F;
           Ti = Ti + c.Ti;
@@ -506,9 +629,21 @@ void DemSolver::compute_forces_impl(bool update_history) {
             wh(i, 6 * q + 3) = ro.x;
             wh(i, 6 * q + 4) = ro.y;
             wh(i, 6 * q + 5) = ro.z;
+          }
+          if (half_step) {
             acc.v[0] += c.diss.normal;
             acc.v[1] += c.diss.sliding;
             acc.v[2] += c.diss.rolling;
+          }
+          if (exact) {
+            acc.v[1] += c.cap.sliding;
+            acc.v[2] += c.cap.rolling;
+            const Vec3 fnd = c.fn_damp * en;
+            const Vec3 ent = cross(en, c.ft_damp);
+            const double di[12] = {fnd.x,       fnd.y,       fnd.z,       c.ft_damp.x,
+                                   c.ft_damp.y, c.ft_damp.z, -ri * ent.x, -ri * ent.y,
+                                   -ri * ent.z, c.m_rate.x,  c.m_rate.y,  c.m_rate.z};
+            for (int k = 0; k < 12; ++k) Di[k] += di[k];
           }
           touch |= (1 << q);
           Fi = Fi + c.F;
@@ -517,14 +652,19 @@ void DemSolver::compute_forces_impl(bool update_history) {
         wt(i) = touch;
         store3(f, i, Fi);
         store3(t, i, Ti);
+        if (exact)
+          for (int k = 0; k < 12; ++k) dfv(i, k) = Di[k];
       },
       Kokkos::Sum<Sum3>(diss));
   // j-side contributions, summed per thread copy in a fixed order (deterministic).
   Kokkos::Experimental::contribute(f, f_scatter_);
   Kokkos::Experimental::contribute(t, t_scatter_);
-  if (update_history && params_.track_dissipation)
+  // The j sides, added to the i sides as for f and t (deterministic order).
+  if (exact) Kokkos::Experimental::contribute(dfv, diss_scatter_);
+  if (track && update_history) {
     for (int k = 0; k < 3; ++k) dissipated_[k] += diss.v[k];
-  Kokkos::Profiling::popRegion();
+    diss_ready_ = exact;
+  }
 }
 
 void DemSolver::step() {
@@ -701,7 +841,10 @@ DemCheckpoint DemSolver::save() const {
   c.x_ref = host_copy(x_ref_);
   c.step = step_;
   c.last_sort_step = last_sort_step_;
-  for (int k = 0; k < 3; ++k) c.dissipated[k] = dissipated_[k];
+  for (int k = 0; k < 3; ++k) {
+    c.dissipated[k] = dissipated_[k];
+    c.dissipation_pending[k] = diss_pending_[k];
+  }
   c.outflow = outflow_;
   return c;
 }
@@ -729,9 +872,13 @@ void DemSolver::restore(const DemCheckpoint& c) {
   t_pair_ = Vec3View<>("hdz::dem::t_pair", cap);
   f_scatter_ = Scatter3(f_pair_);
   t_scatter_ = Scatter3(t_pair_);
+  allocate_dissipation(cap);
   step_ = c.step;
   last_sort_step_ = c.last_sort_step;
-  for (int k = 0; k < 3; ++k) dissipated_[k] = c.dissipated[k];
+  for (int k = 0; k < 3; ++k) {
+    dissipated_[k] = c.dissipated[k];
+    diss_pending_[k] = c.dissipation_pending[k];
+  }
   outflow_ = c.outflow;
   rebuild_requested_ = false;
   max_disp2_ = 0;

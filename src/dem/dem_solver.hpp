@@ -45,7 +45,8 @@ struct DemCheckpoint {
   Kokkos::View<double* [3], HostSpace> x_ref;      ///< positions at the last list build
   std::int64_t step = 0;
   std::int64_t last_sort_step = 0;
-  double dissipated[3] = {0, 0, 0};  ///< normal damping, sliding, rolling [J]
+  double dissipated[3] = {0, 0, 0};           ///< normal damping, sliding, rolling [J]
+  double dissipation_pending[3] = {0, 0, 0};  ///< counted at the next half kick [J]
   OutflowStats outflow;
 };
 
@@ -112,6 +113,11 @@ class DemSolver {
   void apply_order(const IntView<>& old_index, int n_new);  // gather grains + wall history
   void update_wall_mask();
   void compute_forces_impl(bool update_history);
+  enum class DissCount { none, half_step, end_of_step };
+  template <DissCount Count>
+  void contact_kernel(bool update_history);
+  void count_dissipative_work(bool setup);  // the work of diss_force_ over its half kicks
+  void allocate_dissipation(int capacity);
   void update_wall_candidates();
 
  private:
@@ -130,6 +136,16 @@ class DemSolver {
   using Scatter3 =
       Kokkos::Experimental::ScatterView<double* [3], typename Vec3View<>::array_layout, ExecSpace>;
   Scatter3 f_scatter_, t_scatter_;
+  // Per grain, the rate-dissipative forces and torques of the last compute_forces (columns:
+  // normal damping force 0-2, tangential damping force 3-5 and its torque 6-8, CDT rolling
+  // torque 9-11): their work with the end-of-step velocities is counted in integrate_final.
+  using DissView = Kokkos::View<double* [12], typename Vec3View<>::array_layout, MemSpace>;
+  using Scatter12 =
+      Kokkos::Experimental::ScatterView<double* [12], typename Vec3View<>::array_layout, ExecSpace>;
+  DissView diss_force_, diss_pair_;
+  Scatter12 diss_scatter_;
+  bool diss_ready_ = false;             // diss_force_ holds the forces of this step, not yet counted
+  double diss_pending_[3] = {0, 0, 0};  // the second half kick of the last step's rate forces [J]
   std::uint32_t wall_mask_ = 0;
   double max_disp2_ = 0;
   bool rebuild_requested_ = true;

@@ -105,6 +105,8 @@ void write_checkpoint_file(const std::string& path, const RunCheckpoint& c) {
   f.write_attr("/dem", "step", static_cast<std::int64_t>(d.step));
   f.write_attr("/dem", "last_sort_step", static_cast<std::int64_t>(d.last_sort_step));
   f.write_array("/dem/dissipated", std::vector<double>(d.dissipated, d.dissipated + 3), {3});
+  f.write_array("/dem/dissipation_pending",
+                std::vector<double>(d.dissipation_pending, d.dissipation_pending + 3), {3});
   f.write_attr("/dem", "grains_removed", static_cast<std::int64_t>(d.outflow.grains_removed));
   f.write_attr("/dem", "mass_removed", d.outflow.mass_removed);
   f.write_attr("/", "scene_hash", c.scene_hash);
@@ -148,6 +150,11 @@ RunCheckpoint read_checkpoint(const std::string& path) {
   d.last_sort_step = static_cast<std::int64_t>(f.read_attr_double("/dem", "last_sort_step"));
   auto diss = f.read_doubles("/dem/dissipated");
   for (int k = 0; k < 3; ++k) d.dissipated[k] = diss[k];
+  // Checkpoints before the half-kick count have none: its loss (one half step) is then not counted.
+  if (f.exists("/dem/dissipation_pending")) {
+    auto pend = f.read_doubles("/dem/dissipation_pending");
+    for (int k = 0; k < 3; ++k) d.dissipation_pending[k] = pend[k];
+  }
   d.outflow.grains_removed = static_cast<std::int64_t>(f.read_attr_double("/dem", "grains_removed"));
   d.outflow.mass_removed = f.read_attr_double("/dem", "mass_removed");
   c.scene_hash = f.read_attr_string("/", "scene_hash");

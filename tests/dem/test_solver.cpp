@@ -593,6 +593,45 @@ TEST(DemSolver, ElasticFrictionlessBoxClosesBudget) {
   EXPECT_EQ(d.normal + d.sliding + d.rolling, 0.0);
 }
 
+TEST(DemSolver, SettledPileBudgetDoesNotDriftWhileRollingTorqueChatters) {
+  // In a pile at rest the CDT torque mu_r R* k_n delta w/|w| flips with the sign of the tiny
+  // relative spin every step or so, and so does the sticking tangential damping force. Counted with
+  // the half-step velocities (the default, exact_dissipation = false) each loss F . v dt is positive
+  // at every step although these forces only shuffle a tiny, bounded kinetic energy: the counters
+  // grow without bound in long runs (+21.8 J from 2 s to 10 s in the dry reference case, the
+  // grains at rest). Counted per half kick with the end-of-step velocities they are the energy
+  // really removed: over 2000 steps of a settled pile the budget must then move by less than the
+  // kinetic energy the pile still has at the start, while the half-step count must show the drift
+  // this test exists for (measured: 4.8e-11 J against 7.8e-6 J; bound: 100x apart).
+  const HostGrains pile = small_pile_insertion();
+  double drift[2], kinetic0 = 0;
+  for (int exact = 0; exact < 2; ++exact) {
+    DemParams p = pile_params(RollingModel::cdt);
+    p.set_pair(0, 0, 0.1, 0.5, 0.15);
+    p.set_pair(0, 1, 0.1, 0.5, 0.15);
+    p.exact_dissipation = exact != 0;
+    DemSolver s(p, pile);
+    s.run(20000);
+    const Budget b0 = budget(s);
+    const Dissipation d0 = s.dissipated();
+    double worst = 0;
+    for (int k = 0; k < 20; ++k) {
+      s.run(100);
+      worst = std::max(worst, std::fabs(budget(s).total() - b0.total()));
+    }
+    const Dissipation d1 = s.dissipated();
+    std::printf(
+        "settled pile (CDT), 2000 steps, %s count: kinetic at start %.3e J, elastic %.3e J; budget drift max "
+        "%.3e J; counters grew: normal %.3e, sliding %.3e, rolling %.3e J\n",
+        exact ? "end-of-step" : "half-step", b0.kinetic, b0.elastic, worst, d1.normal - d0.normal,
+        d1.sliding - d0.sliding, d1.rolling - d0.rolling);
+    drift[exact] = worst;
+    if (exact) kinetic0 = b0.kinetic;
+  }
+  EXPECT_LT(drift[1], std::max(kinetic0, 1e-12));
+  EXPECT_GT(drift[0], 100 * drift[1]);
+}
+
 TEST(DemSolver, ElasticCollisionClosureIsSecondOrderInDt) {
   // Two grains colliding head-on at 1 m/s (e = 1): the largest closure error during the contact
   // is the Verlet energy error, which must fall as dt^2 (ratio 4 when dt is halved; [3, 5]
@@ -619,35 +658,60 @@ TEST(DemSolver, ElasticCollisionClosureIsSecondOrderInDt) {
 }
 
 // Two equal grains (r = 4 mm, E = 70 MPa) meeting at relative speed 2|v|, w the spin of the first.
-DemSolver pair_collision(double e, double mu, double dt, const Vec3& v, const Vec3& w) {
+DemSolver pair_collision(double e, double mu, double dt, const Vec3& v, const Vec3& w, bool exact = true) {
   const double E = 7e7, rho = 2650, r = 0.004;
   auto p = test::two_material_params(E, 0.3, rho, 10 * E, 0.3, e, mu, 0.0, dt);
   p.rolling = RollingModel::none;
+  p.exact_dissipation = exact;
   return DemSolver(p, make_grains({Sphere{{0.0, 0, 0}, v, w, r, rho},
                                    Sphere{{2 * r + 1e-4, 0, 0}, -1.0 * v, {}, r, rho}}));
 }
 
 TEST(DemSolver, DampedCollisionBudgetClosesAtEveryStep) {
   // e = 0.4, head-on: kinetic + elastic + dissipated = initial at every step of the collision.
-  // The normal damping loss is accumulated as gamma_n v_n^2 dt with v_n at the half step (the
-  // velocity the force kernel sees), a rectangle rule: its error is first order, about
-  // (dt / 4) |int gamma_n d(v_n^2)| ~ (dt / t_c) E_k0 mid-contact (the Verlet error of the elastic
-  // part, (pi dt / t_c)^2, is far smaller). Bound 2 dt / t_c, and halving dt must halve the error.
+  // The damping force's loss is counted per half kick with the end-of-step velocity
+  // (DemSolver::count_dissipative_work), which is exact for the kinetic energy it removes; what
+  // remains is the Verlet error of the elastic part, second order: bound (pi dt / t_c)^2 as for
+  // the elastic collision, and halving dt must divide the error by about 4 ([3, 5]). (The former
+  // count with the half-step velocity, a rectangle rule, was first order: 1.9e-3 at t_c/600,
+  // ratio 2.0; kept as the default for its cost, and tested below.)
   const double tc = hertz_contact_time(7e7, 0.3, 2650, 0.004, 1.0);
   double worst[2];
   for (int k = 0; k < 2; ++k) {
     const double dt = tc / (600 * (1 << k));
-    DemSolver s = pair_collision(0.4, 0.5, dt, Vec3{0.5, 0, 0}, Vec3{});
+    DemSolver s = pair_collision(0.4, 0.5, dt, Vec3{0.5, 0, 0}, Vec3{}, true);
     const double scale = budget(s).kinetic;
     const ClosureRun c = closure_run(s, static_cast<int>(2 * tc / dt), scale);
     const Dissipation d = s.dissipated();
-    EXPECT_GT(d.normal, 0.8 * scale);     // 1 - e^2 = 0.84 of the energy is damped
-    EXPECT_LT(d.sliding, 1e-20 * scale);  // head-on: round-off only
-    EXPECT_LT(c.worst, 2 * dt / tc);
+    EXPECT_GT(d.normal, 0.8 * scale);                // 1 - e^2 = 0.84 of the energy is damped
+    EXPECT_LT(std::fabs(d.sliding), 1e-15 * scale);  // head-on: round-off only
+    EXPECT_LT(c.worst, (M_PI * dt / tc) * (M_PI * dt / tc));
     worst[k] = c.worst;
   }
   std::printf("damped head-on collision: closure max %.3e (dt = t_c/600), %.3e (t_c/1200), ratio %.3f\n",
               worst[0], worst[1], worst[0] / worst[1]);
+  EXPECT_GT(worst[0] / worst[1], 3.0);
+  EXPECT_LT(worst[0] / worst[1], 5.0);
+}
+
+TEST(DemSolver, DampedCollisionHalfStepCountIsFirstOrder) {
+  // The default count (exact_dissipation = false): gamma_n v_n^2 dt with v_n at the half step, a
+  // rectangle rule whose error is about (dt / 4) |int gamma_n d(v_n^2)| ~ (dt / t_c) E_k0
+  // mid-contact. Bound 2 dt / t_c, and halving dt must halve the error ([1.8, 2.2]).
+  const double tc = hertz_contact_time(7e7, 0.3, 2650, 0.004, 1.0);
+  double worst[2];
+  for (int k = 0; k < 2; ++k) {
+    const double dt = tc / (600 * (1 << k));
+    DemSolver s = pair_collision(0.4, 0.5, dt, Vec3{0.5, 0, 0}, Vec3{}, false);
+    const double scale = budget(s).kinetic;
+    const ClosureRun c = closure_run(s, static_cast<int>(2 * tc / dt), scale);
+    EXPECT_GT(s.dissipated().normal, 0.8 * scale);
+    EXPECT_LT(c.worst, 2 * dt / tc);
+    worst[k] = c.worst;
+  }
+  std::printf(
+      "damped head-on collision, half-step count: closure max %.3e (t_c/600), %.3e (t_c/1200), ratio %.3f\n",
+      worst[0], worst[1], worst[0] / worst[1]);
   EXPECT_GT(worst[0] / worst[1], 1.8);
   EXPECT_LT(worst[0] / worst[1], 2.2);
 }
