@@ -6,6 +6,8 @@
 #   perf/analysis_overhead.sh [STEPS=2000] [REPEAT=3]
 # Per build it prints the medians, the overhead, and the analysis stage's median device (sync) and
 # host (async) seconds with the share of the host part that overlapped the DEM steps.
+# HDZ_SET="key=value ..." adds --set options to the runs with the analysis (e.g.
+# HDZ_SET=analysis.dissipation_count=end_of_step).
 set -euo pipefail
 here=$(cd "$(dirname "$0")/.." && pwd)
 steps=${1:-2000}
@@ -34,8 +36,10 @@ TOML
 # run_one BIN on|off TAG: the wall seconds of the stepping loop; with the analysis, also its stage
 # line (calls, sync s, async s, waited s, overlap %) appended to $tmp/TAG.stage.
 run_one() {
+  local extra=()
+  if [ "$2" = on ]; then for kv in ${HDZ_SET:-}; do extra+=(--set "$kv"); done; fi
   "$1" run "$tmp/m.toml" --out "$tmp/run" --no-progress --quiet \
-    --set analysis.enabled=$([ "$2" = on ] && echo true || echo false) >"$tmp/log"
+    --set analysis.enabled=$([ "$2" = on ] && echo true || echo false) "${extra[@]}" >"$tmp/log"
   grep -E '^analysis ' "$tmp/log" >>"$tmp/$3.stage" || true
   sed -n 's/.* simulated in \([0-9.]*\) s wall.*/\1/p' "$tmp/log"
 }

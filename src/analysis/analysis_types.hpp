@@ -64,6 +64,7 @@ struct AnalysisParams {
   double pre_impact_window = 0.05;  ///< pre-impact values: mean over this time before impact [s]
   double regime_level = 0.05;       ///< sub-regime limits where |dT_s/dx| = level * max
   double alpha_depth = 0.0;         ///< depth for alpha [m]; 0: the pre-impact (else current) h
+  double arrest_fraction = 1e-3;    ///< the flow has stopped while E_kt < this fraction of its peak
 };
 
 /// A tracked group: global ids chosen by the run loop (e.g. select_in_box at t_sel).

@@ -243,7 +243,6 @@ void AnalysisPost::finalize(AnalysisFrame& f) {
   f.zone_t = zonate(g, f.T_tN, geom_.x_B, geom_.H_B, params_.hdz_threshold, depth);
   f.zone_r = zonate(g, f.T_rN, geom_.x_B, geom_.H_B, params_.hdz_threshold, depth);
   f.fabric = fabric_in_zone(f, f.zone_s.L_d);
-  L_d_max_ = std::max(L_d_max_, f.zone_s.L_d);
 
   mean_max(f.T_s, f.Ts_mean, f.Ts_max);
   mean_max(f.T_t, f.Tt_mean, f.Tt_max);
@@ -312,24 +311,45 @@ void AnalysisPost::finalize(AnalysisFrame& f) {
   }
   f.finalized = true;
 
-  // Keep the scalars of the last frame for the summary (not its maps).
-  last_ = AnalysisFrame();
-  last_.time = f.time;
-  last_.step = f.step;
-  last_.zone_s.L_d = f.zone_s.L_d;
-  last_.zone_s.alpha_deg = f.zone_s.alpha_deg;
-  last_.zone_t.L_d = f.zone_t.L_d;
-  last_.zone_r.L_d = f.zone_r.L_d;
-  last_.h = f.h;
-  last_.v = f.v;
-  last_.N_Fr = f.N_Fr;
-  last_.Ts_max = f.Ts_max;
-  last_.Tr_share = f.Tr_share;
-  last_.fit_space = f.fit_space;
-  last_.transition_space.delta = f.transition_space.delta;
-  last_.transition_space.Q = f.transition_space.Q;
-  last_.fabric = f.fabric;
-  last_.energy_closure_rel = f.energy_closure_rel;
+  // Keep the scalars of the last frame for the summary (not its maps), and of the last frame
+  // while the flow moved: after the arrest the zone is noise (T / max T of round-off).
+  last_ = scalars_of(f);
+  E_kt_peak_ = std::max(E_kt_peak_, std::isfinite(f.E_kt) ? f.E_kt : 0.0);
+  const bool moving = !(f.E_kt < params_.arrest_fraction * E_kt_peak_);
+  if (moving) {
+    last_moving_ = last_;
+    have_moving_ = true;
+    t_arrest_ = nan;
+    L_d_max_ = std::max(L_d_max_, f.zone_s.L_d);
+    const double stride = params_.window / params_.cells_per_window;
+    if (f.zone_s.L_d >= params_.map_upstream - stride && !L_d_at_map_edge_) {
+      L_d_at_map_edge_ = true;
+      t_map_edge_ = f.time;
+    }
+  } else if (std::isnan(t_arrest_)) {
+    t_arrest_ = f.time;
+  }
+}
+
+AnalysisFrame AnalysisPost::scalars_of(const AnalysisFrame& f) {
+  AnalysisFrame k;
+  k.time = f.time;
+  k.step = f.step;
+  k.zone_s.L_d = f.zone_s.L_d;
+  k.zone_s.alpha_deg = f.zone_s.alpha_deg;
+  k.zone_t.L_d = f.zone_t.L_d;
+  k.zone_r.L_d = f.zone_r.L_d;
+  k.h = f.h;
+  k.v = f.v;
+  k.N_Fr = f.N_Fr;
+  k.Ts_max = f.Ts_max;
+  k.Tr_share = f.Tr_share;
+  k.fit_space = f.fit_space;
+  k.transition_space.delta = f.transition_space.delta;
+  k.transition_space.Q = f.transition_space.Q;
+  k.fabric = f.fabric;
+  k.energy_closure_rel = f.energy_closure_rel;
+  return k;
 }
 
 SigmoidFit AnalysisPost::fit_monitored(int k) const { return fit_boltzmann(times_, monitored_.at(k)); }
@@ -368,13 +388,15 @@ struct ByteReader {
     for (auto& x : v) pod(x);
   }
 };
-constexpr std::uint64_t kStateVersion = 1;
+// 2: the last frame while the flow moved, the arrest and the map edge (a version-1 state loads
+// with the last frame in their place: the arrest is then detected afresh from the resumed frames).
+constexpr std::uint64_t kStateVersion = 2;
 
 }  // namespace
 
 // The same member list for both directions, so they cannot drift apart.
 template <class IO, class Self>
-void AnalysisPost::state_io(IO& io, Self& p) {
+void AnalysisPost::state_io(IO& io, Self& p, std::uint64_t version) {
   auto& last = p.last_;
   auto& monitored = p.monitored_;
   auto& tracer_hist = p.tracer_hist_;
@@ -414,12 +436,39 @@ void AnalysisPost::state_io(IO& io, Self& p) {
   io.pod(last.transition_space.Q);
   io.pod(last.fabric);
   io.pod(last.energy_closure_rel);
+  if (version < 2) {
+    p.last_moving_ = p.last_;
+    p.have_moving_ = true;
+    return;
+  }
+  auto& lm = p.last_moving_;
+  io.pod(lm.time);
+  io.pod(lm.step);
+  io.pod(lm.zone_s.L_d);
+  io.pod(lm.zone_s.alpha_deg);
+  io.pod(lm.zone_t.L_d);
+  io.pod(lm.zone_r.L_d);
+  io.pod(lm.h);
+  io.pod(lm.v);
+  io.pod(lm.N_Fr);
+  io.pod(lm.Ts_max);
+  io.pod(lm.Tr_share);
+  io.pod(lm.fit_space);
+  io.pod(lm.transition_space.delta);
+  io.pod(lm.transition_space.Q);
+  io.pod(lm.fabric);
+  io.pod(lm.energy_closure_rel);
+  io.pod(p.have_moving_);
+  io.pod(p.E_kt_peak_);
+  io.pod(p.t_arrest_);
+  io.pod(p.L_d_at_map_edge_);
+  io.pod(p.t_map_edge_);
 }
 
 std::vector<char> AnalysisPost::save_state() const {
   ByteWriter w;
   w.pod(kStateVersion);
-  state_io(w, const_cast<AnalysisPost&>(*this));  // the writer only reads
+  state_io(w, const_cast<AnalysisPost&>(*this), kStateVersion);  // the writer only reads
   return w.out;
 }
 
@@ -427,37 +476,46 @@ void AnalysisPost::load_state(const std::vector<char>& bytes) {
   ByteReader r{bytes};
   std::uint64_t version = 0;
   r.pod(version);
-  if (version != kStateVersion) throw std::runtime_error("analysis state: unknown checkpoint version");
-  state_io(r, *this);
+  if (version < 1 || version > kStateVersion)
+    throw std::runtime_error("analysis state: unknown checkpoint version " + std::to_string(version));
+  state_io(r, *this, version);
   if (r.pos != bytes.size()) throw std::runtime_error("analysis state: checkpoint data of the wrong size");
 }
 
 std::map<std::string, double> AnalysisPost::summary() const {
   std::map<std::string, double> s;
-  s["hdz_time"] = last_.time;
-  s["hdz_L_d"] = last_.zone_s.L_d;
+  // The zone, fit and fabric of the last frame while the flow moved (after the arrest they are
+  // noise); the flow and energy figures of the run as a whole.
+  const bool arrested = std::isfinite(t_arrest_) && have_moving_;
+  const AnalysisFrame& z = arrested ? last_moving_ : last_;
+  s["hdz_time"] = z.time;
+  s["hdz_L_d"] = z.zone_s.L_d;
   s["hdz_L_d_max"] = L_d_max_;
-  s["hdz_alpha_deg"] = last_.zone_s.alpha_deg;
-  s["hdz_L_d_Tt"] = last_.zone_t.L_d;
-  s["hdz_L_d_Tr"] = last_.zone_r.L_d;
-  s["hdz_Tr_share"] = last_.Tr_share;
-  s["hdz_Ts_max"] = last_.Ts_max;
+  s["hdz_alpha_deg"] = z.zone_s.alpha_deg;
+  s["hdz_L_d_Tt"] = z.zone_t.L_d;
+  s["hdz_L_d_Tr"] = z.zone_r.L_d;
+  s["hdz_Tr_share"] = z.Tr_share;
+  s["hdz_Ts_max"] = z.Ts_max;
+  s["hdz_L_d_at_map_edge"] = L_d_at_map_edge_ ? 1.0 : 0.0;
+  s["hdz_t_map_edge"] = t_map_edge_;
+  s["hdz_map_upstream"] = params_.map_upstream;
+  s["flow_t_arrest"] = t_arrest_;
   s["flow_t_impact"] = t_impact_;
   s["flow_h_pre_impact"] = pre_h_;
   s["flow_v_pre_impact"] = pre_v_;
   s["flow_N_Fr_pre_impact"] = pre_fr_;
   s["flow_HB_over_h_pre_impact"] = pre_h_ > 0 ? geom_.H_B / pre_h_ : nan;
-  s["fit_space_T_HDZ"] = last_.fit_space.T_HDZ;
-  s["fit_space_T_DGI"] = last_.fit_space.T_DGI;
-  s["fit_space_x_i"] = last_.fit_space.x_i;
-  s["fit_space_d"] = last_.fit_space.d;
-  s["fit_space_R2"] = last_.fit_space.R2;
-  s["fit_space_delta"] = last_.transition_space.delta;
-  s["fit_space_Q"] = last_.transition_space.Q;
-  s["fabric_principal_deg"] = last_.fabric.principal_deg;
-  s["fabric_anisotropy"] = last_.fabric.anisotropy;
+  s["fit_space_T_HDZ"] = z.fit_space.T_HDZ;
+  s["fit_space_T_DGI"] = z.fit_space.T_DGI;
+  s["fit_space_x_i"] = z.fit_space.x_i;
+  s["fit_space_d"] = z.fit_space.d;
+  s["fit_space_R2"] = z.fit_space.R2;
+  s["fit_space_delta"] = z.transition_space.delta;
+  s["fit_space_Q"] = z.transition_space.Q;
+  s["fabric_principal_deg"] = z.fabric.principal_deg;
+  s["fabric_anisotropy"] = z.fabric.anisotropy;
   for (int k = 0; k < 3; ++k)
-    s["fabric_dominant_" + std::to_string(k + 1) + "_deg"] = last_.fabric.dominant_deg[k];
+    s["fabric_dominant_" + std::to_string(k + 1) + "_deg"] = z.fabric.dominant_deg[k];
   s["energy_closure_rel_max"] = max_closure_rel_;
   s["temperature_normalization_per_mass"] = params_.normalization == Normalization::per_mass ? 1.0 : 0.0;
   return s;

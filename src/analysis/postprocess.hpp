@@ -76,10 +76,17 @@ class AnalysisPost {
   double pre_impact_v() const { return pre_v_; }
   double pre_impact_N_Fr() const { return pre_fr_; }
   const std::vector<double>& times() const { return times_; }
+  /// The flow stopped (E_kt below arrest_fraction of its peak) at this time; NaN while it moves.
+  double arrest_time() const { return t_arrest_; }
+  /// The dead zone reached the maps' upstream edge while the flow moved (L_d a lower bound).
+  bool L_d_at_map_edge() const { return L_d_at_map_edge_; }
+  double map_upstream() const { return params_.map_upstream; }
 
  private:
   template <class IO, class Self>
-  static void state_io(IO& io, Self& p);  // one member list for save and load
+  static void state_io(IO& io, Self& p, std::uint64_t version);  // one member list for save and load
+  /// The scalars of a frame (its maps and profiles dropped), as kept for the summary.
+  static AnalysisFrame scalars_of(const AnalysisFrame& f);
 
   AnalysisGeometry geom_;
   AnalysisParams params_;
@@ -102,7 +109,14 @@ class AnalysisPost {
   double ref_budget_ = 0, energy_scale_ = 0, max_closure_rel_ = 0;
   // last values, for the summary
   AnalysisFrame last_;  // only the scalars are kept (maps cleared)
-  double L_d_max_ = 0;
+  double L_d_max_ = 0;  // largest L_d over the frames while the flow moves
+  // Arrest: once E_kt < arrest_fraction of its peak every temperature is round-off, T / max T is
+  // noise and so is the zone; the summary then reports the last frame while the flow moved.
+  AnalysisFrame last_moving_;
+  bool have_moving_ = false;
+  double E_kt_peak_ = 0, t_arrest_ = nan;
+  bool L_d_at_map_edge_ = false;  // the zone reached the map's upstream edge while moving
+  double t_map_edge_ = nan;
 };
 
 }  // namespace hdz::analysis

@@ -79,15 +79,31 @@ H5File::H5File(const std::string& path, Mode mode) : path_(path) {
 H5File::~H5File() {
   // Destruction without close() (an exception, a crash path): leave the .partial name so the
   // file is never mistaken for a complete one.
-  if (file_ >= 0) H5Fclose(static_cast<hid_t>(file_));
+  if (file_ >= 0) {
+    try {
+      write_pending();
+    } catch (...) {  // best effort on this path: the file stays NAME.partial anyway
+    }
+    H5Fclose(static_cast<hid_t>(file_));
+  }
 }
 
-H5File::H5File(H5File&& o) noexcept : file_(o.file_), path_(std::move(o.path_)), writing_(o.writing_) {
+H5File::H5File(H5File&& o) noexcept
+    : pending_(std::move(o.pending_)), file_(o.file_), path_(std::move(o.path_)), writing_(o.writing_) {
   o.file_ = -1;
+  o.pending_.clear();
 }
 H5File& H5File::operator=(H5File&& o) noexcept {
   if (this != &o) {
-    if (file_ >= 0) H5Fclose(static_cast<hid_t>(file_));
+    if (file_ >= 0) {
+      try {
+        write_pending();
+      } catch (...) {
+      }
+      H5Fclose(static_cast<hid_t>(file_));
+    }
+    pending_ = std::move(o.pending_);
+    o.pending_.clear();
     file_ = o.file_;
     path_ = std::move(o.path_);
     writing_ = o.writing_;
@@ -148,6 +164,7 @@ void write_fixed(hid_t file, hid_t group, const std::string& leaf, const std::st
 
 void H5File::write_array(const std::string& path, const std::vector<double>& data,
                          const std::vector<std::uint64_t>& dims) {
+  write_pending();
   auto [parent, leaf] = split_path(path);
   hid_t g = ensure_group(parent);
   write_fixed(static_cast<hid_t>(file_), g, leaf, path, data, dims);
@@ -156,6 +173,7 @@ void H5File::write_array(const std::string& path, const std::vector<double>& dat
 
 void H5File::write_array(const std::string& path, const std::vector<std::int64_t>& data,
                          const std::vector<std::uint64_t>& dims) {
+  write_pending();
   auto [parent, leaf] = split_path(path);
   hid_t g = ensure_group(parent);
   write_fixed(static_cast<hid_t>(file_), g, leaf, path, data, dims);
@@ -262,8 +280,9 @@ hid_t open_series(hid_t file, hid_t group, const std::string& leaf, const std::s
   return dset;
 }
 
-void append_impl(hid_t file, hid_t group, const std::string& leaf, const std::string& path, const double* row,
-                 hsize_t cols) {
+// Appends n rows (cols values each; cols = 0: a 1-D series, one value per row).
+void append_impl(hid_t file, hid_t group, const std::string& leaf, const std::string& path,
+                 const double* rows, hsize_t cols, hsize_t n) {
   hid_t dset = open_series(file, group, leaf, path, cols);
   hid_t space = H5Dget_space(dset);
   int rank = H5Sget_simple_extent_ndims(space);
@@ -271,36 +290,66 @@ void append_impl(hid_t file, hid_t group, const std::string& leaf, const std::st
   H5Sget_simple_extent_dims(space, cur, nullptr);
   H5Sclose(space);
   if ((rank == 1) != (cols == 0) || (rank == 2 && cur[1] != cols)) fail("row shape differs for", path);
-  hsize_t next[2] = {cur[0] + 1, cols};
+  hsize_t next[2] = {cur[0] + n, cols};
   H5Dset_extent(dset, next);
   hid_t fspace = H5Dget_space(dset);
-  hsize_t start[2] = {cur[0], 0}, count[2] = {1, cols};
+  hsize_t start[2] = {cur[0], 0}, count[2] = {n, cols};
   H5Sselect_hyperslab(fspace, H5S_SELECT_SET, start, nullptr, count, nullptr);
-  hsize_t mcount[1] = {cols == 0 ? 1 : cols};
+  hsize_t mcount[1] = {n * (cols == 0 ? 1 : cols)};
   hid_t mspace = H5Screate_simple(1, mcount, nullptr);
-  if (H5Dwrite(dset, H5T_NATIVE_DOUBLE, mspace, fspace, H5P_DEFAULT, row) < 0) fail("cannot append to", path);
+  if (H5Dwrite(dset, H5T_NATIVE_DOUBLE, mspace, fspace, H5P_DEFAULT, rows) < 0)
+    fail("cannot append to", path);
   H5Sclose(mspace);
   H5Sclose(fspace);
   H5Dclose(dset);
 }
 }  // namespace
 
-void H5File::append(const std::string& path, double value) {
-  auto [parent, leaf] = split_path(path);
-  hid_t g = ensure_group(parent);
-  append_impl(static_cast<hid_t>(file_), g, leaf, path, &value, 0);
-  H5Gclose(g);
+// A row's shape is checked when it is appended (against the rows held, or the dataset in the file
+// for the first row after a write), so that a mismatch fails at its call, not at a later flush.
+H5File::PendingRows& H5File::pending_for(const std::string& path, std::uint64_t cols) {
+  auto& p = pending_[path];
+  if (p.data.empty() && link_exists(static_cast<hid_t>(file_), path)) {
+    hid_t dset = H5Dopen2(static_cast<hid_t>(file_), path.c_str(), H5P_DEFAULT);
+    hid_t space = H5Dget_space(dset);
+    const int rank = H5Sget_simple_extent_ndims(space);
+    hsize_t cur[2] = {0, 0};
+    H5Sget_simple_extent_dims(space, cur, nullptr);
+    H5Sclose(space);
+    H5Dclose(dset);
+    if ((rank == 1) != (cols == 0) || (rank == 2 && cur[1] != cols)) fail("row shape differs for", path);
+  } else if (!p.data.empty() && p.cols != cols) {
+    fail("row shape differs for", path);
+  }
+  p.cols = cols;
+  return p;
 }
+
+void H5File::append(const std::string& path, double value) { pending_for(path, 0).data.push_back(value); }
 
 void H5File::append_row(const std::string& path, const std::vector<double>& row) {
   if (row.empty()) fail("empty row for", path);
-  auto [parent, leaf] = split_path(path);
-  hid_t g = ensure_group(parent);
-  append_impl(static_cast<hid_t>(file_), g, leaf, path, row.data(), row.size());
-  H5Gclose(g);
+  auto& p = pending_for(path, row.size());
+  p.data.insert(p.data.end(), row.begin(), row.end());
+}
+
+void H5File::write_pending() const {
+  if (pending_.empty() || file_ < 0) return;
+  auto pending = std::move(pending_);
+  pending_.clear();
+  auto* self = const_cast<H5File*>(this);  // the rows belong to the file's logical content
+  for (auto& [path, p] : pending) {
+    if (p.data.empty()) continue;
+    auto [parent, leaf] = split_path(path);
+    hid_t g = self->ensure_group(parent);
+    const hsize_t n = p.cols == 0 ? p.data.size() : p.data.size() / p.cols;
+    append_impl(static_cast<hid_t>(file_), g, leaf, path, p.data.data(), p.cols, n);
+    H5Gclose(g);
+  }
 }
 
 void H5File::truncate(const std::string& path, std::uint64_t n_rows) {
+  write_pending();
   Silence quiet;
   hid_t dset = H5Dopen2(static_cast<hid_t>(file_), path.c_str(), H5P_DEFAULT);
   if (dset < 0) fail("no series", path);
@@ -316,6 +365,7 @@ void H5File::truncate(const std::string& path, std::uint64_t n_rows) {
 }
 
 std::vector<std::uint64_t> H5File::dims(const std::string& path) const {
+  write_pending();
   hid_t dset = H5Dopen2(static_cast<hid_t>(file_), path.c_str(), H5P_DEFAULT);
   if (dset < 0) fail("no dataset", path);
   hid_t space = H5Dget_space(dset);
@@ -334,6 +384,7 @@ std::uint64_t H5File::rows(const std::string& path) const {
 }
 
 std::vector<std::string> H5File::children(const std::string& group) const {
+  write_pending();
   std::vector<std::string> out;
   if (!exists(group)) return out;
   hid_t g = H5Gopen2(static_cast<hid_t>(file_), group.c_str(), H5P_DEFAULT);
@@ -351,6 +402,7 @@ std::vector<std::string> H5File::children(const std::string& group) const {
 }
 
 bool H5File::is_dataset(const std::string& path) const {
+  write_pending();
   if (!exists(path)) return false;
   Silence quiet;
   H5O_info_t info;
@@ -363,7 +415,10 @@ bool H5File::is_dataset(const std::string& path) const {
   return info.type == H5O_TYPE_DATASET;
 }
 
-bool H5File::exists(const std::string& path) const { return link_exists(static_cast<hid_t>(file_), path); }
+bool H5File::exists(const std::string& path) const {
+  write_pending();
+  return link_exists(static_cast<hid_t>(file_), path);
+}
 
 namespace {
 template <class T>
@@ -382,17 +437,21 @@ std::vector<T> read_all(hid_t file, const std::string& path) {
 }  // namespace
 
 std::vector<double> H5File::read_doubles(const std::string& path) const {
+  write_pending();
   return read_all<double>(static_cast<hid_t>(file_), path);
 }
 std::vector<std::int64_t> H5File::read_ints(const std::string& path) const {
+  write_pending();
   return read_all<std::int64_t>(static_cast<hid_t>(file_), path);
 }
 
 void H5File::flush() {
+  write_pending();
   if (file_ >= 0) H5Fflush(static_cast<hid_t>(file_), H5F_SCOPE_GLOBAL);
 }
 
 void H5File::close() {
+  write_pending();
   if (file_ < 0) return;
   H5Fflush(static_cast<hid_t>(file_), H5F_SCOPE_GLOBAL);
   H5Fclose(static_cast<hid_t>(file_));

@@ -4,6 +4,7 @@
 #pragma once
 
 #include <cstdint>
+#include <map>
 #include <string>
 #include <vector>
 
@@ -40,7 +41,9 @@ class H5File {
   void write_string(const std::string& path, const std::string& text);
 
   /// Extendible time series: append one value to a 1-D dataset, or one row to a 2-D dataset
-  /// (n_rows x row.size()), created on first use.
+  /// (n_rows x row.size()), created on first use. Rows are held in memory and written together at
+  /// the next flush(), close() or read of the file (one HDF5 extent change per series and flush
+  /// instead of one per row): a reader of the growing file sees them from the next flush on.
   void append(const std::string& path, double value);
   void append_row(const std::string& path, const std::vector<double>& row);
   /// Cut an extendible dataset back to n rows (a resumed run drops rows past its checkpoint).
@@ -64,8 +67,15 @@ class H5File {
   void close();
 
  private:
-  std::int64_t file_ = -1;  // hid_t
-  std::string path_;        // final name
+  struct PendingRows {
+    std::uint64_t cols = 0;  // 0: a 1-D series
+    std::vector<double> data;
+  };
+  mutable std::map<std::string, PendingRows> pending_;                    // series rows not yet in the file
+  void write_pending() const;                                             // writes and clears pending_
+  PendingRows& pending_for(const std::string& path, std::uint64_t cols);  // checks the shape
+  std::int64_t file_ = -1;                                                // hid_t
+  std::string path_;                                                      // final name
   bool writing_ = false;
   std::int64_t ensure_group(const std::string& group);
 };

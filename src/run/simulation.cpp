@@ -120,7 +120,9 @@ struct Simulation::Impl {
   std::mutex head_mutex;
   std::map<std::string, double> headline;
 
+  std::mutex say_mutex;  // say() is also called from the analysis worker thread
   void say(const std::string& line) {
+    std::lock_guard<std::mutex> lock(say_mutex);
     if (progress) std::fputs("\r\033[K", stderr);
     std::fprintf(stdout, "%s\n", line.c_str());
     std::fflush(stdout);
@@ -143,6 +145,10 @@ struct Simulation::Impl {
     for (auto& w : d.warnings) say("hdz: warning: " + w);
 
     auto params = make_dem_params(scene, d);
+    // Only the analysis's energy budget reads the dissipation counters, and counting them costs a
+    // per-grain force sum in the contact kernel: the DEM alone does without.
+    params.track_dissipation = scene.boolean("analysis.enabled");
+    params.exact_dissipation = scene.string("analysis.dissipation_count") == "end_of_step";
     if (opt.resume) {
       if (!std::filesystem::exists(chk_path))
         throw std::runtime_error("--resume: no checkpoint at " + chk_path);
@@ -200,6 +206,8 @@ struct Simulation::Impl {
                            : analysis::Normalization::spec;
     ap.hdz_threshold = scene.real("analysis.hdz_threshold");
     ap.min_grains = static_cast<int>(scene.integer("analysis.min_grains"));
+    if (scene.is_set("analysis.map_upstream")) ap.map_upstream = scene.real("analysis.map_upstream");
+    ap.arrest_fraction = scene.real("analysis.arrest_fraction");
     ana = std::make_unique<analysis::InSituAnalysis>(geom, ap, d.window);
     post = std::make_unique<analysis::AnalysisPost>(ana->geometry(), ana->params());
     analysis_interval = scene.integer("analysis.interval");
@@ -250,18 +258,36 @@ struct Simulation::Impl {
     auto frame = pending_frame;
     auto particles = pending_particles;
     const bool fields = pending_fields;
+    const bool edge_before = post->L_d_at_map_edge();
     post->finalize(*frame);
+    if (!edge_before && post->L_d_at_map_edge()) {
+      char w[320];
+      std::snprintf(
+          w, sizeof w,
+          "hdz: warning: at t = %.3f s the dead zone reaches the upstream edge of the analysis maps "
+          "(%.3f m upstream of the barrier): from now on L_d is a lower bound and alpha the edge's; "
+          "set analysis.map_upstream larger to follow it",
+          frame->time, post->map_upstream());
+      say(w);
+    }
     {
       std::lock_guard<std::mutex> lock(out_mutex);
       post->write(*frame, out, fields);
       if (particles) write_particles(out, *particles, step, frame->time, out_path);
-      out.flush();
+      // A reader of the growing file (hdz plot, a live view) sees it as of the last flush: once a
+      // second is often enough, and a flush per frame (every 10 steps) was a measurable part of
+      // the analysis's cost. Checkpoints and the end of the run flush too.
+      if (fields || particles || since(t_last_flush) >= 1.0) {
+        out.flush();
+        t_last_flush = clock_type::now();
+      }
     }
     std::lock_guard<std::mutex> lock(head_mutex);
     headline["L_d"] = frame->zone_s.L_d;
     headline["alpha"] = frame->zone_s.alpha_deg;
     headline["N_Fr"] = frame->N_Fr;
   }
+  clock_type::time_point t_last_flush = clock_type::now();
   std::shared_ptr<analysis::AnalysisFrame> pending_frame;
   std::shared_ptr<HostGrains> pending_particles;
   bool pending_fields = false;
@@ -539,20 +565,34 @@ struct Simulation::Impl {
       auto it = headline.find(k);
       return it == headline.end() ? std::nan("") : it->second;
     };
-    char buf[768];
+    char note[160];
+    std::string arrest, edge;
+    if (std::isfinite(v("flow_t_arrest"))) {
+      std::snprintf(note, sizeof note, " (the last frame while the flow moved; it stopped at t = %.3f s)",
+                    v("flow_t_arrest"));
+      arrest = note;
+    }
+    if (v("hdz_L_d_at_map_edge") > 0) {
+      std::snprintf(note, sizeof note, "; at the map's upstream edge %.3f m from t = %.3f s: a lower bound",
+                    v("hdz_map_upstream"), v("hdz_t_map_edge"));
+      edge = note;
+    }
+    char buf[1024];
     std::snprintf(
         buf, sizeof buf,
         "hdz: HDZ headline figures\n"
         "  impact of the front at t = %.3f s; pre-impact flow: h = %.4f m, v = %.3f m/s, N_Fr = %.2f, "
         "H_B/h = %.2f\n"
-        "  dead zone at t = %.3f s: L_d = %.3f m (largest %.3f m), alpha = %.1f deg, rotational share %.3f\n"
+        "  dead zone at t = %.3f s%s: L_d = %.3f m (largest while moving %.3f m%s), alpha = %.1f deg, "
+        "rotational share %.3f\n"
         "  T_s(x) sigmoid on the bottom layer: x_i = %.3f m, d = %.3g m, R2 = %.3f, delta = %.3g m, Q = "
         "%.3g\n"
         "  fabric: principal direction %.1f deg, anisotropy %.3f; energy closure (largest, relative) %.3g",
         v("flow_t_impact"), v("flow_h_pre_impact"), v("flow_v_pre_impact"), v("flow_N_Fr_pre_impact"),
-        v("flow_HB_over_h_pre_impact"), v("hdz_time"), v("hdz_L_d"), v("hdz_L_d_max"), v("hdz_alpha_deg"),
-        v("hdz_Tr_share"), v("fit_space_x_i"), v("fit_space_d"), v("fit_space_R2"), v("fit_space_delta"),
-        v("fit_space_Q"), v("fabric_principal_deg"), v("fabric_anisotropy"), v("energy_closure_rel_max"));
+        v("flow_HB_over_h_pre_impact"), v("hdz_time"), arrest.c_str(), v("hdz_L_d"), v("hdz_L_d_max"),
+        edge.c_str(), v("hdz_alpha_deg"), v("hdz_Tr_share"), v("fit_space_x_i"), v("fit_space_d"),
+        v("fit_space_R2"), v("fit_space_delta"), v("fit_space_Q"), v("fabric_principal_deg"),
+        v("fabric_anisotropy"), v("energy_closure_rel_max"));
     return buf;
   }
 

@@ -22,22 +22,30 @@ struct WedgeResult {
   AnalysisParams params;
 };
 
-WedgeResult planted_wedge(const Planted& pl) {
+AnalysisGeometry wedge_geometry() {
   AnalysisGeometry geom;
   geom.x_B = 1.0;
   geom.W = 0.02;  // a narrow channel keeps the lattice small; the maps average over W anyway
   geom.x_gauge = 0.5;
+  return geom;
+}
+
+AnalysisParams wedge_params() {
   AnalysisParams p;
   p.window = 0.008;
   p.cells_per_window = 2;
   p.alpha_depth = 0.06;  // boundary points within this depth of the bed (SPEC: one flow depth)
-  InSituAnalysis an(geom, p, 0.0);
-  const WindowGrid& g = an.grid();
-  Rng rng(99);
+  return p;
+}
+
+// Simple-cubic lattice with one grain per cell and 5 across the width, up to z = 0.1 m;
+// static below the planted line z = (x - x_toe) tan(alpha), moving above it with speeds of
+// `speed` times [1, 1.5] m/s (and spins of `speed` times [0, 100] rad/s).
+std::vector<HostGrain> wedge_grains(const WindowGrid& g, const AnalysisGeometry& geom, const Planted& pl,
+                                    double speed = 1.0, std::uint64_t seed = 99) {
+  Rng rng(seed);
   std::vector<HostGrain> hg;
   const double r = 0.002, s = g.s, ta = std::tan(pl.alpha_deg * M_PI / 180.0), x_toe = geom.x_B - pl.L;
-  // Simple-cubic lattice with one grain per cell and 5 across the width, up to z = 0.1 m;
-  // static below the planted line z = (x - x_toe) tan(alpha), moving above it.
   for (int i = 5; i < 150; ++i)
     for (int j = 0; j < 25; ++j)
       for (int l = 0; l < 5; ++l) {
@@ -46,12 +54,19 @@ WedgeResult planted_wedge(const Planted& pl) {
         h.x = {g.x0 + (i + 0.5) * s, 0.002 + 0.004 * l, (j + 0.5) * s};
         const bool dead = h.x.z < (h.x.x - x_toe) * ta;
         if (!dead) {
-          h.v = rng.uniform(1.0, 1.5) * rng.direction();
-          h.w = rng.uniform(0.0, 100.0) * rng.direction();
+          h.v = speed * rng.uniform(1.0, 1.5) * rng.direction();
+          h.w = speed * rng.uniform(0.0, 100.0) * rng.direction();
         }
         hg.push_back(h);
       }
-  WedgeResult res{an.compute(make_grains(hg), ContactSnapshot{}, 0.0, 0), an.params()};
+  return hg;
+}
+
+WedgeResult planted_wedge(const Planted& pl) {
+  const AnalysisGeometry geom = wedge_geometry();
+  InSituAnalysis an(geom, wedge_params(), 0.0);
+  WedgeResult res{an.compute(make_grains(wedge_grains(an.grid(), geom, pl)), ContactSnapshot{}, 0.0, 0),
+                  an.params()};
   AnalysisPost post(an.geometry(), an.params());
   post.finalize(res.frame);
   return res;
@@ -112,4 +127,68 @@ TEST(Zonation, DetachedStaticPatchIsNotTheDeadZone) {
   TN[g.index(18, 0)] = std::nan("");  // the seed window at the face
   const Zone z3 = zonate(g, TN, 0.2, 0.05, 1e-3, 0.05);
   for (auto m : z3.mask) EXPECT_EQ(m, 0);
+}
+
+TEST(Zonation, HeadlineAfterTheArrestIsTheLastFrameWhileTheFlowMoved) {
+  // Three frames of the planted wedge under its moving layer, then the layer slows to 1e-3 of its
+  // speed (E_kt to 1e-6 of its peak, below arrest_fraction = 1e-3): every window is then
+  // "static" only relative to noise. The summary must keep the zone of the last moving frame
+  // and say when the flow stopped; the state survives a checkpoint round trip in between.
+  const AnalysisGeometry geom = wedge_geometry();
+  const Planted pl{0.2, 30.0};
+  InSituAnalysis an(geom, wedge_params(), 0.0);
+  AnalysisPost post(an.geometry(), an.params());
+  AnalysisPost resumed(an.geometry(), an.params());
+  double L_moving = 0;
+  for (int k = 0; k < 6; ++k) {
+    const double t = 0.1 * k, speed = k < 3 ? 1.0 : 1e-3;
+    // After the arrest the noise is not a wedge: a different random field each frame, and a
+    // thin planted zone that would give another L_d if it were taken.
+    const Planted now = k < 3 ? pl : Planted{0.05, 10.0};
+    auto frame =
+        an.compute(make_grains(wedge_grains(an.grid(), geom, now, speed, 99 + k)), ContactSnapshot{}, t, k);
+    auto copy = frame;
+    post.finalize(frame);
+    if (k == 2) L_moving = frame.zone_s.L_d;
+    if (k == 3) resumed.load_state(post.save_state());
+    if (k > 3) resumed.finalize(copy);
+    if (k < 3) EXPECT_TRUE(std::isnan(post.arrest_time()));
+  }
+  EXPECT_NEAR(L_moving, pl.L, 0.008);
+  for (const AnalysisPost* p : {&post, &resumed}) {
+    const auto s = p->summary();
+    EXPECT_DOUBLE_EQ(s.at("hdz_time"), 0.2);
+    EXPECT_DOUBLE_EQ(s.at("hdz_L_d"), L_moving);
+    EXPECT_DOUBLE_EQ(s.at("flow_t_arrest"), 0.3);
+    EXPECT_DOUBLE_EQ(s.at("hdz_L_d_max"), L_moving);  // the noise frames do not count
+    EXPECT_EQ(s.at("hdz_L_d_at_map_edge"), 0.0);
+  }
+  // Moving again: the arrest is cleared and the headline follows the current frame.
+  auto frame = an.compute(make_grains(wedge_grains(an.grid(), geom, pl, 1.0, 7)), ContactSnapshot{}, 0.6, 6);
+  post.finalize(frame);
+  EXPECT_TRUE(std::isnan(post.summary().at("flow_t_arrest")));
+  EXPECT_DOUBLE_EQ(post.summary().at("hdz_time"), 0.6);
+}
+
+TEST(Zonation, ZoneReachingTheMapEdgeIsFlagged) {
+  // The maps reach 0.15 m upstream; the planted zone is 0.2 m long: L_d is cut at the edge.
+  const AnalysisGeometry geom = wedge_geometry();
+  AnalysisParams p = wedge_params();
+  p.map_upstream = 0.15;
+  InSituAnalysis an(geom, p, 0.0);
+  AnalysisPost post(an.geometry(), an.params());
+  auto frame =
+      an.compute(make_grains(wedge_grains(an.grid(), geom, Planted{0.2, 30.0})), ContactSnapshot{}, 0.25, 1);
+  post.finalize(frame);
+  EXPECT_LE(frame.zone_s.L_d, 0.15 + 1e-12);
+  EXPECT_TRUE(post.L_d_at_map_edge());
+  EXPECT_EQ(post.summary().at("hdz_L_d_at_map_edge"), 1.0);
+  EXPECT_DOUBLE_EQ(post.summary().at("hdz_t_map_edge"), 0.25);
+  // The default map (5 H_B = 0.6 m) holds the same zone.
+  InSituAnalysis an2(geom, wedge_params(), 0.0);
+  AnalysisPost post2(an2.geometry(), an2.params());
+  auto f2 = an2.compute(make_grains(wedge_grains(an2.grid(), geom, Planted{0.2, 30.0})), ContactSnapshot{},
+                        0.25, 1);
+  post2.finalize(f2);
+  EXPECT_FALSE(post2.L_d_at_map_edge());
 }

@@ -68,3 +68,37 @@ TEST(H5File, TruncateDropsRowsPastACheckpoint) {
   f.close();
   fs::remove(path);
 }
+
+TEST(H5File, AppendedRowsAreHeldUntilTheNextFlushAndNeverLost) {
+  // Rows are written together at a flush (one extent change per series): the writing handle sees
+  // them at once, another reader from the flush on; a destruction without close() (an exception
+  // path) still writes them; a row of the wrong shape fails at its append, also after a flush.
+  auto path = (fs::temp_directory_path() / "hdz_test_pending.h5").string();
+  {
+    H5File f(path, H5File::Mode::create);
+    f.append("/timeseries/time", 0.0);
+    f.append_row("/timeseries/xi_c", {1.0, 2.0});
+    f.flush();
+    for (int i = 1; i < 4; ++i) {
+      f.append("/timeseries/time", i);
+      f.append_row("/timeseries/xi_c", {1.0 + i, 2.0 + i});
+    }
+    {
+      H5File other(path + ".partial", H5File::Mode::read);  // a live reader of the growing file
+      EXPECT_EQ(other.rows("/timeseries/time"), 1u);
+    }
+    EXPECT_EQ(f.rows("/timeseries/time"), 4u);  // the writer's own view includes the held rows
+    EXPECT_EQ(f.read_doubles("/timeseries/xi_c"), (std::vector<double>{1, 2, 2, 3, 3, 4, 4, 5}));
+    f.flush();
+    {
+      H5File other(path + ".partial", H5File::Mode::read);
+      EXPECT_EQ(other.rows("/timeseries/time"), 4u);
+    }
+    EXPECT_THROW(f.append_row("/timeseries/xi_c", {1.0}), std::runtime_error);
+    EXPECT_THROW(f.append_row("/timeseries/time", {1.0, 2.0}), std::runtime_error);
+    f.append("/timeseries/time", 4.0);  // not flushed: written by the destructor
+  }
+  H5File r(path + ".partial", H5File::Mode::read);
+  EXPECT_EQ(r.read_doubles("/timeseries/time"), (std::vector<double>{0, 1, 2, 3, 4}));
+  fs::remove(path + ".partial");
+}
