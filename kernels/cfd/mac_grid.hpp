@@ -127,6 +127,35 @@ KOKKOS_INLINE_FUNCTION double face_neighbor(const MacGrid& g, const V& q, const 
   return 2.0 * uw - q0;
 }
 
+/// Value of component d at face I + 2 s e_e seen from the face I (value q0): the second upwind
+/// neighbour of a MUSCL stencil, with ghosts consistent with face_neighbor. A tangential
+/// component (e != d) behind a wall or the lid is the mirror ghost of the face on the other side
+/// of that wall: 2 U_wall - q(I + s e_e) when the wall lies between I + s e_e and I + 2 s e_e,
+/// 2 U_wall - q(I - s e_e) when it lies between I and I + s e_e. Without a mirror image (a
+/// normal component, the open top, a one-cell gap) it is the first neighbour, so the limited
+/// slope there vanishes.
+template <class V, class MaskView>
+KOKKOS_INLINE_FUNCTION double face_neighbor2(const MacGrid& g, const V& q, const MaskView& mask, int d, int e,
+                                             int i, int j, int k, int s, double q0) {
+  int B1[3] = {i, j, k}, B2[3] = {i, j, k};
+  B1[e] += s;
+  B2[e] += 2 * s;
+  const int k1 = face_resolve(g, mask, d, B1);
+  const int k2 = face_resolve(g, mask, d, B2);
+  if (k1 == kind_active) {
+    const double q1 = q(B1[0], B1[1], B1[2]);
+    if (k2 == kind_active) return q(B2[0], B2[1], B2[2]);
+    if (e == d || k2 == kind_open) return q1;
+    return 2.0 * (k2 == kind_lid ? g.lid[d] : 0.0) - q1;
+  }
+  const double q1 = face_neighbor(g, q, mask, d, e, i, j, k, s, q0);
+  if (e == d || k1 == kind_open) return q1;
+  int A[3] = {i, j, k};
+  A[e] -= s;
+  if (face_resolve(g, mask, d, A) != kind_active) return q1;
+  return 2.0 * (k1 == kind_lid ? g.lid[d] : 0.0) - q(A[0], A[1], A[2]);
+}
+
 /// Value of a face component at I, zero where the face is a wall or outside.
 template <class V, class MaskView>
 KOKKOS_INLINE_FUNCTION double face_value(const MacGrid& g, const V& q, const MaskView& mask, int d, int i,

@@ -395,13 +395,11 @@ void FluidSolver::momentum_predictor(double dt) {
             if (aE == 0.0) continue;
             const double qm1 = face_neighbor(g, U.c[D], M.c[D], D, E, i, j, k, -1, q0);
             const double qp1 = face_neighbor(g, U.c[D], M.c[D], D, E, i, j, k, +1, q0);
-            int Jm[3] = {i, j, k}, Jp[3] = {i, j, k};
-            Jm[E] -= 2;
-            Jp[E] += 2;
-            const double qm2 =
-                face_resolve(g, M.c[D], D, Jm) == kind_active ? U.c[D](Jm[0], Jm[1], Jm[2]) : qm1;
-            const double qp2 =
-                face_resolve(g, M.c[D], D, Jp) == kind_active ? U.c[D](Jp[0], Jp[1], Jp[2]) : qp1;
+            // The second neighbours take the mirror ghosts of the walls too: with the first
+            // neighbour in their place the limited slope vanished in the first cell off every
+            // wall, a first-order upwind step across the steepest part of each boundary layer.
+            const double qm2 = face_neighbor2(g, U.c[D], M.c[D], D, E, i, j, k, -1, q0);
+            const double qp2 = face_neighbor2(g, U.c[D], M.c[D], D, E, i, j, k, +1, q0);
             adv += aE * upwind_derivative(aE, qm2, qm1, q0, qp1, qp2, g.h[E]);
           }
           out(i, j, k) = q0 - dt * adv;
