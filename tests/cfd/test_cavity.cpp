@@ -1,10 +1,10 @@
 // Lid-driven cavity against the centreline tables of Ghia, Ghia & Shin (1982), J. Comput. Phys.
 // 48:387–411, Tables I and II (129 x 129 grid). hdz frame: the cavity is the x–z plane (one
 // periodic cell across y), the lid is the top wall moving with u = 1; Ghia's y is our z, their v
-// our w. Re = 100 at 32 x 32 (t = 10, the flow is steady to plotting accuracy) runs in CI.
-// Re = 1000 needs a finer grid and a longer transient than CI affords: it is a DISABLED_ test
-// (48 x 48, t = 40; run with --gtest_also_run_disabled_tests). Run once it fails: max|u - Ghia| =
-// 0.159, max |v - Ghia| = 0.179 against the 0.10 asserted (docs/cfd.md); not yet understood.
+// our w. The error is the largest difference over Ghia's 17 centreline points (u on x = 0.5,
+// v on z = 0.5, linear interpolation between the face samples and the wall values).
+// Re = 100 at 32 x 32 (t = 10, steady to plotting accuracy) and Re = 1000 at 48 x 48 (t = 40)
+// run in CI.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -98,7 +98,13 @@ void cavity(double re, int n, double t_end, const double* gu, const double* gv, 
 // (the u minimum -0.2058 and the v extrema); 0.03 is that resolution error, not a fudge.
 TEST(CfdCavity, Re100) { cavity(100.0, 32, 10.0, ghia_u100, ghia_v100, 0.03); }
 
-// Re = 1000 at 48 x 48 (reduced for CI): the thin wall boundary layers are resolved by 2-3 cells
-// only, so the extrema are under-predicted by up to ~10% of the lid speed; t = 40 is close to
-// but not at the steady state of the 129^2 reference.
-TEST(CfdCavity, DISABLED_Re1000Reduced) { cavity(1000.0, 48, 40.0, ghia_u1000, ghia_v1000, 0.10); }
+// Re = 1000, measured near the steady state (max |u - u_G| / max |v - v_G|; t = 60 at 32^2 and
+// 48^2, t = 50 at 64^2, where the centreline changes by < 3e-3 per 10 time units):
+//   32^2 0.155 / 0.171, 48^2 0.065 / 0.064, 64^2 0.033 / 0.027;
+//   order 2.2 / 2.4 (32 -> 48) and 2.3 / 3.1 (48 -> 64): the resolution error of a second-order
+//   scheme, largest in the bottom and right-wall boundary layers (y = 0.1016, x = 0.9453).
+// At 48^2 the flow at t = 40 is within 0.003 of its steady centreline (0.067 / 0.065 at t = 40).
+// 0.08 is that measured resolution error of 48^2 with a fifth for margin. (Before the wall
+// ghosts of the second MUSCL neighbour were fixed the same case gave 0.133 / 0.172 steady and
+// 0.159 / 0.179 at t = 40: a first-order upwind step in the first cell off every wall.)
+TEST(CfdCavity, Re1000Reduced) { cavity(1000.0, 48, 40.0, ghia_u1000, ghia_v1000, 0.08); }

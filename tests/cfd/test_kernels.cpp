@@ -1,11 +1,13 @@
 // Unit tests of the fluid kernels against their closed forms: Herschel–Bulkley apparent
-// viscosity (both regularizations), the THINC flux integral, the van Leer upwind derivative.
+// viscosity (both regularizations), the THINC flux integral, the van Leer upwind derivative and
+// its wall ghosts.
 #include <gtest/gtest.h>
 
 #include <cmath>
 #include <random>
 
 #include "kernels/cfd/herschel_bulkley.hpp"
+#include "kernels/cfd/mac_grid.hpp"
 #include "kernels/cfd/thinc.hpp"
 #include "kernels/cfd/upwind_tvd.hpp"
 
@@ -83,4 +85,38 @@ TEST(CfdUpwind, ExactForLinearAndMonotoneAtExtrema) {
   EXPECT_NEAR(upwind_derivative(1.0, 0.0, 0.5, 1.0, 0.5, 0.0, h), (1.0 - 0.75) / h, 1e-12);
   EXPECT_NEAR(van_leer(1.0, 3.0), 1.5, 1e-15);
   EXPECT_EQ(van_leer(1.0, -3.0), 0.0);
+}
+
+// Couette profile u = U z between a wall (z = 0) and the lid (z = 1, velocity U): the mirror
+// ghosts of both neighbours on either side are exact for a linear profile, so the MUSCL
+// derivative du/dz is exact in every row, the two next to each wall included, for either sign of
+// the advecting velocity. (With the first neighbour standing in for the second behind a wall,
+// the first and second rows were off by up to 50%.)
+TEST(CfdUpwind, WallGhostsKeepALinearProfileExact) {
+  MacGrid g;
+  g.n[0] = 2;
+  g.n[1] = 1;
+  g.n[2] = 6;
+  g.h[2] = 1.0 / g.n[2];
+  g.periodic[0] = g.periodic[1] = true;
+  g.top_open = false;
+  const double U = 0.8;
+  g.lid[0] = U;
+  Kokkos::View<double***, Kokkos::HostSpace> q("q", g.nface(0, 0), g.nface(0, 1), g.nface(0, 2));
+  Kokkos::View<int***, Kokkos::HostSpace> m("m", g.nface(0, 0), g.nface(0, 1), g.nface(0, 2));
+  for (int i = 0; i < g.nface(0, 0); ++i)
+    for (int k = 0; k < g.nface(0, 2); ++k) {
+      q(i, 0, k) = U * (k + 0.5) * g.h[2];
+      m(i, 0, k) = face_unknown;
+    }
+  for (int k = 0; k < g.n[2]; ++k)
+    for (double a : {1.0, -1.0}) {
+      const double q0 = q(0, 0, k);
+      const double qm1 = face_neighbor(g, q, m, 0, 2, 0, 0, k, -1, q0);
+      const double qp1 = face_neighbor(g, q, m, 0, 2, 0, 0, k, +1, q0);
+      const double qm2 = face_neighbor2(g, q, m, 0, 2, 0, 0, k, -1, q0);
+      const double qp2 = face_neighbor2(g, q, m, 0, 2, 0, 0, k, +1, q0);
+      EXPECT_NEAR(upwind_derivative(a, qm2, qm1, q0, qp1, qp2, g.h[2]), U, 1e-12)
+          << "row " << k << " a " << a;
+    }
 }
