@@ -568,7 +568,7 @@ struct Simulation::Impl {
     char note[160];
     std::string arrest, edge;
     if (std::isfinite(v("flow_t_arrest"))) {
-      std::snprintf(note, sizeof note, " (the last frame while the flow moved; it stopped at t = %.3f s)",
+      std::snprintf(note, sizeof note, " (the last frame while the flow moved; it stopped at t = %.4f s)",
                     v("flow_t_arrest"));
       arrest = note;
     }
@@ -583,7 +583,7 @@ struct Simulation::Impl {
         "hdz: HDZ headline figures\n"
         "  impact of the front at t = %.3f s; pre-impact flow: h = %.4f m, v = %.3f m/s, N_Fr = %.2f, "
         "H_B/h = %.2f\n"
-        "  dead zone at t = %.3f s%s: L_d = %.3f m (largest while moving %.3f m%s), alpha = %.1f deg, "
+        "  dead zone at t = %.4f s%s: L_d = %.3f m (largest while moving %.3f m%s), alpha = %.1f deg, "
         "rotational share %.3f\n"
         "  T_s(x) sigmoid on the bottom layer: x_i = %.3f m, d = %.3g m, R2 = %.3f, delta = %.3g m, Q = "
         "%.3g\n"
@@ -635,7 +635,10 @@ struct Simulation::Impl {
     js << "  \"mass_removed_kg\": " << json_number(dem->outflow().mass_removed) << ",\n";
     {
       std::lock_guard<std::mutex> lock(head_mutex);
-      for (auto& [k, v] : headline) js << "  \"" << k << "\": " << json_number(v) << ",\n";
+      // The live values of the progress line (L_d, alpha, N_Fr of the latest frame) are not
+      // summary figures: the hdz_* and flow_* keys are (after the arrest, of the last moving frame).
+      for (auto& [k, v] : headline)
+        if (k != "L_d" && k != "alpha" && k != "N_Fr") js << "  \"" << k << "\": " << json_number(v) << ",\n";
     }
     js << "  \"state_hash\": \"" << r.state_hash << "\"\n}\n";
     write_atomic(summary_path, js.str());
