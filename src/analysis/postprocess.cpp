@@ -200,6 +200,30 @@ std::vector<int> tracer_regimes(const std::vector<double>& t, const std::vector<
   return reg;
 }
 
+namespace {
+// The scalars of a frame that the summary keeps: one list for the copy (scalars_of) and for the
+// checkpoint (state_io), so that they cannot drift apart. fn(a.x, b.x) for each.
+template <class A, class B, class Fn>
+void frame_scalars(A& a, B& b, Fn&& fn) {
+  fn(a.time, b.time);
+  fn(a.step, b.step);
+  fn(a.zone_s.L_d, b.zone_s.L_d);
+  fn(a.zone_s.alpha_deg, b.zone_s.alpha_deg);
+  fn(a.zone_t.L_d, b.zone_t.L_d);
+  fn(a.zone_r.L_d, b.zone_r.L_d);
+  fn(a.h, b.h);
+  fn(a.v, b.v);
+  fn(a.N_Fr, b.N_Fr);
+  fn(a.Ts_max, b.Ts_max);
+  fn(a.Tr_share, b.Tr_share);
+  fn(a.fit_space, b.fit_space);
+  fn(a.transition_space.delta, b.transition_space.delta);
+  fn(a.transition_space.Q, b.transition_space.Q);
+  fn(a.fabric, b.fabric);
+  fn(a.energy_closure_rel, b.energy_closure_rel);
+}
+}  // namespace
+
 AnalysisPost::AnalysisPost(const AnalysisGeometry& geometry, const AnalysisParams& params)
     : geom_(geometry), params_(params) {
   cos_t_ = std::cos(geom_.theta_deg * pi / 180.0);
@@ -333,22 +357,7 @@ void AnalysisPost::finalize(AnalysisFrame& f) {
 
 AnalysisFrame AnalysisPost::scalars_of(const AnalysisFrame& f) {
   AnalysisFrame k;
-  k.time = f.time;
-  k.step = f.step;
-  k.zone_s.L_d = f.zone_s.L_d;
-  k.zone_s.alpha_deg = f.zone_s.alpha_deg;
-  k.zone_t.L_d = f.zone_t.L_d;
-  k.zone_r.L_d = f.zone_r.L_d;
-  k.h = f.h;
-  k.v = f.v;
-  k.N_Fr = f.N_Fr;
-  k.Ts_max = f.Ts_max;
-  k.Tr_share = f.Tr_share;
-  k.fit_space = f.fit_space;
-  k.transition_space.delta = f.transition_space.delta;
-  k.transition_space.Q = f.transition_space.Q;
-  k.fabric = f.fabric;
-  k.energy_closure_rel = f.energy_closure_rel;
+  frame_scalars(k, f, [](auto& to, const auto& from) { to = from; });
   return k;
 }
 
@@ -420,44 +429,13 @@ void AnalysisPost::state_io(IO& io, Self& p, std::uint64_t version) {
   io.pod(p.energy_scale_);
   io.pod(p.max_closure_rel_);
   io.pod(p.L_d_max_);
-  io.pod(last.time);
-  io.pod(last.step);
-  io.pod(last.zone_s.L_d);
-  io.pod(last.zone_s.alpha_deg);
-  io.pod(last.zone_t.L_d);
-  io.pod(last.zone_r.L_d);
-  io.pod(last.h);
-  io.pod(last.v);
-  io.pod(last.N_Fr);
-  io.pod(last.Ts_max);
-  io.pod(last.Tr_share);
-  io.pod(last.fit_space);
-  io.pod(last.transition_space.delta);
-  io.pod(last.transition_space.Q);
-  io.pod(last.fabric);
-  io.pod(last.energy_closure_rel);
+  frame_scalars(last, last, [&](auto& x, auto&) { io.pod(x); });
   if (version < 2) {
     p.last_moving_ = p.last_;
     p.have_moving_ = true;
     return;
   }
-  auto& lm = p.last_moving_;
-  io.pod(lm.time);
-  io.pod(lm.step);
-  io.pod(lm.zone_s.L_d);
-  io.pod(lm.zone_s.alpha_deg);
-  io.pod(lm.zone_t.L_d);
-  io.pod(lm.zone_r.L_d);
-  io.pod(lm.h);
-  io.pod(lm.v);
-  io.pod(lm.N_Fr);
-  io.pod(lm.Ts_max);
-  io.pod(lm.Tr_share);
-  io.pod(lm.fit_space);
-  io.pod(lm.transition_space.delta);
-  io.pod(lm.transition_space.Q);
-  io.pod(lm.fabric);
-  io.pod(lm.energy_closure_rel);
+  frame_scalars(p.last_moving_, p.last_moving_, [&](auto& x, auto&) { io.pod(x); });
   io.pod(p.have_moving_);
   io.pod(p.E_kt_peak_);
   io.pod(p.t_arrest_);
