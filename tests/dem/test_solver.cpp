@@ -253,21 +253,28 @@ TEST(DemSolver, HistoryCarriedAcrossRebuildAndResort) {
 }
 
 TEST(DemSolver, CheckpointRestoreIsBitForBit) {
-  auto p = box_params(0.4, 0.7, 0.15);
-  p.gravity = Vec3{3, 0, -9};
-  p.sort_interval = 100;
-  p.rolling = RollingModel::epsd2;
-  DemSolver a(p, make_grains(cluster(13)));
-  a.run(1200);
-  DemSolver b(p, make_grains(cluster(13)));
-  b.run(600);
-  const DemCheckpoint c = b.save();
-  DemSolver r(p, make_grains(cluster(1)));  // any state: restore replaces it
-  r.restore(c);
-  r.run(600);
-  EXPECT_EQ(r.step_count(), a.step_count());
-  EXPECT_TRUE(same_bits(test::host_state(a), test::host_state(r)));
-  EXPECT_EQ(a.dissipated().sliding, r.dissipated().sliding);
+  // Both dissipation counts: the end-of-step count's pending half kick is part of the checkpoint.
+  for (bool exact : {false, true}) {
+    auto p = box_params(0.4, 0.7, 0.15);
+    p.gravity = Vec3{3, 0, -9};
+    p.sort_interval = 100;
+    p.rolling = RollingModel::epsd2;
+    p.exact_dissipation = exact;
+    DemSolver a(p, make_grains(cluster(13)));
+    a.run(1200);
+    DemSolver b(p, make_grains(cluster(13)));
+    b.run(600);
+    const DemCheckpoint c = b.save();
+    DemSolver r(p, make_grains(cluster(1)));  // any state: restore replaces it
+    r.restore(c);
+    r.run(600);
+    EXPECT_EQ(r.step_count(), a.step_count());
+    EXPECT_TRUE(same_bits(test::host_state(a), test::host_state(r))) << exact;
+    EXPECT_EQ(a.dissipated().normal, r.dissipated().normal) << exact;
+    EXPECT_EQ(a.dissipated().sliding, r.dissipated().sliding) << exact;
+    EXPECT_EQ(a.dissipated().rolling, r.dissipated().rolling) << exact;
+    EXPECT_GT(a.dissipated().normal, 0.0) << exact;
+  }
 }
 
 TEST(DemSolver, OutflowRemovedAndCounted) {
