@@ -179,7 +179,7 @@ HostGrains generate_deposition(const DepositionParams& p, DepositionReport* repo
     dp.set_pair(1, 1, p.restitution, p.friction, p.rolling_friction);
     dp.gravity = p.gravity;
     dp.rolling = rolling;
-    dp.skin = 0.5 * rmin;
+    dp.skin = p.skin * rmin;
     dp.sort_interval = 500;
     dp.dt = p.dt_fraction * rayleigh_time(rmin, p.density, E, 0.3);
     dp.force_dt = true;
@@ -228,7 +228,7 @@ HostGrains generate_deposition(const DepositionParams& p, DepositionReport* repo
   double E = p.E_settle;
   DemParams dp = params_at(E, RollingModel::cdt, ps);
   std::unique_ptr<DemSolver> solver;
-  int steps = 0;
+  int steps = 0, settle_rebuilds = 0, relax_rebuilds = 0;
   if (!cached) {
     solver = std::make_unique<DemSolver>(dp, g);
     // Do not stop before the top of the column could have fallen to the top of the densest
@@ -236,11 +236,13 @@ HostGrains generate_deposition(const DepositionParams& p, DepositionReport* repo
     const double fall = std::max(0.0, z_top - (p.lo.z + vol / (0.64 * area)));
     steps = settle(*solver, static_cast<int>(std::sqrt(2 * fall / std::fabs(p.gravity.z)) / dp.dt),
                    static_cast<int>(p.max_time / dp.dt), "settling", E);
+    settle_rebuilds = solver->n_rebuilds();
     g = HostGrains(solver->grains().capacity(), "hdz::dem::deposition");
     deep_copy_grains(g, solver->grains());
     if (p.save_settled) p.save_settled(g);
   }
   const double settle_time = steps * dp.dt;
+  const double settle_wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   int relax_stages = 0, relax_steps = 0;
   bool relax_converged = true;
   double relax_time = 0, overlap_settled = -1;
@@ -262,6 +264,7 @@ HostGrains generate_deposition(const DepositionParams& p, DepositionReport* repo
     ++relax_stages;
     relax_steps += n;
     relax_time += n * dp.dt;
+    relax_rebuilds += solver->n_rebuilds();
     g = HostGrains(solver->grains().capacity(), "hdz::dem::deposition");
     deep_copy_grains(g, solver->grains());
   }
@@ -298,6 +301,9 @@ HostGrains generate_deposition(const DepositionParams& p, DepositionReport* repo
     report->height = top - p.lo.z;
     report->solid_fraction = core > 0 ? vs / core : 0.0;
     report->max_overlap = solver->max_overlap_ratio();
+    report->settle_wall_seconds = settle_wall;
+    report->settle_rebuilds = settle_rebuilds;
+    report->relax_rebuilds = relax_rebuilds;
     report->wall_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   }
   for (int i = 0; i < out.n_owned; ++i) {

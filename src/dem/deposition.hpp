@@ -35,6 +35,7 @@ struct DepositionParams {
   double rolling_friction = 0.15;
   double dt_fraction = 0.3;  ///< dt = dt_fraction * Rayleigh time of the smallest grain (settling
                              ///< needs stability, not accuracy)
+  double skin = 0.5;         ///< Verlet skin of the settling runs, fraction of the smallest radius
   double max_time = 1.5;     ///< [s] of settling at most
   double ke_stop = 1e-6;     ///< stop when the mean kinetic energy per grain [J] falls below
   /// Relaxation to the run's stiffness: when E_final > E_settle the settled sample is stiffened
@@ -83,6 +84,9 @@ struct DepositionReport {
   double relax_time = 0;    ///< simulated [s] of all relaxation stages
   double ke_per_grain = 0;  ///< mean kinetic energy per grain at the end [J]
   double wall_seconds = 0;
+  double settle_wall_seconds = 0;  ///< of wall_seconds: insertion and settling
+  int settle_rebuilds = 0;         ///< neighbour-list builds while settling
+  int relax_rebuilds = 0;          ///< and in all relaxation stages
 };
 
 /// Generate the sample; grains carry gid 0..n-1, the given material, zero velocity.
