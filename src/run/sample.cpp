@@ -174,6 +174,7 @@ HostGrains make_deposited_sample(const Scene& s, const SceneDerived& d, std::str
   p.E_settle = s.is_set("sample.settle_youngs_modulus")
                    ? s.real("sample.settle_youngs_modulus")
                    : std::min(s.real("grains.youngs_modulus"), p.E_settle);
+  p.phi_insert = s.real("sample.insert_solid_fraction");
   if (s.is_set("sample.settle_time")) p.max_time = s.real("sample.settle_time");
   p.gravity = {0, 0, -s.real("geometry.gravity")};
   const double E = s.real("grains.youngs_modulus");

@@ -59,6 +59,33 @@ TEST(Deposition, ReproducibleMassFractionsAtRest) {
       rep.n_grains, rep.settle_time, rep.steps, rep.wall_seconds, rep.solid_fraction, rep.max_overlap);
 }
 
+// A denser insertion (a shorter column) falls a shorter distance, to a packing of about the
+// same solid fraction (measured on the 64,009-grain B1-like sample: 0.582 from 0.30,
+// see docs/dem.md).
+TEST(Deposition, DenserInsertionGivesASimilarPacking) {
+  DepositionParams p = params(7);
+  DepositionReport loose, dense;
+  generate_deposition(p, &loose);
+  p.phi_insert = 0.40;
+  const HostGrains g = generate_deposition(p, &dense);
+  EXPECT_EQ(dense.n_grains, loose.n_grains);
+  // (Here the settling ends on the tight ke_stop, not on the fall: the step counts are alike.)
+  // The insertion at 0.40 places every grain without overlap.
+  const HostGrains ins = random_insertion(p, 1.2e-5 / (0.40 * 0.03 * 0.03));  // column top
+  for (int i = 0; i < ins.n_owned; ++i)
+    for (int j = i + 1; j < ins.n_owned; ++j) {
+      double d2 = 0;
+      for (int d = 0; d < 3; ++d) d2 += (ins.x(i, d) - ins.x(j, d)) * (ins.x(i, d) - ins.x(j, d));
+      ASSERT_GE(d2, (ins.r(i) + ins.r(j)) * (ins.r(i) + ins.r(j)));
+    }
+  // a box 5 large grains wide: the bulk fraction of ~800 grains scatters by ~0.01 from seed to seed
+  EXPECT_NEAR(dense.solid_fraction, loose.solid_fraction, 0.03);
+  EXPECT_LT(dense.max_overlap, 0.02);
+  for (int i = 0; i < g.n_owned; ++i) EXPECT_GE(g.x(i, 2), g.r(i) * 0.95);
+  std::printf("insertion at 0.30: %d steps, phi %.3f; at 0.40: %d steps, phi %.3f\n", loose.steps,
+              loose.solid_fraction, dense.steps, dense.solid_fraction);
+}
+
 // Mean kinetic energy per grain after `time` at stiffness E with the deposition box's walls and
 // gravity: what a run at that stiffness sees in its first steps.
 double kinetic_after(const HostGrains& g0, const DepositionParams& p, double E, double time) {
