@@ -196,6 +196,81 @@ void FluidSolver::void_fraction_changed() {
   }
 }
 
+void FluidSolver::set_coupled(bool on) {
+  coupled_ = on;
+  use_fp_ = on;
+  if (on && eps_prev_.extent(0) == 0) {
+    eps_prev_ = Field3<>("hdz::cfd::eps_prev", g_.n[0], g_.n[1], g_.n[2]);
+    Kokkos::deep_copy(eps_prev_, eps_);
+  }
+}
+
+void FluidSolver::reset_void_fraction_history() {
+  if (coupled_) Kokkos::deep_copy(eps_prev_, eps_);
+}
+
+void FluidSolver::cell_velocity(const Kokkos::View<double*** [3], MemSpace>& out) {
+  const MacGrid g = g_;
+  const FaceSet<> U = u_;
+  const MaskSet M{{mask_[0], mask_[1], mask_[2]}};
+  for3(
+      "hdz::cfd::cell_velocity", cell_policy(g), KOKKOS_LAMBDA(int i, int j, int k) {
+        for (int d = 0; d < 3; ++d) {
+          int P[3] = {i, j, k};
+          P[d] += 1;
+          out(i, j, k, d) = 0.5 * (face_value(g, U.c[d], M.c[d], d, i, j, k) +
+                                   face_value(g, U.c[d], M.c[d], d, P[0], P[1], P[2]));
+        }
+      });
+}
+
+void FluidSolver::viscous_stress_divergence(const Kokkos::View<double*** [3], MemSpace>& out) {
+  update_viscosity();
+  update_edge_viscosity();
+  // apply_viscous with dt = 1 gives y = rho u - div(2 mu D u) on the unknown faces.
+  apply_viscous(u_, cg_q_, 1.0, 1.0);
+  const MacGrid g = g_;
+  const FaceSet<> U = u_, Y = cg_q_;
+  const MaskSet M{{mask_[0], mask_[1], mask_[2]}};
+  const Field3<> rho = rho_;
+  const Flag3<> solid = solid_;
+  for3(
+      "hdz::cfd::viscous_divergence", cell_policy(g), KOKKOS_LAMBDA(int i, int j, int k) {
+        for (int d = 0; d < 3; ++d) {
+          double s = 0.0;
+          if (!solid(i, j, k))
+            for (int side = 0; side < 2; ++side) {
+              int A[3] = {i, j, k};
+              A[d] += side;
+              if (face_resolve(g, M.c[d], d, A) != kind_active) continue;
+              if (M.c[d](A[0], A[1], A[2]) != face_unknown) continue;
+              s += face_density(g, rho, d, A) * U.c[d](A[0], A[1], A[2]) - Y.c[d](A[0], A[1], A[2]);
+            }
+          out(i, j, k, d) = 0.5 * s;
+        }
+      });
+}
+
+double FluidSolver::drain_beyond(double x) {
+  const MacGrid g = g_;
+  const Field3<> a = alpha_, eps = eps_;
+  const Flag3<> solid = solid_;
+  const double vol = g.cell_volume();
+  if (!(x < g.n[0] * g.h[0])) return 0.0;
+  const int i0 = x < 0.0 ? 0 : static_cast<int>(std::ceil(x / g.h[0] - 0.5));  // first cell centred beyond x
+  double removed = 0.0;
+  reduce3(
+      "hdz::cfd::drain", cell_policy(g),
+      KOKKOS_LAMBDA(int i, int j, int k, double& acc) {
+        if (i < i0 || solid(i, j, k)) return;
+        acc += eps(i, j, k) * a(i, j, k) * vol;
+        a(i, j, k) = 0.0;
+      },
+      removed);
+  if (removed > 0.0) update_density();
+  return removed;
+}
+
 void FluidSolver::set_slurry_box(const Box& b) {
   auto h = Kokkos::create_mirror_view(alpha_);
   for (int i = 0; i < g_.n[0]; ++i)
@@ -280,6 +355,10 @@ void FluidSolver::advect_vof(double dt) {
   Kokkos::Profiling::pushRegion("hdz::cfd::advect_vof");
   const MacGrid g = g_;
   const Field3<> a = alpha_, q = alpha0_, wy = wy_, eps = eps_;
+  // Coupled: the slurry volume at the start of the step is eps_prev alpha (the grains have moved
+  // since, and the velocity satisfies div(eps u) = -(eps - eps_prev)/dt).
+  const bool cpl = coupled_;
+  const Field3<> ep = coupled_ ? eps_prev_ : eps_;
   const Flag3<> solid = solid_;
   const FaceSet<> U = u_, EF = eps_face_, F = flux_;
   const MaskSet M{{mask_[0], mask_[1], mask_[2]}};
@@ -290,7 +369,7 @@ void FluidSolver::advect_vof(double dt) {
   for3(
       "hdz::cfd::vof_init", cell_policy(g), KOKKOS_LAMBDA(int i, int j, int k) {
         wy(i, j, k) = a(i, j, k) > 0.5 ? 1.0 : 0.0;
-        q(i, j, k) = eps(i, j, k) * a(i, j, k);
+        q(i, j, k) = ep(i, j, k) * a(i, j, k);
       });
   int order[3] = {0, 1, 2};
   if (nstep_ % 2) std::swap(order[0], order[2]);  // alternate the sweep order (Strang-like)
@@ -351,6 +430,10 @@ void FluidSolver::advect_vof(double dt) {
       KOKKOS_LAMBDA(int i, int j, int k, double& acc) {
         if (solid(i, j, k)) return;
         const double e = eps(i, j, k);
+        // The split sweeps' divergence terms sum to H dt div(eps u) = -H (eps - eps_prev): adding
+        // H (eps - eps_prev) back makes their net exactly zero (volume conserved), and a full cell
+        // ends at q = eps, alpha = 1.
+        if (cpl) q(i, j, k) += wy(i, j, k) * (e - ep(i, j, k));
         double v = q(i, j, k) / e;
         const double c = v < 0.0 ? 0.0 : (v > 1.0 ? 1.0 : v);
         acc += math::fabs(c - v) * e * vol;
@@ -738,13 +821,16 @@ void FluidSolver::viscous_solve(double dt) {
   Kokkos::Profiling::popRegion();
 }
 
-void FluidSolver::pressure_projection(double /*dt: the increment is solved as dt p*/) {
+void FluidSolver::pressure_projection(double dt /* the increment is solved as dt p */) {
   Kokkos::Profiling::pushRegion("hdz::cfd::pressure_projection");
   const MacGrid g = g_;
   const MaskSet M{{mask_[0], mask_[1], mask_[2]}};
   const Field3<> rho = rho_, div = div_, phi = phi_;
   const Flag3<> solid = solid_;
   const FaceSet<> US = us_, EF = eps_face_;
+  const bool cpl = coupled_;
+  const Field3<> eps = eps_, ep = coupled_ ? eps_prev_ : eps_;
+  const double idt = 1.0 / dt;
   // Coefficients beta = 1/rho on the faces (zero on walls), periodic duplicates included.
   for (int d = 0; d < 3; ++d) {
     const int D = d;
@@ -780,7 +866,8 @@ void FluidSolver::pressure_projection(double /*dt: the increment is solved as dt
                 face_value(g, US.c[d], M.c[d], d, i, j, k) * face_value(g, EF.c[d], M.c[d], d, i, j, k)) /
                g.h[d];
         }
-        div(i, j, k) = -s;
+        // Coupled: div(eps u) = -d eps/dt, the fluid the moving grains displace.
+        div(i, j, k) = cpl ? -s - (eps(i, j, k) - ep(i, j, k)) * idt : -s;
         phi(i, j, k) = 0.0;  // the increment of an incremental projection starts from zero
       });
   const PoissonStats st = mg_.solve(phi_, div_, prm_.poisson_rtol, prm_.poisson_atol, prm_.poisson_max_iter);
@@ -837,9 +924,11 @@ FluidStepStats FluidSolver::step(double dt) {
   };
   update_viscosity();
   lap(stats_.seconds[0]);
-  advect_vof(dt);
-  update_density();
-  lap(stats_.seconds[1]);
+  if (!coupled_) {
+    advect_vof(dt);
+    update_density();
+    lap(stats_.seconds[1]);
+  }
   momentum_predictor(dt);
   lap(stats_.seconds[2]);
   viscous_solve(dt);
@@ -848,6 +937,12 @@ FluidStepStats FluidSolver::step(double dt) {
   lap(stats_.seconds[4]);
   correct(dt);
   lap(stats_.seconds[5]);
+  if (coupled_) {  // the fraction moves with the projected velocity, then eps_prev = eps
+    advect_vof(dt);
+    update_density();
+    Kokkos::deep_copy(eps_prev_, eps_);
+    lap(stats_.seconds[1]);
+  }
   time_ += dt;
   ++nstep_;
   Kokkos::Profiling::popRegion();
@@ -1020,6 +1115,7 @@ FluidState FluidSolver::save_state() const {
   s.alpha = host_cell_field(alpha_);
   s.p = host_cell_field(p_);
   for (int d = 0; d < 3; ++d) s.u[d] = host_cell_field(u_.c[d]);
+  if (coupled_) s.eps = host_cell_field(eps_);
   return s;
 }
 
@@ -1043,6 +1139,11 @@ void FluidSolver::restore_state(const FluidState& s) {
   fill_from(alpha_, s.alpha);
   fill_from(p_, s.p);
   for (int d = 0; d < 3; ++d) fill_from(u_.c[d], s.u[d]);
+  if (!s.eps.empty()) {
+    fill_from(eps_, s.eps);
+    void_fraction_changed();
+    reset_void_fraction_history();
+  }
   update_density();
 }
 

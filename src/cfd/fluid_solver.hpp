@@ -77,6 +77,7 @@ struct FluidState {
   double time = 0.0;
   std::int64_t step = 0;
   std::vector<double> alpha, p, u[3];
+  std::vector<double> eps;  ///< the void fraction of the last step (coupled runs; empty otherwise)
 };
 
 class FluidSolver {
@@ -99,6 +100,24 @@ class FluidSolver {
   Kokkos::View<double*** [3], MemSpace>& particle_force_density() { return fp_; }
   /// Call after writing eps_f (face averages are refreshed).
   void void_fraction_changed();
+  /// Coupled mode (the grains move): f_p acts on the fluid; the projection enforces
+  /// div(eps u) = -(eps - eps_prev)/dt with eps_prev the void fraction of the previous step, and the
+  /// VOF step moves after the projection so that it advects eps alpha with that velocity (the slurry
+  /// volume sum eps alpha V is then conserved exactly as the grains displace it). Standalone runs
+  /// keep the order and results of the uncoupled solver.
+  void set_coupled(bool on);
+  bool coupled() const { return coupled_; }
+  /// Take the current eps_f as the previous step's (no d eps/dt at the next step): after the first
+  /// deposit of a coupled run, and after a restore.
+  void reset_void_fraction_history();
+  /// Cell-centred velocity (mean of the two faces of each axis; wall faces count as 0) into out.
+  void cell_velocity(const Kokkos::View<double*** [3], MemSpace>& out);
+  /// div(2 mu D(u)) of the current velocity at the cell centres (mean of the two faces of each
+  /// axis; faces that are not unknowns count as 0) into out [N/m^3]. Updates the viscosity first.
+  void viscous_stress_divergence(const Kokkos::View<double*** [3], MemSpace>& out);
+  /// Remove the slurry of every cell whose centre lies beyond x (an outflow sink); returns the
+  /// slurry volume removed [m^3].
+  double drain_beyond(double x);
 
   // --- the stages of one step ---
   void update_viscosity();
@@ -177,6 +196,8 @@ class FluidSolver {
   FaceSet<> cg_r_, cg_z_, cg_p_, cg_q_, diag_;
   PoissonMG mg_;
   bool use_fp_ = false;
+  bool coupled_ = false;
+  Field3<> eps_prev_;
   bool pressure_ready_ = false;
 };
 

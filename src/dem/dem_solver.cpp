@@ -146,6 +146,8 @@ void DemSolver::set_grains(const HostGrains& hg) {
   f_scatter_ = Scatter3(f_pair_);
   t_scatter_ = Scatter3(t_pair_);
   allocate_dissipation(cap);
+  drag_ = drag_tmp_ = Kokkos::View<double**, MemSpace>();
+  fluid_work_ = 0;
   list_ = NeighborList();
   step_ = 0;
   last_sort_step_ = 0;
@@ -232,6 +234,8 @@ void DemSolver::integrate_initial() {
   auto xr = x_ref_;
   const double dt = params_.dt, dtf = 0.5 * params_.dt;
   const double x_end = params_.x_end;
+  const bool drag = drag_enabled();
+  if (drag) drag_half_kick();  // the velocity half kick, with the implicit drag
   double d2max = 0;
   // LIGGGHTS fix nve/sphere initial_integrate; the displacement since the last build rides along.
   Kokkos::parallel_reduce(
@@ -241,7 +245,7 @@ void DemSolver::integrate_initial() {
         const double dtirotate = dtf / (0.4 * r(i) * r(i) * m(i));
         double d2 = 0;
         for (int d = 0; d < 3; ++d) {
-          v(i, d) += dtfm * f(i, d);
+          if (!drag) v(i, d) += dtfm * f(i, d);
           x(i, d) += dt * v(i, d);
           w(i, d) += dtirotate * t(i, d);
           const double dd = x(i, d) - xr(i, d);
@@ -264,18 +268,64 @@ void DemSolver::integrate_final() {
   auto m = g_.m;
   auto r = g_.r;
   const double dtf = 0.5 * params_.dt;
+  const bool drag = drag_enabled();
+  if (drag) drag_half_kick();
   Kokkos::parallel_for(
       "hdz::dem::integrate_final", Kokkos::RangePolicy<ExecSpace>(0, g_.n_owned), KOKKOS_LAMBDA(int i) {
         const double dtfm = dtf / m(i);
         const double dtirotate = dtf / (0.4 * r(i) * r(i) * m(i));
         for (int d = 0; d < 3; ++d) {
-          v(i, d) += dtfm * f(i, d);
+          if (!drag) v(i, d) += dtfm * f(i, d);
           w(i, d) += dtirotate * t(i, d);
         }
       });
   if (diss_ready_) count_dissipative_work(false);
   ++step_;
   Kokkos::Profiling::popRegion();
+}
+
+void DemSolver::enable_drag() {
+  drag_ = Kokkos::View<double**, MemSpace>("hdz::dem::drag", g_.capacity(), static_cast<int>(drag_cols));
+  drag_tmp_ =
+      Kokkos::View<double**, MemSpace>("hdz::dem::drag_tmp", g_.capacity(), static_cast<int>(drag_cols));
+}
+
+// One velocity half kick h = dt/2 with the held drag taken implicitly. The grain (mass m, velocity
+// v, the other forces F of the step) and its partner, the share m_f of the fluid's mass that the
+// exchange assigned to it (velocity u_p), exchange the drag beta (u_p - v) by backward Euler:
+//   v' = v + h F/m + J/m,  u_p' = u_p - J/m_f,  J = h beta (u_p' - v'),
+// so (u_p' - v') = (u_p - v - h F/m) / (1 + h beta (1/m + 1/m_f)). The pair's momentum is exact,
+// the relative velocity cannot overshoot however stiff the drag (beta dt / m is 10^2 - 10^5 in the
+// slurry), and the impulses J summed over the exchange interval are what the fluid receives back.
+// The work of the fluid forces is counted exactly per kick: m (v'^2 - v^2)/2 = (h F + J).(v + v')/2,
+// of which (h F_fluid + J).(v + v')/2 is theirs.
+void DemSolver::drag_half_kick() {
+  auto v = g_.v;
+  auto f = g_.f;
+  auto ff = g_.f_fluid;
+  auto m = g_.m;
+  auto S = drag_;
+  const double h = 0.5 * params_.dt;
+  double work = 0;
+  Kokkos::parallel_reduce(
+      "hdz::dem::drag_half_kick", Kokkos::RangePolicy<ExecSpace>(0, g_.n_owned),
+      KOKKOS_LAMBDA(int i, double& acc) {
+        const double mi = m(i), beta = S(i, drag_beta), imf = S(i, drag_inv_mf);
+        const double den = 1.0 + h * beta * (1.0 / mi + imf);
+        for (int d = 0; d < 3; ++d) {
+          const double a = f(i, d) / mi;
+          const double rel = (S(i, drag_up + d) - v(i, d) - h * a) / den;
+          const double J = h * beta * rel;
+          const double v0 = v(i, d);
+          const double v1 = v0 + h * a + J / mi;
+          v(i, d) = v1;
+          S(i, drag_up + d) -= J * imf;
+          S(i, drag_impulse + d) += J;
+          acc += (h * ff(i, d) + J) * 0.5 * (v0 + v1);
+        }
+      },
+      work);
+  fluid_work_ += work;
 }
 
 // The kinetic energy that a force F of step n+1 (acting on v, and a torque on w) changes over its
@@ -338,6 +388,9 @@ void DemSolver::apply_order(const IntView<>& old_index, int n_new) {
   auto wt = wall_touch_;
   auto wt2 = wall_touch_tmp_;
   const int ncol = static_cast<int>(wall_hist_.extent(1));
+  auto dg = drag_;
+  auto dg2 = drag_tmp_;
+  const int ndrag = static_cast<int>(drag_.extent(1));
   Kokkos::parallel_for(
       "hdz::dem::gather_grains", Kokkos::RangePolicy<ExecSpace>(0, n_new), KOKKOS_LAMBDA(int i) {
         const int o = old_index(i);
@@ -354,6 +407,7 @@ void DemSolver::apply_order(const IntView<>& old_index, int n_new) {
         d.mat(i) = s.mat(o);
         d.gid(i) = s.gid(o);
         for (int k = 0; k < ncol; ++k) wh2(i, k) = wh(o, k);
+        for (int k = 0; k < ndrag; ++k) dg2(i, k) = dg(o, k);
         wt2(i) = wt(o);
       });
   g_tmp_.n_owned = n_new;
@@ -361,6 +415,7 @@ void DemSolver::apply_order(const IntView<>& old_index, int n_new) {
   std::swap(g_, g_tmp_);
   std::swap(wall_hist_, wall_hist_tmp_);
   std::swap(wall_touch_, wall_touch_tmp_);
+  std::swap(drag_, drag_tmp_);
   g_tmp_.n_owned = 0;
 }
 
@@ -846,6 +901,8 @@ DemCheckpoint DemSolver::save() const {
     c.dissipation_pending[k] = diss_pending_[k];
   }
   c.outflow = outflow_;
+  c.drag = host_copy(drag_);
+  c.fluid_work = fluid_work_;
   return c;
 }
 
@@ -880,6 +937,18 @@ void DemSolver::restore(const DemCheckpoint& c) {
     diss_pending_[k] = c.dissipation_pending[k];
   }
   outflow_ = c.outflow;
+  drag_ = Kokkos::View<double**, MemSpace>();
+  drag_tmp_ = Kokkos::View<double**, MemSpace>();
+  if (c.drag.extent(1) > 0) {
+    enable_drag();
+    if (c.drag.extent(0) != drag_.extent(0))
+      throw std::runtime_error("hdz::dem: drag state of the wrong size");
+    auto dh = Kokkos::create_mirror_view(drag_);
+    for (size_t i = 0; i < c.drag.extent(0); ++i)
+      for (size_t k = 0; k < c.drag.extent(1); ++k) dh(i, k) = c.drag(i, k);
+    Kokkos::deep_copy(drag_, dh);
+  }
+  fluid_work_ = c.fluid_work;
   rebuild_requested_ = false;
   max_disp2_ = 0;
   wall_mask_ = 0;

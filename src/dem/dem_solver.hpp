@@ -48,6 +48,8 @@ struct DemCheckpoint {
   double dissipated[3] = {0, 0, 0};           ///< normal damping, sliding, rolling [J]
   double dissipation_pending[3] = {0, 0, 0};  ///< counted at the next half kick [J]
   OutflowStats outflow;
+  Kokkos::View<double**, HostSpace> drag;  ///< the fluid coupling's per-grain drag state (0 columns: dry)
+  double fluid_work = 0;                   ///< work of the fluid forces on the grains [J]
 };
 
 class DemSolver {
@@ -102,6 +104,27 @@ class DemSolver {
   double rayleigh_time() const { return dt_rayleigh_; }
   bool wall_active(int w) const { return (wall_mask_ >> w) & 1u; }
 
+  // --- fluid coupling (src/coupling/coupled_fluid.hpp): the drag held between two exchanges is
+  // integrated implicitly in every half kick, against a partner share of the fluid's mass ---
+  /// Columns of the per-grain drag state, re-ordered with the grains and part of a checkpoint.
+  enum DragCol : int {
+    drag_beta = 0,      ///< Di Felice drag coefficient beta [kg/s] (F^d = beta (u_f - v))
+    drag_inv_mf = 1,    ///< 1 / m_f: the inverse of the grain's share of the fluid's mass [1/kg]
+    drag_up = 2,        ///< 2-4: the partner's (the fluid share's) velocity, advanced with the grain
+    drag_impulse = 5,   ///< 5-7: drag impulse on the grain since the last exchange [N s]
+    drag_v_prev = 8,    ///< 8-10: grain velocity at the last exchange (virtual mass)
+    drag_uf_prev = 11,  ///< 11-13: fluid velocity at the grain at the last exchange (virtual mass)
+    drag_cols = 14
+  };
+  /// Allocate (zeroed) the drag state: from now on every half kick takes the drag implicitly.
+  void enable_drag();
+  bool drag_enabled() const { return drag_.extent(1) > 0; }
+  Kokkos::View<double**, MemSpace>& drag_state() { return drag_; }
+  /// Work done on the grains by the fluid forces (held forces and drag) since the start [J].
+  double fluid_work() const { return fluid_work_; }
+  /// One half kick with the implicit drag (both velocity halves of a step when the drag is on).
+  void drag_half_kick();
+
   /// Replace the grains (e.g. after a scene edit); rebuilds everything, history lost.
   void set_grains(const HostGrains& grains);
 
@@ -131,6 +154,8 @@ class DemSolver {
   IntView<> wall_touch_, wall_touch_tmp_;
   IntView<> wall_cand_;  // bit w: wall w within r + skin at the last build
   Kokkos::View<double**, MemSpace> wall_hist_, wall_hist_tmp_;
+  Kokkos::View<double**, MemSpace> drag_, drag_tmp_;  // drag state (0 columns: dry)
+  double fluid_work_ = 0;
   Vec3View<> x_ref_;
   Vec3View<> f_pair_, t_pair_;  // scatter targets of the j-side contributions
   using Scatter3 =
