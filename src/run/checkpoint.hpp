@@ -4,9 +4,11 @@
 #pragma once
 
 #include <map>
+#include <memory>
 #include <string>
 #include <vector>
 
+#include "src/coupling/coupled_fluid.hpp"
 #include "src/dem/dem_solver.hpp"
 #include "src/io/h5file.hpp"
 
@@ -20,6 +22,8 @@ struct RunCheckpoint {
   std::vector<char> analysis_state;                  ///< AnalysisPost::save_state()
   bool tracer_selected = false;                      ///< the tracked group was chosen (and replayed)
   std::vector<std::int64_t> tracer_gids;             ///< its global ids
+  std::shared_ptr<coupling::CoupledState> fluid;     ///< the fluid and the exchange (wet runs)
+  double slurry_volume0 = 0;                         ///< slurry volume at the start (wet runs)
 };
 
 void write_checkpoint_file(const std::string& path, const RunCheckpoint& c);

@@ -51,11 +51,20 @@ SceneDerived derive(const Scene& s) {
                   d.dt_fraction, kRayleighWarn);
     d.warnings.push_back(buf);
   }
-  if (s.boolean("fluid.enabled"))
-    throw SceneError(
-        s.name() +
-        ": key 'fluid.enabled' = true: the grain–fluid coupling is not implemented yet; the fluid solver "
-        "runs standalone (tests/cfd, perf/compare_interfoam), and scenes run dry");
+  if (s.boolean("fluid.enabled")) {
+    if (s.real("fluid.surface_tension") > 0)
+      throw SceneError(s.name() +
+                       ": key 'fluid.surface_tension' > 0: CSF surface tension is not implemented "
+                       "(allowed: 0; the Weber number of the scenes is large, SPEC §3)");
+    if (s.real("geometry.gate_release_time") > 0)
+      throw SceneError(s.name() +
+                       ": key 'geometry.gate_release_time' > 0 with fluid.enabled: the fluid has no "
+                       "gate, the slurry is released at t = 0 (allowed: <= 0)");
+    const long long nc = s.integer("fluid.coupling_interval");
+    if (s.real("run.end_time") / s.real("dem.timestep") < nc)
+      throw SceneError(s.name() + ": key 'fluid.coupling_interval' = " + std::to_string(nc) +
+                       " steps is longer than the whole run");
+  }
   d.skin = s.is_set("dem.skin") ? s.real("dem.skin") : 0.25 * d.r_min;
 
   const double xB = s.real("geometry.barrier_x"), WB = s.real("geometry.barrier_thickness");
@@ -79,6 +88,8 @@ SceneDerived derive(const Scene& s) {
   if (s.integer("run.max_steps") > 0) d.n_steps = std::min(d.n_steps, s.integer("run.max_steps"));
   // Grains: 10 Views (~200 B) + neighbour slots (~12 per grain x (4 B index + 48 B history)).
   d.memory_bytes = static_cast<double>(d.n_grains) * (200 + 12 * 52);
+  d.kernel_width = s.is_set("fluid.kernel_width") ? s.real("fluid.kernel_width")
+                                                  : std::max(s.real("fluid.cell_size"), 2 * d.r_max);
   if (s.boolean("fluid.enabled")) {
     const double h = s.real("fluid.cell_size");
     const double cells = (d.x_end / h) * (W / h) * (d.top / h);
@@ -114,6 +125,12 @@ std::string describe(const Scene& s, const SceneDerived& d) {
   std::snprintf(buf, sizeof buf, "DEM steps: %lld; memory estimate %.1f MiB\n", d.n_steps,
                 d.memory_bytes / 1048576.0);
   os << buf;
+  if (s.boolean("fluid.enabled")) {
+    std::snprintf(buf, sizeof buf,
+                  "fluid: cells of %.4g m, smoothing bandwidth %.4g m, exchange every %lld steps\n",
+                  s.real("fluid.cell_size"), d.kernel_width, s.integer("fluid.coupling_interval"));
+    os << buf;
+  }
   for (auto& w : d.warnings) os << "warning: " << w << "\n";
   return os.str();
 }

@@ -26,6 +26,7 @@ struct SceneDerived {
   long long n_steps = 0;          ///< DEM steps to run.end_time (or run.max_steps)
   double sample_fill_height = 0;  ///< height the sample would fill at a loose packing of 0.58 [m]
   double memory_bytes = 0;        ///< estimate of the device memory
+  double kernel_width = 0;        ///< coupling smoothing bandwidth b [m] (wet scenes)
   std::vector<std::string> warnings;
 };
 

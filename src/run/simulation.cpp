@@ -21,6 +21,8 @@
 #include "hdz/config.hpp"
 #include "src/analysis/in_situ_analysis.hpp"
 #include "src/analysis/postprocess.hpp"
+#include "src/cfd/fluid_output.hpp"
+#include "src/coupling/coupled_fluid.hpp"
 #include "src/dem/dem_solver.hpp"
 #include "src/io/h5file.hpp"
 #include "src/run/checkpoint.hpp"
@@ -92,6 +94,12 @@ struct Simulation::Impl {
   SceneDerived d;
   std::string dir, name, out_path, chk_path, summary_path;
   std::unique_ptr<dem::DemSolver> dem;
+  // the fluid of a wet scene and its exchange with the grains (every N_c steps)
+  std::unique_ptr<coupling::CoupledFluid> cpl;
+  long long coupling_interval = 0;
+  std::vector<double> fluid_field_times;
+  size_t next_fluid_field = 0;
+  double slurry_volume0 = 0;
   io::H5File out;
   std::mutex out_mutex;  // the output file is touched by the main thread and async stages
   TaskGraph graph;
@@ -158,6 +166,12 @@ struct Simulation::Impl {
                                  c.scene_hash + ", this scene " + scene.physics_hash() + ")");
       dem = std::make_unique<dem::DemSolver>(params, c.dem.grains);
       dem->restore(c.dem);
+      if (scene.boolean("fluid.enabled")) {
+        if (!c.fluid) throw std::runtime_error("--resume: the checkpoint holds no fluid state");
+        setup_fluid(c.dem.grains);
+        cpl->restore(*c.fluid);
+        slurry_volume0 = c.slurry_volume0;
+      }
       resume_analysis_state = c.analysis_state;
       tracer_selected = c.tracer_selected;
       tracer_gids = c.tracer_gids;
@@ -173,6 +187,21 @@ struct Simulation::Impl {
       dem = std::make_unique<dem::DemSolver>(params, g);
       out = io::H5File(out_path, io::H5File::Mode::create);
       write_header();
+      if (scene.boolean("fluid.enabled")) {
+        const double fill = setup_fluid(g);
+        cfd::Box box;
+        box.hi[0] = scene.real("geometry.sample_length");
+        box.hi[1] = scene.real("geometry.width");
+        box.hi[2] = fill;
+        cpl->fluid().set_slurry_box(box);
+        cpl->start(*dem);
+        slurry_volume0 = cpl->fluid().slurry_volume();
+        char buf[256];
+        std::snprintf(buf, sizeof buf,
+                      "hdz: slurry fills the sample box to z = %.4f m: %.5f m^3 in the pores", fill,
+                      slurry_volume0);
+        say(buf);
+      }
     }
     setup_analysis();
     declare_stages();
@@ -186,6 +215,54 @@ struct Simulation::Impl {
     say(std::string("hdz: analysis output ") +
         (overlap ? "overlapped on a worker thread"
                  : "inline (no core free for a worker thread; HDZ_OVERLAP=1 forces it)"));
+  }
+
+  // The fluid grid and the exchange; returns the slurry fill height of a fresh start.
+  double setup_fluid(const HostGrains& g) {
+    FluidSetup fs = make_fluid_setup(scene, d, g);
+    cpl = std::make_unique<coupling::CoupledFluid>(fs.fluid, fs.coupling);
+    coupling_interval = fs.coupling.interval;
+    const auto& gr = cpl->fluid().grid();
+    char buf[400];
+    std::snprintf(
+        buf, sizeof buf,
+        "hdz: fluid: %d x %d x %d cells of %.4g m (%.3f x %.3f x %.3f m), slurry %s tau0 = %g Pa, "
+        "kappa = %g Pa s^n, n = %g; exchange every %lld DEM steps (%.3g s), smoothing bandwidth %.4g m",
+        gr.n[0], gr.n[1], gr.n[2], gr.h[0], gr.n[0] * gr.h[0], gr.n[1] * gr.h[1], gr.n[2] * gr.h[2],
+        scene.string("fluid.regularization").c_str(), fs.fluid.slurry.tau0, fs.fluid.slurry.kappa,
+        fs.fluid.slurry.n, coupling_interval, coupling_interval * scene.real("dem.timestep"),
+        fs.coupling.smoothing.bandwidth);
+    say(buf);
+    fluid_field_times = scene.reals("analysis.field_times");
+    std::sort(fluid_field_times.begin(), fluid_field_times.end());
+    return fs.fill_height;
+  }
+
+  void exchange(long long step) {
+    const double T = coupling_interval * scene.real("dem.timestep");
+    const auto st = cpl->exchange(*dem, T);
+    auto& fl = cpl->fluid();
+    const double t = dem->time();
+    const double vol = fl.slurry_volume();
+    std::lock_guard<std::mutex> lock(out_mutex);
+    out.append("/fluid/series/time", t);
+    out.append("/fluid/series/slurry_volume", vol);
+    out.append("/fluid/series/drained", cpl->drained_volume());
+    out.append("/fluid/series/substeps", st.substeps);
+    out.append("/fluid/series/dt", st.dt_fluid);
+    out.append("/fluid/series/viscous_iterations", st.last.viscous_iterations);
+    out.append("/fluid/series/poisson_iterations", st.last.poisson_iterations);
+    out.append("/fluid/series/clipped_cells", st.clipped_cells);
+    out.append("/fluid/series/vof_clipped", st.last.vof_clipped);
+    out.append("/fluid/series/front", fl.front_position());
+    out.append("/fluid/series/seconds_fluid", st.seconds_fluid);
+    out.append("/fluid/series/seconds_transfer", st.seconds_transfer);
+    while (next_fluid_field < fluid_field_times.size() && t + 1e-12 >= fluid_field_times[next_fluid_field]) {
+      char grp[64];
+      std::snprintf(grp, sizeof grp, "/fluid/fields/%012lld", step);
+      if (!out.exists(grp)) cfd::write_fields(out, fl, grp);
+      ++next_fluid_field;
+    }
   }
 
   void setup_analysis() {
@@ -244,6 +321,7 @@ struct Simulation::Impl {
     frame->energy_in.dissipated_sliding = diss.sliding;
     frame->energy_in.dissipated_rolling = diss.rolling;
     frame->energy_in.elastic = dem->elastic_energy().total();
+    frame->energy_in.work_fluid = dem->fluid_work();
     const bool fields = field_steps.count(step) > 0;
     std::shared_ptr<HostGrains> particles;
     if (fields) {
@@ -341,6 +419,17 @@ struct Simulation::Impl {
                nullptr,
                {},
                {}});
+    if (cpl) {
+      const long long nc = coupling_interval;
+      graph.add({"coupling.exchange",
+                 {"grains.x", "grains.v", "grains.f", "fluid"},
+                 {"grains.f", "fluid", "output"},
+                 [nc](long long st) { return (st + 1) % nc == 0; },
+                 [this](long long st) { exchange(st + 1); },
+                 nullptr,
+                 {},
+                 {}});
+    }
     if (ana) {
       // The frame handed from the sync part to the async part is copied into the closure
       // when the async part starts (pending_* are read by run_async before the next sync part).
@@ -420,6 +509,10 @@ struct Simulation::Impl {
     c.dem = dem->save();
     c.scene_hash = scene.physics_hash();
     if (post) c.analysis_state = post->save_state();
+    if (cpl) {
+      c.fluid = std::make_shared<coupling::CoupledState>(cpl->save());
+      c.slurry_volume0 = slurry_volume0;
+    }
     c.wall_s = wall_before + since(t_start);
     {
       std::lock_guard<std::mutex> lock(out_mutex);
@@ -442,6 +535,7 @@ struct Simulation::Impl {
     const double t_sel = dem->time();
     RunCheckpoint c = read_checkpoint(replay_path);
     dem->restore(c.dem);
+    if (cpl && c.fluid) cpl->restore(*c.fluid);
     post->load_state(c.analysis_state);
     {
       std::lock_guard<std::mutex> lock(out_mutex);
@@ -534,6 +628,7 @@ struct Simulation::Impl {
       std::lock_guard<std::mutex> lock(out_mutex);
       out.write_attr("/run", "completed", static_cast<std::int64_t>(!interrupted));
       out.write_attr("/run", "state_hash", res.state_hash);
+      if (cpl) write_fluid_xdmf();
       if (interrupted)
         out.flush();  // stays NAME.partial: never mistaken for complete
       else
@@ -557,6 +652,16 @@ struct Simulation::Impl {
                   res.state_hash.c_str());
     say(buf);
     return res;
+  }
+
+  // ParaView index of the fluid snapshots (NAME_fluid.xmf next to NAME.h5).
+  void write_fluid_xdmf() {
+    std::vector<cfd::FieldSnapshot> snaps;
+    out.flush();
+    if (!out.exists("/fluid/fields")) return;
+    for (auto& c : out.children("/fluid/fields"))
+      snaps.push_back({"/fluid/fields/" + c, std::stoll(c) * scene.real("dem.timestep")});
+    cfd::write_xdmf(dir + "/" + name + "_fluid.xmf", name + ".h5", cpl->fluid().grid(), snaps);
   }
 
   std::string headline_text() {
@@ -633,6 +738,19 @@ struct Simulation::Impl {
     js << "  \"n_grains\": " << dem->n_grains() << ",\n";
     js << "  \"grains_removed\": " << dem->outflow().grains_removed << ",\n";
     js << "  \"mass_removed_kg\": " << json_number(dem->outflow().mass_removed) << ",\n";
+    if (cpl) {
+      auto& fl = cpl->fluid();
+      const double vol = fl.slurry_volume();
+      js << "  \"fluid_cells\": " << fl.grid().n_cells() << ",\n";
+      js << "  \"fluid_exchanges\": " << cpl->exchanges() << ",\n";
+      js << "  \"fluid_slurry_volume_initial_m3\": " << json_number(slurry_volume0) << ",\n";
+      js << "  \"fluid_slurry_volume_m3\": " << json_number(vol) << ",\n";
+      js << "  \"fluid_slurry_drained_m3\": " << json_number(cpl->drained_volume()) << ",\n";
+      js << "  \"fluid_slurry_volume_rel_change\": "
+         << json_number((vol + cpl->drained_volume() - slurry_volume0) / slurry_volume0) << ",\n";
+      js << "  \"fluid_front_m\": " << json_number(fl.front_position()) << ",\n";
+      js << "  \"fluid_work_on_grains_J\": " << json_number(dem->fluid_work()) << ",\n";
+    }
     {
       std::lock_guard<std::mutex> lock(head_mutex);
       // The live values of the progress line (L_d, alpha, N_Fr of the latest frame) are not

@@ -106,6 +106,45 @@ TEST(Simulation, ResumeFromCheckpointIsBitForBit) {
     EXPECT_EQ(json_value(o.output_dir + "/summary.json", key), json_value(full.summary_file, key)) << key;
 }
 
+// The same tiny scene with the slurry and air: the fluid, the per-grain drag state and the
+// exchange counters are part of the checkpoint, so a wet run resumed mid-interval (777 is not a
+// multiple of N_c = 50) ends bit for bit where the uninterrupted one ends, fluid series included.
+TEST(Simulation, WetResumeFromCheckpointIsBitForBit) {
+  std::string wet = std::string(kScene) + R"(
+[fluid]
+enabled = true
+cell_size = 0.012
+coupling_interval = 50
+)";
+  RunOptions o;
+  o.progress = 0;
+  o.quiet = true;
+  o.output_dir = tmpdir("wet_full");
+  auto full = Simulation(Scene::from_string(wet, "tiny_wet.toml"), o).run();
+  ASSERT_TRUE(full.completed);
+  o.output_dir = tmpdir("wet_split");
+  o.stop_after_steps = 777;
+  auto first = Simulation(Scene::from_string(wet, "tiny_wet.toml"), o).run();
+  EXPECT_FALSE(first.completed);
+  o.stop_after_steps = 0;
+  o.resume = true;
+  auto second = Simulation(Scene::from_string(wet, "tiny_wet.toml"), o).run();
+  ASSERT_TRUE(second.completed);
+  EXPECT_EQ(second.state_hash, full.state_hash) << "resumed wet run differs from the uninterrupted one";
+  hdz::io::H5File a(full.output_file, hdz::io::H5File::Mode::read);
+  hdz::io::H5File b(second.output_file, hdz::io::H5File::Mode::read);
+  for (const char* ds : {"/fluid/series/time", "/fluid/series/slurry_volume", "/fluid/series/front"}) {
+    ASSERT_TRUE(a.exists(ds)) << ds;
+    EXPECT_EQ(a.read_doubles(ds), b.read_doubles(ds)) << ds;
+  }
+  EXPECT_EQ(a.read_doubles("/fluid/series/time").size(), 2000u / 50u);
+  for (const char* key : {"fluid_slurry_volume_m3", "fluid_work_on_grains_J", "hdz_Ts_max"})
+    EXPECT_EQ(json_value(o.output_dir + "/summary.json", key), json_value(full.summary_file, key)) << key;
+  // The slurry is conserved as the grains displace it: sum eps alpha V plus what drained.
+  const double rel = std::stod(json_value(full.summary_file, "fluid_slurry_volume_rel_change"));
+  EXPECT_LT(std::fabs(rel), 1e-6) << rel;
+}
+
 TEST(Simulation, TrackedGroupGetsItsPastByDeterministicReplay) {
   RunOptions o;
   o.progress = 0;

@@ -1,0 +1,311 @@
+// The coupled exchange, see coupled_fluid.hpp.
+#include "src/coupling/coupled_fluid.hpp"
+
+#include <cmath>
+#include <stdexcept>
+#include <string>
+
+#include "kernels/coupling/fluid_forces.hpp"
+
+namespace hdz {
+namespace coupling {
+
+using dem::DemSolver;
+
+CoupledFluid::CoupledFluid(const cfd::FluidParams& fp, const CouplingParams& cp)
+    : fp_(fp), cp_(cp), fluid_(std::make_unique<cfd::FluidSolver>(fp)) {
+  if (cp_.interval < 1) throw std::invalid_argument("hdz::coupling: the coupling interval must be >= 1 step");
+  const auto& g = fluid_->grid();
+  check_smoothing(g, cp_.smoothing);
+  solid_ = cfd::Field3<>("hdz::coupling::solid_volume", g.n[0], g.n[1], g.n[2]);
+  eps_old_ = cfd::Field3<>("hdz::coupling::eps_old", g.n[0], g.n[1], g.n[2]);
+  eps_new_ = cfd::Field3<>("hdz::coupling::eps_new", g.n[0], g.n[1], g.n[2]);
+  scalar_ = cfd::Field3<>("hdz::coupling::scalar", g.n[0], g.n[1], g.n[2]);
+  cell_u_ = CellVec3<>("hdz::coupling::cell_u", g.n[0], g.n[1], g.n[2]);
+  cell_div_tau_ = CellVec3<>("hdz::coupling::cell_div_tau", g.n[0], g.n[1], g.n[2]);
+  cell_k_ = CellVec3<>("hdz::coupling::cell_k", g.n[0], g.n[1], g.n[2]);
+}
+
+void CoupledFluid::start(DemSolver& dem) {
+  auto& gr = dem.grains();
+  const auto& g = fluid_->grid();
+  if (!dem.drag_enabled()) dem.enable_drag();
+  deposit_volume(g, cp_.smoothing, gr.x, gr.r, gr.n_owned, solid_);
+  void_fraction(g, cp_.smoothing, solid_, fluid_->void_fraction());
+  fluid_->void_fraction_changed();
+  fluid_->set_coupled(true);
+  fluid_->reset_void_fraction_history();
+  evaluate_grain_forces(dem, static_cast<double>(cp_.interval) * dem.params().dt, true);
+}
+
+void CoupledFluid::deposit_impulse(DemSolver& dem, double T, const cfd::Field3<>& eps) {
+  auto& gr = dem.grains();
+  const int n = gr.n_owned;
+  const auto& g = fluid_->grid();
+  const auto& sp = cp_.smoothing;
+  // Fluid mass per cell M_c = rho eps V_c, and the mass each grain's kernel covers, N_i = sum_c w M.
+  {
+    auto M = scalar_;
+    auto al = fluid_->alpha();
+    auto solid = fluid_->solid();
+    const double rs = fp_.rho_slurry, ra = fp_.rho_air, vc = g.cell_volume();
+    Kokkos::parallel_for(
+        "hdz::coupling::fluid_mass",
+        Kokkos::MDRangePolicy<ExecSpace, Kokkos::Rank<3>>({0, 0, 0}, {g.n[0], g.n[1], g.n[2]}),
+        KOKKOS_LAMBDA(int i, int j, int k) {
+          M(i, j, k) =
+              solid(i, j, k) ? 0.0 : (al(i, j, k) * rs + (1.0 - al(i, j, k)) * ra) * eps(i, j, k) * vc;
+        });
+  }
+  ScalarView<> N("hdz::coupling::kernel_mass", n);
+  interpolate_scalar(g, sp, gr.x, n, scalar_, N);
+  Vec3View<> P("hdz::coupling::impulse", n);
+  auto ff = gr.f_fluid;
+  auto S = dem.drag_state();
+  // The fluid's impulse on grain i over the interval: the held forces for T, plus the drag
+  // impulses the half kicks summed; divided by the kernel's fluid mass.
+  Kokkos::parallel_for(
+      "hdz::coupling::grain_impulse", Kokkos::RangePolicy<ExecSpace>(0, n), KOKKOS_LAMBDA(int i) {
+        const double iN = N(i) > 0.0 ? 1.0 / N(i) : 0.0;
+        for (int d = 0; d < 3; ++d) P(i, d) = (T * ff(i, d) + S(i, DemSolver::drag_impulse + d)) * iN;
+      });
+  // The reaction is spread in proportion to w_ic M_c, not to w_ic alone: every cell of a grain's
+  // kernel gets the same acceleration from it. Spread by volume, a slurry grain near the free
+  // surface pushed its buoyancy's reaction into the air cells above (1600 times lighter), which
+  // then accelerated without bound. The weights w_ic M_c / N_i of each grain sum to 1: the total
+  // is still exactly sum_i P_i.
+  auto fpd = fluid_->particle_force_density();
+  deposit_vector(g, sp, gr.x, P, n, 1.0 / T, fpd);
+  {
+    auto M = scalar_;
+    const double ivc = 1.0 / g.cell_volume();
+    // f_p = + M_c sum_i w_ic P_i / (N_i T V_c): the fluid solver applies -f_p (the reaction).
+    Kokkos::parallel_for(
+        "hdz::coupling::force_density",
+        Kokkos::MDRangePolicy<ExecSpace, Kokkos::Rank<3>>({0, 0, 0}, {g.n[0], g.n[1], g.n[2]}),
+        KOKKOS_LAMBDA(int i, int j, int k) {
+          for (int d = 0; d < 3; ++d) fpd(i, j, k, d) *= M(i, j, k) * ivc;
+        });
+  }
+}
+
+ExchangeStats CoupledFluid::exchange(DemSolver& dem, double T) {
+  ExchangeStats st;
+  Kokkos::Timer timer;
+  auto& gr = dem.grains();
+  const auto& g = fluid_->grid();
+  Kokkos::deep_copy(eps_old_, fluid_->void_fraction());
+  deposit_volume(g, cp_.smoothing, gr.x, gr.r, gr.n_owned, solid_);
+  st.clipped_cells = void_fraction(g, cp_.smoothing, solid_, eps_new_);
+  deposit_impulse(dem, T, eps_new_);
+  Kokkos::fence();
+  st.seconds_transfer = timer.seconds();
+  timer.reset();
+
+  // Sub-steps: as many as the fluid's stability limit asks (the void fraction is moved linearly
+  // from the old to the new deposit across them, so d eps/dt is spread evenly).
+  const double dt_stable = fluid_->stable_dt();
+  int nsub = static_cast<int>(std::ceil(T / dt_stable - 1e-9));
+  nsub = nsub < 1 ? 1 : nsub;
+  if (nsub > cp_.max_substeps)
+    throw std::runtime_error("hdz::coupling: the fluid would need " + std::to_string(nsub) +
+                             " sub-steps for one exchange (stable step " + std::to_string(dt_stable) +
+                             " s): the flow has diverged or the coupling interval is far too long");
+  const double dts = T / nsub;
+  auto eps = fluid_->void_fraction();
+  const auto e0 = eps_old_, e1 = eps_new_;
+  for (int s = 0; s < nsub; ++s) {
+    const double wgt = static_cast<double>(s + 1) / nsub;
+    Kokkos::parallel_for(
+        "hdz::coupling::eps_substep",
+        Kokkos::MDRangePolicy<ExecSpace, Kokkos::Rank<3>>({0, 0, 0}, {g.n[0], g.n[1], g.n[2]}),
+        KOKKOS_LAMBDA(int i, int j, int k) {
+          eps(i, j, k) = s + 1 == nsub ? e1(i, j, k) : e0(i, j, k) + wgt * (e1(i, j, k) - e0(i, j, k));
+        });
+    fluid_->void_fraction_changed();
+    st.last = fluid_->step(dts);
+  }
+  st.substeps = nsub;
+  st.dt_fluid = dts;
+  st.drained = fluid_->drain_beyond(cp_.drain_x);
+  drained_ += st.drained;
+  Kokkos::fence();
+  st.seconds_fluid = timer.seconds();
+  timer.reset();
+  evaluate_grain_forces(dem, T, false);
+  Kokkos::fence();
+  st.seconds_transfer += timer.seconds();
+  ++exchanges_;
+  return st;
+}
+
+void CoupledFluid::evaluate_grain_forces(DemSolver& dem, double T, bool first) {
+  auto& gr = dem.grains();
+  const int n = gr.n_owned;
+  const auto& g = fluid_->grid();
+  const auto& sp = cp_.smoothing;
+  Vec3View<> uf("hdz::coupling::uf", n), dtau("hdz::coupling::div_tau", n), kv("hdz::coupling::beta_vec", n);
+  ScalarView<> eg("hdz::coupling::eps_at_grain", n), ag("hdz::coupling::alpha_at_grain", n),
+      rg("hdz::coupling::share_at_grain", n);
+  fluid_->cell_velocity(cell_u_);
+  interpolate_vector(g, sp, gr.x, n, cell_u_, uf);
+  interpolate_scalar(g, sp, gr.x, n, fluid_->void_fraction(), eg);
+  interpolate_scalar(g, sp, gr.x, n, fluid_->alpha(), ag);
+  if (cp_.viscous_force) {
+    fluid_->viscous_stress_divergence(cell_div_tau_);
+    interpolate_vector(g, sp, gr.x, n, cell_div_tau_, dtau);
+  }
+  const double rs = fp_.rho_slurry, ra = fp_.rho_air, mua = fp_.mu_air;
+  const cfd::HerschelBulkley hb = fp_.slurry;
+  auto x = gr.x;
+  auto v = gr.v;
+  auto r = gr.r;
+  auto S = dem.drag_state();
+  // 1. The drag coefficient of every grain, and its sum per cell K = sum_i w beta_i.
+  Kokkos::parallel_for(
+      "hdz::coupling::drag_coefficient", Kokkos::RangePolicy<ExecSpace>(0, n), KOKKOS_LAMBDA(int i) {
+        const double a = ag(i) < 0.0 ? 0.0 : (ag(i) > 1.0 ? 1.0 : ag(i));
+        const double rho_f = a * rs + (1.0 - a) * ra;
+        const Vec3 u = load3(uf, i) - load3(v, i);
+        const double slip = norm(u);
+        const double mu = a * slurry_viscosity(hb, grain_shear_rate(slip, r(i))) + (1.0 - a) * mua;
+        const double beta = di_felice_beta(eg(i), rho_f, mu, r(i), slip);
+        S(i, DemSolver::drag_beta) = beta;
+        kv(i, 0) = beta;
+        kv(i, 1) = 0.0;
+        kv(i, 2) = 0.0;
+      });
+  deposit_vector(g, sp, x, kv, n, 1.0, cell_k_);
+  // 2. Each grain's share of the fluid mass: m_f = beta_i sum_c w_ic M_c / K_c. The shares of all
+  // the grains sum to the fluid mass of the cells they touch (deposit and interpolation are
+  // transposes), so the fluid never gives more than it holds.
+  {
+    auto R = scalar_;
+    auto K = cell_k_;
+    auto al = fluid_->alpha();
+    auto ep = fluid_->void_fraction();
+    auto solid = fluid_->solid();
+    const double vc = g.cell_volume();
+    Kokkos::parallel_for(
+        "hdz::coupling::fluid_share",
+        Kokkos::MDRangePolicy<ExecSpace, Kokkos::Rank<3>>({0, 0, 0}, {g.n[0], g.n[1], g.n[2]}),
+        KOKKOS_LAMBDA(int i, int j, int k) {
+          const double kc = K(i, j, k, 0);
+          const double rho = al(i, j, k) * rs + (1.0 - al(i, j, k)) * ra;
+          R(i, j, k) = (kc > 0.0 && !solid(i, j, k)) ? rho * ep(i, j, k) * vc / kc : 0.0;
+        });
+  }
+  interpolate_scalar(g, sp, x, n, scalar_, rg);
+  // 3. Held forces (buoyancy, virtual mass, viscous) and the drag state of the next interval.
+  auto f = gr.f;
+  auto ff = gr.f_fluid;
+  auto m = gr.m;
+  const Vec3 grav{fp_.gravity[0], fp_.gravity[1], fp_.gravity[2]};
+  const bool vm = cp_.virtual_mass && !first, visc = cp_.viscous_force;
+  const double iT = 1.0 / T;
+  Kokkos::parallel_for(
+      "hdz::coupling::held_forces", Kokkos::RangePolicy<ExecSpace>(0, n), KOKKOS_LAMBDA(int i) {
+        const double a = ag(i) < 0.0 ? 0.0 : (ag(i) > 1.0 ? 1.0 : ag(i));
+        const double rho_f = a * rs + (1.0 - a) * ra;
+        const double vol = (4.0 / 3.0) * M_PI * r(i) * r(i) * r(i);
+        double beta = S(i, DemSolver::drag_beta);
+        const double mf = beta * rg(i);
+        double imf = mf > 0.0 ? 1.0 / mf : 0.0;
+        if (!(mf > 0.0)) beta = 0.0;  // no fluid around to exchange with
+        Vec3 F = buoyancy(rho_f, vol, grav);
+        const Vec3 up = load3(v, i), uu = load3(uf, i);
+        if (vm) {
+          const Vec3 vp{S(i, DemSolver::drag_v_prev), S(i, DemSolver::drag_v_prev + 1),
+                        S(i, DemSolver::drag_v_prev + 2)};
+          const Vec3 fp{S(i, DemSolver::drag_uf_prev), S(i, DemSolver::drag_uf_prev + 1),
+                        S(i, DemSolver::drag_uf_prev + 2)};
+          const Vec3 ap = iT * (up - vp), af = iT * (uu - fp);
+          F = F + virtual_mass_force(up, uu, ap, af, rho_f, vol, r(i));
+        }
+        // The stress field's force on the displaced volume, +V div(tau) (SPEC §4's "-(div tau) V"
+        // with div tau in the momentum-flux sign of CFD-DEM codes; docs/coupling.md).
+        if (visc) F = F + vol * load3(dtau, i);
+        S(i, DemSolver::drag_beta) = beta;
+        S(i, DemSolver::drag_inv_mf) = imf;
+        const double Fd[3] = {F.x, F.y, F.z}, ud[3] = {uu.x, uu.y, uu.z}, vd[3] = {up.x, up.y, up.z};
+        for (int d = 0; d < 3; ++d) {
+          // The step's force array already holds the old held force: swap it for the new one so
+          // that every half kick of the interval sees the same held force (T F exactly).
+          f(i, d) += Fd[d] - ff(i, d);
+          ff(i, d) = Fd[d];
+          S(i, DemSolver::drag_up + d) = ud[d];
+          S(i, DemSolver::drag_impulse + d) = 0.0;
+          S(i, DemSolver::drag_v_prev + d) = vd[d];
+          S(i, DemSolver::drag_uf_prev + d) = ud[d];
+        }
+        (void)m;
+      });
+}
+
+CoupledState CoupledFluid::save() const {
+  CoupledState s;
+  s.fluid = fluid_->save_state();
+  s.exchanges = exchanges_;
+  s.drained = drained_;
+  return s;
+}
+
+void CoupledFluid::restore(const CoupledState& s) {
+  fluid_->set_coupled(true);
+  fluid_->restore_state(s.fluid);
+  exchanges_ = s.exchanges;
+  drained_ = s.drained;
+}
+
+Vec3 CoupledFluid::fluid_momentum() const {
+  const auto& g = fluid_->grid();
+  auto& fl = const_cast<cfd::FluidSolver&>(*fluid_);
+  const auto a = fl.host_cell_field(fl.alpha());
+  const auto e = fl.host_cell_field(fl.void_fraction());
+  double P[3] = {0, 0, 0};
+  const double rs = fp_.rho_slurry, ra = fp_.rho_air;
+  for (int d = 0; d < 3; ++d) {
+    const auto uc = fl.host_cell_velocity(d);
+    for (std::size_t c = 0; c < uc.size(); ++c) {
+      const double rho = a[c] * rs + (1.0 - a[c]) * ra;
+      P[d] += e[c] * rho * uc[c] * g.cell_volume();
+    }
+  }
+  return Vec3{P[0], P[1], P[2]};
+}
+
+void write_fluid_checkpoint(io::H5File& f, const CoupledState& s) {
+  const auto& st = s.fluid;
+  auto put = [&](const std::string& name, const std::vector<double>& v) {
+    f.write_array("/fluid/" + name, v, {std::uint64_t(v.size())});
+  };
+  put("alpha", st.alpha);
+  put("p", st.p);
+  put("u_x", st.u[0]);
+  put("u_y", st.u[1]);
+  put("u_z", st.u[2]);
+  put("eps", st.eps);
+  f.write_array("/fluid/time", std::vector<double>{st.time}, {1});
+  f.write_array("/fluid/step", std::vector<std::int64_t>{st.step}, {1});
+  f.write_array("/fluid/exchanges", std::vector<std::int64_t>{s.exchanges}, {1});
+  f.write_array("/fluid/drained", std::vector<double>{s.drained}, {1});
+}
+
+CoupledState read_fluid_checkpoint(const io::H5File& f) {
+  CoupledState s;
+  auto& st = s.fluid;
+  st.alpha = f.read_doubles("/fluid/alpha");
+  st.p = f.read_doubles("/fluid/p");
+  st.u[0] = f.read_doubles("/fluid/u_x");
+  st.u[1] = f.read_doubles("/fluid/u_y");
+  st.u[2] = f.read_doubles("/fluid/u_z");
+  st.eps = f.read_doubles("/fluid/eps");
+  st.time = f.read_doubles("/fluid/time").at(0);
+  st.step = f.read_ints("/fluid/step").at(0);
+  s.exchanges = f.read_ints("/fluid/exchanges").at(0);
+  s.drained = f.read_doubles("/fluid/drained").at(0);
+  return s;
+}
+
+}  // namespace coupling
+}  // namespace hdz

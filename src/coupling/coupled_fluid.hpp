@@ -1,0 +1,95 @@
+// The coupled CFD-DEM exchange of SPEC §4: the DEM advances N_c steps, the grains' volume and
+// their fluid impulse are deposited on the fluid's grid, the fluid advances N_c dt (in as many
+// sub-steps as its stability needs), and the fluid forces on every grain are evaluated and held
+// for the next N_c DEM steps.
+//
+// The held forces split in two (docs/coupling.md, "The coupled step"):
+//  - buoyancy, virtual mass and the viscous force: constant forces in grains.f_fluid;
+//  - the Di Felice drag: its coefficient beta is held, not the force. beta dt / m is 10^2 - 10^5
+//    in the slurry, so a held drag force (explicit) diverges in one interval. Every DEM half kick
+//    takes it implicitly against the grain's share m_f of the fluid mass (DemSolver::
+//    drag_half_kick): grain and share exchange exactly opposite impulses, and the impulses summed
+//    over the interval are what the fluid receives at the next exchange. Total momentum of grains
+//    plus fluid is therefore exchanged exactly (to round-off), and neither side can overshoot.
+#pragma once
+
+#include <cstdint>
+#include <memory>
+#include <vector>
+
+#include "src/cfd/fluid_solver.hpp"
+#include "src/coupling/void_fraction.hpp"
+#include "src/dem/dem_solver.hpp"
+#include "src/io/h5file.hpp"
+
+namespace hdz {
+namespace coupling {
+
+struct CouplingParams {
+  int interval = 100;  ///< N_c: DEM steps per exchange
+  SmoothingParams smoothing;
+  bool virtual_mass = true;
+  bool viscous_force = true;
+  double drain_x = 1e300;    ///< slurry in cells whose centre lies beyond this x is removed (outflow)
+  int max_substeps = 10000;  ///< refuse an exchange that would need more fluid sub-steps
+};
+
+/// What one exchange did (for the run's log and series).
+struct ExchangeStats {
+  int substeps = 0;
+  double dt_fluid = 0;    ///< the fluid sub-step [s]
+  int clipped_cells = 0;  ///< cells whose eps was clipped at eps_min
+  double drained = 0;     ///< slurry removed at the outflow in this exchange [m^3]
+  double seconds_transfer = 0, seconds_fluid = 0;
+  cfd::FluidStepStats last;  ///< counters of the last fluid sub-step
+};
+
+/// The checkpointed part of the exchange (the per-grain drag state lives in the DEM's).
+struct CoupledState {
+  cfd::FluidState fluid;
+  std::int64_t exchanges = 0;
+  double drained = 0;  ///< slurry removed at the outflow since the start [m^3]
+};
+
+class CoupledFluid {
+ public:
+  CoupledFluid(const cfd::FluidParams& fp, const CouplingParams& cp);
+
+  cfd::FluidSolver& fluid() { return *fluid_; }
+  const cfd::FluidSolver& fluid() const { return *fluid_; }
+  const CouplingParams& params() const { return cp_; }
+
+  /// Start of a run: the void fraction from the grains, the coupled mode on, and the forces for
+  /// the first interval (from the fluid as it is). Enables the DEM's drag state.
+  void start(dem::DemSolver& dem);
+  /// The exchange at the end of an interval of T = N_c dt (the DEM has just finished its step).
+  ExchangeStats exchange(dem::DemSolver& dem, double T);
+
+  CoupledState save() const;
+  /// Restore the fluid and the counters; the DEM's drag state comes with the DEM's checkpoint.
+  void restore(const CoupledState& s);
+
+  std::int64_t exchanges() const { return exchanges_; }
+  double drained_volume() const { return drained_; }
+  /// Momentum of the fluid from the cell-centred velocities, sum eps rho u V_c [kg m/s] (tests).
+  Vec3 fluid_momentum() const;
+
+  // Implementation steps (public for nvcc's lambdas).
+  void evaluate_grain_forces(dem::DemSolver& dem, double T, bool first);
+  void deposit_impulse(dem::DemSolver& dem, double T, const cfd::Field3<>& eps);
+
+ private:
+  cfd::FluidParams fp_;
+  CouplingParams cp_;
+  std::unique_ptr<cfd::FluidSolver> fluid_;
+  cfd::Field3<> solid_, eps_old_, eps_new_, scalar_;
+  CellVec3<> cell_u_, cell_div_tau_, cell_k_;
+  std::int64_t exchanges_ = 0;
+  double drained_ = 0;
+};
+
+void write_fluid_checkpoint(io::H5File& f, const CoupledState& s);
+CoupledState read_fluid_checkpoint(const io::H5File& f);
+
+}  // namespace coupling
+}  // namespace hdz
