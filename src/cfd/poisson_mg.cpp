@@ -109,12 +109,16 @@ void PoissonMG::allocate(const MacGrid& g, bool dirichlet_top) {
     L.b = Field3<>(s + "b", L.n[0], L.n[1], L.n[2]);
     L.r = Field3<>(s + "r", L.n[0], L.n[1], L.n[2]);
     levels_.push_back(L);
-    // Coarsen an axis by two where its extent is even (a periodic one must stay even).
+    // Coarsen an axis by two (a periodic one must stay even). A non-periodic odd extent n
+    // coarsens too, to (n + 1)/2: its last coarse cell has one child (the coarse grid reaches one
+    // fine cell beyond the domain, a zero-flux or Dirichlet face moved by h; exact enough for a
+    // preconditioner, which only has to be SPD). Stopping at odd extents left the 99 x 5 x 36
+    // channel of the reduced wet case with a coarsest level of 4,455 cells and ~33 PCG iterations.
     PoissonLevel C;
     bool any = false;
     for (int d = 0; d < 3; ++d) {
-      const bool can = L.periodic[d] ? (L.n[d] % 4 == 0) : (L.n[d] % 2 == 0 && L.n[d] >= 4);
-      C.n[d] = can ? L.n[d] / 2 : L.n[d];
+      const bool can = L.periodic[d] ? (L.n[d] % 4 == 0) : (L.n[d] >= 3);
+      C.n[d] = can ? (L.n[d] + 1) / 2 : L.n[d];
       C.h[d] = can ? 2.0 * L.h[d] : L.h[d];
       C.periodic[d] = L.periodic[d];
       any = any || can;
@@ -136,8 +140,11 @@ void PoissonMG::update_coefficients() {
     if (l > 0) {
       const PoissonLevel& F = levels_[l - 1];
       for (int d = 0; d < 3; ++d) {
-        int r[3];
-        for (int e = 0; e < 3; ++e) r[e] = F.n[e] / L.n[e];  // 1 or 2
+        int r[3], fn[3];
+        for (int e = 0; e < 3; ++e) {
+          r[e] = F.n[e] == L.n[e] ? 1 : 2;
+          fn[e] = F.n[e];
+        }
         const Field3<> fb = F.beta[d], cb = L.beta[d];
         const int dd = d;
         for3(
@@ -147,7 +154,13 @@ void PoissonMG::update_coefficients() {
               int lo[3], cnt[3];
               for (int e = 0; e < 3; ++e) {
                 lo[e] = C[e] * r[e];
-                cnt[e] = (e == dd) ? 1 : r[e];
+                if (e == dd) {  // the fine face under the coarse one (the last face of an odd axis: the
+                                // boundary's)
+                  lo[e] = lo[e] < fn[e] ? lo[e] : fn[e];
+                  cnt[e] = 1;
+                } else {  // the fine cells' faces that exist
+                  cnt[e] = lo[e] + r[e] <= fn[e] ? r[e] : fn[e] - lo[e];
+                }
               }
               double s = 0.0;
               for (int a = 0; a < cnt[0]; ++a)
@@ -233,16 +246,24 @@ void PoissonMG::vcycle(int l) {
   }
   residual(op, L.x, L.b, L.r);
   PoissonLevel& C = levels_[l + 1];
-  int r[3];
-  for (int e = 0; e < 3; ++e) r[e] = L.n[e] / C.n[e];
+  int r[3], fn[3];
+  for (int e = 0; e < 3; ++e) {
+    r[e] = L.n[e] == C.n[e] ? 1 : 2;
+    fn[e] = L.n[e];
+  }
   {
     const Field3<> fr = L.r, cb = C.b, cx = C.x;
     for3(
         "hdz::cfd::mg_restrict", Ext3{{C.n[0], C.n[1], C.n[2]}}, KOKKOS_LAMBDA(int I, int J, int K) {
+          // The transpose of the piecewise-constant prolongation over 2^k (a fixed scale, so the
+          // V-cycle stays symmetric): children beyond an odd extent do not exist and add nothing.
           double s = 0.0;
           for (int a = 0; a < r[0]; ++a)
             for (int b = 0; b < r[1]; ++b)
-              for (int c = 0; c < r[2]; ++c) s += fr(I * r[0] + a, J * r[1] + b, K * r[2] + c);
+              for (int c = 0; c < r[2]; ++c) {
+                const int i = I * r[0] + a, j = J * r[1] + b, k = K * r[2] + c;
+                if (i < fn[0] && j < fn[1] && k < fn[2]) s += fr(i, j, k);
+              }
           cb(I, J, K) = s / double(r[0] * r[1] * r[2]);
           cx(I, J, K) = 0.0;
         });

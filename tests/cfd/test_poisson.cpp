@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdio>
 
 #include "src/cfd/poisson_mg.hpp"
 
@@ -29,22 +30,23 @@ void fill_beta(PoissonMG& mg, const MacGrid& g) {
   mg.update_coefficients();
 }
 
-double run_case(bool dirichlet, int* iters) {
+double run_case(bool dirichlet, int* iters, int nx = 32, int ny = 8, int nz = 24, int* levels = nullptr) {
   MacGrid g;
-  g.n[0] = 32;
-  g.n[1] = 8;
-  g.n[2] = 24;
+  g.n[0] = nx;
+  g.n[1] = ny;
+  g.n[2] = nz;
   for (int d = 0; d < 3; ++d) g.h[d] = 1.0 / 32;
   g.top_open = dirichlet;
   PoissonMG mg;
   mg.allocate(g, dirichlet);
   EXPECT_GE(mg.n_levels(), 3);
+  if (levels) *levels = mg.n_levels();
   fill_beta(mg, g);
-  Field3<> xe("xe", 32, 8, 24), x("x", 32, 8, 24), b("b", 32, 8, 24);
+  Field3<> xe("xe", nx, ny, nz), x("x", nx, ny, nz), b("b", nx, ny, nz);
   auto h = Kokkos::create_mirror_view(xe);
-  for (int i = 0; i < 32; ++i)
-    for (int j = 0; j < 8; ++j)
-      for (int k = 0; k < 24; ++k) h(i, j, k) = std::sin(0.3 * i + 0.1 * k) + 0.01 * j * k;
+  for (int i = 0; i < nx; ++i)
+    for (int j = 0; j < ny; ++j)
+      for (int k = 0; k < nz; ++k) h(i, j, k) = std::sin(0.3 * i + 0.1 * k) + 0.01 * j * k;
   Kokkos::deep_copy(xe, h);
   mg.apply(xe, b);
   const PoissonStats st = mg.solve(x, b, 1e-10, 0.0, 200);
@@ -53,14 +55,14 @@ double run_case(bool dirichlet, int* iters) {
   auto hx = Kokkos::create_mirror_view(x);
   Kokkos::deep_copy(hx, x);
   double mean_d = 0.0;
-  for (int i = 0; i < 32; ++i)
-    for (int j = 0; j < 8; ++j)
-      for (int k = 0; k < 24; ++k) mean_d += (hx(i, j, k) - h(i, j, k)) / (32 * 8 * 24);
+  for (int i = 0; i < nx; ++i)
+    for (int j = 0; j < ny; ++j)
+      for (int k = 0; k < nz; ++k) mean_d += (hx(i, j, k) - h(i, j, k)) / (double(nx) * ny * nz);
   if (dirichlet) mean_d = 0.0;
   double err = 0.0, ref = 0.0;
-  for (int i = 0; i < 32; ++i)
-    for (int j = 0; j < 8; ++j)
-      for (int k = 0; k < 24; ++k) {
+  for (int i = 0; i < nx; ++i)
+    for (int j = 0; j < ny; ++j)
+      for (int k = 0; k < nz; ++k) {
         err = std::fmax(err, std::fabs(hx(i, j, k) - h(i, j, k) - mean_d));
         ref = std::fmax(ref, std::fabs(h(i, j, k)));
       }
@@ -83,4 +85,20 @@ TEST(CfdPoisson, RecoversManufacturedSolutionSingular) {
   const double err = run_case(false, &it);
   EXPECT_LT(err, 1e-6);
   EXPECT_LE(it, 40);
+}
+
+// Odd extents coarsen too ((n + 1)/2, the last coarse cell with one child): the reduced wet case's
+// channel grid, 99 x 5 x 36, keeps the iteration count of the even grid. Before, odd axes did not
+// coarsen, the hierarchy stopped at 99 x 5 x 9 and the solve took about three times as many
+// iterations (33 against 12 per projection on that run).
+TEST(CfdPoisson, OddExtentsCoarsenAndKeepTheIterationCount) {
+  for (bool dirichlet : {true, false}) {
+    int it = 0, levels = 0;
+    const double err = run_case(dirichlet, &it, 99, 5, 36, &levels);
+    std::printf("99 x 5 x 36, %s: %d levels, %d PCG iterations to 1e-10, error %.2e\n",
+                dirichlet ? "Dirichlet top" : "singular", levels, it, err);
+    EXPECT_LT(err, 1e-6);
+    EXPECT_GE(levels, 5);  // 99x5x36 -> 50x3x18 -> 25x2x9 -> 13x2x5 -> 7x2x3 (42 cells)
+    EXPECT_LE(it, 30);
+  }
 }
