@@ -324,7 +324,7 @@ void InSituAnalysis::grain_pass(const Grains& grains, const dem::ContactList* ro
   f.x = grains.x;
   f.v = grains.v;
   f.w = grains.w;
-  f.ff = grains.f_fluid;
+  f.ff = ff_total_.extent(0) >= static_cast<std::size_t>(n) && n > 0 ? ff_total_ : grains.f_fluid;
   f.r = grains.r;
   f.m = grains.m;
   f.gid = grains.gid;

@@ -41,6 +41,10 @@ class InSituAnalysis {
   /// Optional per-grain accumulated dissipation (aligned with the grain snapshot) for E_d of
   /// the tracked groups; an empty View leaves E_d as NaN.
   void set_grain_dissipation(const ScalarView<MemSpace>& e_d) { e_diss_ = e_d; }
+  /// Optional per-grain fluid force (aligned with the grains) read instead of grains.f_fluid for
+  /// the tracked groups' F^f: in a wet run the held forces plus the drag, which the DEM integrates
+  /// in its kicks and does not hold (DemSolver::total_fluid_force). An empty View: f_fluid.
+  void set_fluid_force(const Vec3View<MemSpace>& f) { ff_total_ = f; }
 
   /// Device kernels on the snapshot; fences, copies the small results to the host and returns.
   /// Reads grains.{x, v, w, r, m, f_fluid, gid} of the owned grains and the contacts.
@@ -78,6 +82,7 @@ class InSituAnalysis {
   Kokkos::View<std::int64_t*, MemSpace> tracer_ids_;  // the groups' sorted ids, concatenated
   Kokkos::View<int*, MemSpace> tracer_offsets_;       // group g: [offsets(g), offsets(g + 1))
   ScalarView<MemSpace> e_diss_;
+  Vec3View<MemSpace> ff_total_;
 
   // Work arrays, allocated once (a call must not allocate on the run loop's critical path).
   // acc1_: pass-1 sums, one flat array so that one scatter serves them all: window moments

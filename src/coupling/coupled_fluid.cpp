@@ -30,7 +30,8 @@ void CoupledFluid::start(DemSolver& dem) {
   auto& gr = dem.grains();
   const auto& g = fluid_->grid();
   if (!dem.drag_enabled()) dem.enable_drag();
-  deposit_volume(g, cp_.smoothing, gr.x, gr.r, gr.n_owned, solid_);
+  mask_ = fluid_weights(g, cp_.smoothing, gr.x, gr.n_owned, fluid_->solid(), inv_w_);
+  deposit_volume(g, cp_.smoothing, gr.x, gr.r, gr.n_owned, solid_, mask_);
   void_fraction(g, cp_.smoothing, solid_, fluid_->void_fraction());
   fluid_->void_fraction_changed();
   fluid_->set_coupled(true);
@@ -58,16 +59,22 @@ void CoupledFluid::deposit_impulse(DemSolver& dem, double T, const cfd::Field3<>
         });
   }
   ScalarView<> N("hdz::coupling::kernel_mass", n);
-  interpolate_scalar(g, sp, gr.x, n, scalar_, N);
+  interpolate_scalar(g, sp, gr.x, n, scalar_, N, mask_);
   Vec3View<> P("hdz::coupling::impulse", n);
   auto ff = gr.f_fluid;
   auto S = dem.drag_state();
   // The fluid's impulse on grain i over the interval: the held forces for T, plus the drag
-  // impulses the half kicks summed; divided by the kernel's fluid mass.
+  // impulses the half kicks summed; divided by the kernel's fluid mass. The viscous force is not
+  // returned: the fluid's momentum equation carries eps div(tau) (SPEC §3), the stress on its own
+  // volume fraction, and the grains' V div(tau) is the remaining (1 - eps) share of the same stress.
+  // Returned as well, the fluid would feel (2 eps - 1) div(tau): a negative viscosity in a bed
+  // denser than eps = 1/2, which is how the first wet runs diverged.
   Kokkos::parallel_for(
       "hdz::coupling::grain_impulse", Kokkos::RangePolicy<ExecSpace>(0, n), KOKKOS_LAMBDA(int i) {
         const double iN = N(i) > 0.0 ? 1.0 / N(i) : 0.0;
-        for (int d = 0; d < 3; ++d) P(i, d) = (T * ff(i, d) + S(i, DemSolver::drag_impulse + d)) * iN;
+        for (int d = 0; d < 3; ++d)
+          P(i, d) =
+              (T * (ff(i, d) - S(i, DemSolver::drag_visc + d)) + S(i, DemSolver::drag_impulse + d)) * iN;
       });
   // The reaction is spread in proportion to w_ic M_c, not to w_ic alone: every cell of a grain's
   // kernel gets the same acceleration from it. Spread by volume, a slurry grain near the free
@@ -75,7 +82,7 @@ void CoupledFluid::deposit_impulse(DemSolver& dem, double T, const cfd::Field3<>
   // then accelerated without bound. The weights w_ic M_c / N_i of each grain sum to 1: the total
   // is still exactly sum_i P_i.
   auto fpd = fluid_->particle_force_density();
-  deposit_vector(g, sp, gr.x, P, n, 1.0 / T, fpd);
+  deposit_vector(g, sp, gr.x, P, n, 1.0 / T, fpd, mask_);
   {
     auto M = scalar_;
     const double ivc = 1.0 / g.cell_volume();
@@ -95,7 +102,8 @@ ExchangeStats CoupledFluid::exchange(DemSolver& dem, double T) {
   auto& gr = dem.grains();
   const auto& g = fluid_->grid();
   Kokkos::deep_copy(eps_old_, fluid_->void_fraction());
-  deposit_volume(g, cp_.smoothing, gr.x, gr.r, gr.n_owned, solid_);
+  mask_ = fluid_weights(g, cp_.smoothing, gr.x, gr.n_owned, fluid_->solid(), inv_w_);
+  deposit_volume(g, cp_.smoothing, gr.x, gr.r, gr.n_owned, solid_, mask_);
   st.clipped_cells = void_fraction(g, cp_.smoothing, solid_, eps_new_);
   deposit_impulse(dem, T, eps_new_);
   Kokkos::fence();
@@ -132,14 +140,14 @@ ExchangeStats CoupledFluid::exchange(DemSolver& dem, double T) {
   Kokkos::fence();
   st.seconds_fluid = timer.seconds();
   timer.reset();
-  evaluate_grain_forces(dem, T, false);
+  st.vm_limited = evaluate_grain_forces(dem, T, false);
   Kokkos::fence();
   st.seconds_transfer += timer.seconds();
   ++exchanges_;
   return st;
 }
 
-void CoupledFluid::evaluate_grain_forces(DemSolver& dem, double T, bool first) {
+int CoupledFluid::evaluate_grain_forces(DemSolver& dem, double T, bool first) {
   auto& gr = dem.grains();
   const int n = gr.n_owned;
   const auto& g = fluid_->grid();
@@ -148,12 +156,12 @@ void CoupledFluid::evaluate_grain_forces(DemSolver& dem, double T, bool first) {
   ScalarView<> eg("hdz::coupling::eps_at_grain", n), ag("hdz::coupling::alpha_at_grain", n),
       rg("hdz::coupling::share_at_grain", n);
   fluid_->cell_velocity(cell_u_);
-  interpolate_vector(g, sp, gr.x, n, cell_u_, uf);
-  interpolate_scalar(g, sp, gr.x, n, fluid_->void_fraction(), eg);
-  interpolate_scalar(g, sp, gr.x, n, fluid_->alpha(), ag);
+  interpolate_vector(g, sp, gr.x, n, cell_u_, uf, mask_);
+  interpolate_scalar(g, sp, gr.x, n, fluid_->void_fraction(), eg, mask_);
+  interpolate_scalar(g, sp, gr.x, n, fluid_->alpha(), ag, mask_);
   if (cp_.viscous_force) {
     fluid_->viscous_stress_divergence(cell_div_tau_);
-    interpolate_vector(g, sp, gr.x, n, cell_div_tau_, dtau);
+    interpolate_vector(g, sp, gr.x, n, cell_div_tau_, dtau, mask_);
   }
   const double rs = fp_.rho_slurry, ra = fp_.rho_air, mua = fp_.mu_air;
   const cfd::HerschelBulkley hb = fp_.slurry;
@@ -175,7 +183,7 @@ void CoupledFluid::evaluate_grain_forces(DemSolver& dem, double T, bool first) {
         kv(i, 1) = 0.0;
         kv(i, 2) = 0.0;
       });
-  deposit_vector(g, sp, x, kv, n, 1.0, cell_k_);
+  deposit_vector(g, sp, x, kv, n, 1.0, cell_k_, mask_);
   // 2. Each grain's share of the fluid mass: m_f = beta_i sum_c w_ic M_c / K_c. The shares of all
   // the grains sum to the fluid mass of the cells they touch (deposit and interpolation are
   // transposes), so the fluid never gives more than it holds.
@@ -195,14 +203,60 @@ void CoupledFluid::evaluate_grain_forces(DemSolver& dem, double T, bool first) {
           R(i, j, k) = (kc > 0.0 && !solid(i, j, k)) ? rho * ep(i, j, k) * vc / kc : 0.0;
         });
   }
-  interpolate_scalar(g, sp, x, n, scalar_, rg);
-  // 3. Held forces (buoyancy, virtual mass, viscous) and the drag state of the next interval.
+  interpolate_scalar(g, sp, x, n, scalar_, rg, mask_);
+  const bool vm = cp_.virtual_mass && !first, visc = cp_.viscous_force;
+  const double iT = 1.0 / T;
+  // 3. The virtual mass's stability limit. Its accelerations are the last interval's, so the
+  // fluid takes the reaction explicitly: a cell whose grains carry an added mass A = sum_i w_ic
+  // C_vm rho_f V_i / 2 sees its own acceleration fed back with the factor -A / M_c per exchange,
+  // which grows without bound once A > M_c. In a bed at eps = 0.4, A / M_c = (1 - eps) / eps
+  // C_vm / 2 reaches 1.6: the wet runs diverged within an exchange or two of the bed's shearing.
+  // The grains' virtual mass is scaled by s_c = min(1, vm_mass_limit M_c / A) (interpolated at the
+  // grain), so that the feedback factor stays at most vm_mass_limit (0.5 by default: the error
+  // halves every exchange). Where it acts it is reported (ExchangeStats::vm_limited).
+  ScalarView<> vs("hdz::coupling::vm_scale", n);
+  int vm_limited = 0;
+  if (vm) {
+    Kokkos::parallel_for(
+        "hdz::coupling::added_mass", Kokkos::RangePolicy<ExecSpace>(0, n), KOKKOS_LAMBDA(int i) {
+          const double a = ag(i) < 0.0 ? 0.0 : (ag(i) > 1.0 ? 1.0 : ag(i));
+          const double rho_f = a * rs + (1.0 - a) * ra;
+          const double vol = (4.0 / 3.0) * M_PI * r(i) * r(i) * r(i);
+          const Vec3 up = load3(v, i), uu = load3(uf, i);
+          const Vec3 vp{S(i, DemSolver::drag_v_prev), S(i, DemSolver::drag_v_prev + 1),
+                        S(i, DemSolver::drag_v_prev + 2)};
+          const Vec3 fq{S(i, DemSolver::drag_uf_prev), S(i, DemSolver::drag_uf_prev + 1),
+                        S(i, DemSolver::drag_uf_prev + 2)};
+          const Vec3 arel = iT * (up - vp) - iT * (uu - fq);
+          kv(i, 0) = 0.5 * virtual_mass_coefficient(norm(up - uu), norm(arel), r(i)) * rho_f * vol;
+          kv(i, 1) = 0.0;
+          kv(i, 2) = 0.0;
+        });
+    deposit_vector(g, sp, x, kv, n, 1.0, cell_k_, mask_);
+    auto R = scalar_;
+    auto A = cell_k_;
+    auto al = fluid_->alpha();
+    auto ep = fluid_->void_fraction();
+    auto solid = fluid_->solid();
+    const double vc = g.cell_volume(), lim = cp_.vm_mass_limit;
+    Kokkos::parallel_for(
+        "hdz::coupling::vm_scale_cells",
+        Kokkos::MDRangePolicy<ExecSpace, Kokkos::Rank<3>>({0, 0, 0}, {g.n[0], g.n[1], g.n[2]}),
+        KOKKOS_LAMBDA(int i, int j, int k) {
+          const double ac = A(i, j, k, 0);
+          const double mc = (al(i, j, k) * rs + (1.0 - al(i, j, k)) * ra) * ep(i, j, k) * vc;
+          R(i, j, k) = (ac > lim * mc && !solid(i, j, k)) ? lim * mc / ac : 1.0;
+        });
+    interpolate_scalar(g, sp, x, n, scalar_, vs, mask_);
+    Kokkos::parallel_reduce(
+        "hdz::coupling::vm_limited", Kokkos::RangePolicy<ExecSpace>(0, n),
+        KOKKOS_LAMBDA(int i, int& c) { c += vs(i) < 1.0 - 1e-12 ? 1 : 0; }, vm_limited);
+  }
+  // 4. Held forces (buoyancy, virtual mass, viscous) and the drag state of the next interval.
   auto f = gr.f;
   auto ff = gr.f_fluid;
   auto m = gr.m;
   const Vec3 grav{fp_.gravity[0], fp_.gravity[1], fp_.gravity[2]};
-  const bool vm = cp_.virtual_mass && !first, visc = cp_.viscous_force;
-  const double iT = 1.0 / T;
   Kokkos::parallel_for(
       "hdz::coupling::held_forces", Kokkos::RangePolicy<ExecSpace>(0, n), KOKKOS_LAMBDA(int i) {
         const double a = ag(i) < 0.0 ? 0.0 : (ag(i) > 1.0 ? 1.0 : ag(i));
@@ -220,14 +274,17 @@ void CoupledFluid::evaluate_grain_forces(DemSolver& dem, double T, bool first) {
           const Vec3 fp{S(i, DemSolver::drag_uf_prev), S(i, DemSolver::drag_uf_prev + 1),
                         S(i, DemSolver::drag_uf_prev + 2)};
           const Vec3 ap = iT * (up - vp), af = iT * (uu - fp);
-          F = F + virtual_mass_force(up, uu, ap, af, rho_f, vol, r(i));
+          F = F + vs(i) * virtual_mass_force(up, uu, ap, af, rho_f, vol, r(i));
         }
         // The stress field's force on the displaced volume, +V div(tau) (SPEC §4's "-(div tau) V"
-        // with div tau in the momentum-flux sign of CFD-DEM codes; docs/coupling.md).
-        if (visc) F = F + vol * load3(dtau, i);
+        // with div tau in the momentum-flux sign of CFD-DEM codes; docs/coupling.md). Held, but
+        // not returned to the fluid (grain_impulse above).
+        const Vec3 Fv = visc ? vol * load3(dtau, i) : Vec3{0.0, 0.0, 0.0};
+        F = F + Fv;
         S(i, DemSolver::drag_beta) = beta;
         S(i, DemSolver::drag_inv_mf) = imf;
-        const double Fd[3] = {F.x, F.y, F.z}, ud[3] = {uu.x, uu.y, uu.z}, vd[3] = {up.x, up.y, up.z};
+        const double Fd[3] = {F.x, F.y, F.z}, ud[3] = {uu.x, uu.y, uu.z}, vd[3] = {up.x, up.y, up.z},
+                     fv[3] = {Fv.x, Fv.y, Fv.z};
         for (int d = 0; d < 3; ++d) {
           // The step's force array already holds the old held force: swap it for the new one so
           // that every half kick of the interval sees the same held force (T F exactly).
@@ -237,9 +294,11 @@ void CoupledFluid::evaluate_grain_forces(DemSolver& dem, double T, bool first) {
           S(i, DemSolver::drag_impulse + d) = 0.0;
           S(i, DemSolver::drag_v_prev + d) = vd[d];
           S(i, DemSolver::drag_uf_prev + d) = ud[d];
+          S(i, DemSolver::drag_visc + d) = fv[d];
         }
         (void)m;
       });
+  return vm_limited;
 }
 
 CoupledState CoupledFluid::save() const {

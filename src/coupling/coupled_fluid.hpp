@@ -32,6 +32,9 @@ struct CouplingParams {
   bool viscous_force = true;
   double drain_x = 1e300;    ///< slurry in cells whose centre lies beyond this x is removed (outflow)
   int max_substeps = 10000;  ///< refuse an exchange that would need more fluid sub-steps
+  /// Largest added mass, as a fraction of the fluid mass of a cell, whose reaction the fluid takes
+  /// explicitly (the virtual mass is scaled down where the grains' sum exceeds it; see .cpp).
+  double vm_mass_limit = 0.5;
 };
 
 /// What one exchange did (for the run's log and series).
@@ -39,6 +42,7 @@ struct ExchangeStats {
   int substeps = 0;
   double dt_fluid = 0;    ///< the fluid sub-step [s]
   int clipped_cells = 0;  ///< cells whose eps was clipped at eps_min
+  int vm_limited = 0;     ///< grains whose virtual mass was scaled down by vm_mass_limit
   double drained = 0;     ///< slurry removed at the outflow in this exchange [m^3]
   double seconds_transfer = 0, seconds_fluid = 0;
   cfd::FluidStepStats last;  ///< counters of the last fluid sub-step
@@ -75,7 +79,8 @@ class CoupledFluid {
   Vec3 fluid_momentum() const;
 
   // Implementation steps (public for nvcc's lambdas).
-  void evaluate_grain_forces(dem::DemSolver& dem, double T, bool first);
+  /// Returns how many grains had their virtual mass scaled down (CouplingParams::vm_mass_limit).
+  int evaluate_grain_forces(dem::DemSolver& dem, double T, bool first);
   void deposit_impulse(dem::DemSolver& dem, double T, const cfd::Field3<>& eps);
 
  private:
@@ -84,6 +89,8 @@ class CoupledFluid {
   std::unique_ptr<cfd::FluidSolver> fluid_;
   cfd::Field3<> solid_, eps_old_, eps_new_, scalar_;
   CellVec3<> cell_u_, cell_div_tau_, cell_k_;
+  CellMask mask_;  // the barrier's cells, kept out of every transfer (void_fraction.hpp)
+  ScalarView<> inv_w_;
   std::int64_t exchanges_ = 0;
   double drained_ = 0;
 };

@@ -21,6 +21,21 @@ struct SmoothingParams {
   double eps_min = 0.2;     // lower clip of eps_f: below any packing of spheres (random close 0.36)
 };
 
+/// Solid cells of the fluid's grid (a barrier) that the kernel must not reach: with `on`, every
+/// transfer below uses the weights w_ic (1 - solid_c) / W_i, W_i = sum_c w_ic (1 - solid_c), so a
+/// grain next to the barrier puts all its volume and force into the fluid cells (the sums stay
+/// exact) and reads only fluid cells. inv_w holds 1 / W_i (fluid_weights). Off: plain weights.
+struct CellMask {
+  bool on = false;
+  cfd::Flag3<> solid;
+  ScalarView<> inv_w;
+};
+
+/// inv_w(i) = 1 / sum_c w_ic (1 - solid_c) for the grains [0, n) (0 where no fluid cell is in
+/// reach); returns a mask that is on only if the grid has solid cells in reach of some grain.
+CellMask fluid_weights(const cfd::MacGrid& g, const SmoothingParams& sp, const Vec3View<>& x, int n,
+                       const cfd::Flag3<>& solid, ScalarView<>& inv_w);
+
 /// Throws std::invalid_argument if the kernel's window does not fit max_kernel_cells per axis or
 /// b is not positive.
 void check_smoothing(const cfd::MacGrid& g, const SmoothingParams& sp);
@@ -28,13 +43,14 @@ void check_smoothing(const cfd::MacGrid& g, const SmoothingParams& sp);
 /// Solid volume per cell [m^3] of grains [0, n) with centres x and radii r: each grain's volume
 /// (4/3 pi r^3) spread by the kernel; the sum over cells is sum V_i to round-off. Overwrites out.
 void deposit_volume(const cfd::MacGrid& g, const SmoothingParams& sp, const Vec3View<>& x,
-                    const ScalarView<>& r, int n, const cfd::Field3<>& out);
+                    const ScalarView<>& r, int n, const cfd::Field3<>& out, const CellMask& mask = {});
 
 /// Per-cell sum of scale * v_i spread by the kernel [unit of v]. With v the fluid forces on the
 /// grains and scale = -1 it is the force the grains exert on the fluid in each cell (divide by the
 /// cell volume for a density). Overwrites out.
 void deposit_vector(const cfd::MacGrid& g, const SmoothingParams& sp, const Vec3View<>& x,
-                    const Vec3View<>& v, int n, double scale, const CellVec3<>& out);
+                    const Vec3View<>& v, int n, double scale, const CellVec3<>& out,
+                    const CellMask& mask = {});
 
 /// eps_f = 1 - solid / V_cell, clipped below at sp.eps_min; returns the number of cells clipped.
 int void_fraction(const cfd::MacGrid& g, const SmoothingParams& sp, const cfd::Field3<>& solid,
@@ -43,9 +59,9 @@ int void_fraction(const cfd::MacGrid& g, const SmoothingParams& sp, const cfd::F
 /// A cell field read at the grains with the same kernel weights (walls: the mirror cell's value,
 /// i.e. zero normal gradient). out(i) for i in [0, n).
 void interpolate_scalar(const cfd::MacGrid& g, const SmoothingParams& sp, const Vec3View<>& x, int n,
-                        const cfd::Field3<>& f, const ScalarView<>& out);
+                        const cfd::Field3<>& f, const ScalarView<>& out, const CellMask& mask = {});
 void interpolate_vector(const cfd::MacGrid& g, const SmoothingParams& sp, const Vec3View<>& x, int n,
-                        const CellVec3<>& f, const Vec3View<>& out);
+                        const CellVec3<>& f, const Vec3View<>& out, const CellMask& mask = {});
 
 /// Sum of a cell field (parallel_reduce).
 double field_sum(const cfd::Field3<>& f);

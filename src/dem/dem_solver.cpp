@@ -284,6 +284,20 @@ void DemSolver::integrate_final() {
   Kokkos::Profiling::popRegion();
 }
 
+void DemSolver::total_fluid_force(Vec3View<>& out) const {
+  if (out.extent(0) < static_cast<std::size_t>(g_.capacity()))
+    out = Vec3View<>("hdz::dem::total_fluid_force", g_.capacity());
+  auto ff = g_.f_fluid;
+  auto v = g_.v;
+  auto S = drag_;
+  const bool drag = drag_enabled();
+  Kokkos::parallel_for(
+      "hdz::dem::total_fluid_force", Kokkos::RangePolicy<ExecSpace>(0, g_.n_owned), KOKKOS_LAMBDA(int i) {
+        for (int d = 0; d < 3; ++d)
+          out(i, d) = ff(i, d) + (drag ? S(i, drag_beta) * (S(i, drag_up + d) - v(i, d)) : 0.0);
+      });
+}
+
 void DemSolver::enable_drag() {
   drag_ = Kokkos::View<double**, MemSpace>("hdz::dem::drag", g_.capacity(), static_cast<int>(drag_cols));
   drag_tmp_ =
@@ -298,18 +312,23 @@ void DemSolver::enable_drag() {
 // the relative velocity cannot overshoot however stiff the drag (beta dt / m is 10^2 - 10^5 in the
 // slurry), and the impulses J summed over the exchange interval are what the fluid receives back.
 // The work of the fluid forces is counted exactly per kick: m (v'^2 - v^2)/2 = (h F + J).(v + v')/2,
-// of which (h F_fluid + J).(v + v')/2 is theirs.
+// of which (h F_fluid + J).(v + v')/2 is theirs. The contact damping and friction of the kick are
+// counted the same way, h F_diss.(v + v')/2 (count_dissipative_work leaves the translational part
+// to this kick when the drag is on: its reconstruction of the kick, v' - v = h F/m, does not hold
+// once the drag takes J/m out of it, and the wet budget drifted by watts).
 void DemSolver::drag_half_kick() {
   auto v = g_.v;
   auto f = g_.f;
   auto ff = g_.f_fluid;
   auto m = g_.m;
   auto S = drag_;
+  auto df = diss_force_;
+  const bool count = df.extent(0) > 0;
   const double h = 0.5 * params_.dt;
-  double work = 0;
+  Sum6 sum;
   Kokkos::parallel_reduce(
       "hdz::dem::drag_half_kick", Kokkos::RangePolicy<ExecSpace>(0, g_.n_owned),
-      KOKKOS_LAMBDA(int i, double& acc) {
+      KOKKOS_LAMBDA(int i, Sum6& acc) {
         const double mi = m(i), beta = S(i, drag_beta), imf = S(i, drag_inv_mf);
         const double den = 1.0 + h * beta * (1.0 / mi + imf);
         for (int d = 0; d < 3; ++d) {
@@ -321,11 +340,18 @@ void DemSolver::drag_half_kick() {
           v(i, d) = v1;
           S(i, drag_up + d) -= J * imf;
           S(i, drag_impulse + d) += J;
-          acc += (h * ff(i, d) + J) * 0.5 * (v0 + v1);
+          const double vm = 0.5 * (v0 + v1);
+          acc.v[0] += (h * ff(i, d) + J) * vm;
+          if (count) {
+            acc.v[1] -= h * df(i, d) * vm;      // normal damping
+            acc.v[2] -= h * df(i, 3 + d) * vm;  // tangential damping and sliding
+          }
         }
       },
-      work);
-  fluid_work_ += work;
+      Kokkos::Sum<Sum6>(sum));
+  fluid_work_ += sum.v[0];
+  dissipated_[0] += sum.v[1];
+  dissipated_[1] += sum.v[2];
 }
 
 // The kinetic energy that a force F of step n+1 (acting on v, and a torque on w) changes over its
@@ -345,6 +371,8 @@ void DemSolver::count_dissipative_work(bool setup) {
   auto r = g_.r;
   auto df = diss_force_;
   const double q = 0.25 * params_.dt;
+  // With the drag on, the half kicks count the translational part themselves (drag_half_kick).
+  const double tr_on = drag_enabled() ? 0.0 : 1.0;
   Sum6 sum;
   Kokkos::parallel_reduce(
       "hdz::dem::dissipative_work", Kokkos::RangePolicy<ExecSpace>(0, g_.n_owned),
@@ -354,11 +382,11 @@ void DemSolver::count_dissipative_work(bool setup) {
         const Vec3 dv = qm * load3(f, i), dw = qi * load3(t, i);  // (dt/4m) F_tot, (dt/4I) T_tot
         const Vec3 fn{df(i, 0), df(i, 1), df(i, 2)}, ft{df(i, 3), df(i, 4), df(i, 5)};
         const Vec3 tt{df(i, 6), df(i, 7), df(i, 8)}, tr{df(i, 9), df(i, 10), df(i, 11)};
-        acc.v[0] += dot(fn, vi);
-        acc.v[1] += dot(ft, vi) + dot(tt, wi);
+        acc.v[0] += tr_on * dot(fn, vi);
+        acc.v[1] += tr_on * dot(ft, vi) + dot(tt, wi);
         acc.v[2] += dot(tr, wi);
-        acc.v[3] += dot(fn, dv);
-        acc.v[4] += dot(ft, dv) + dot(tt, dw);
+        acc.v[3] += tr_on * dot(fn, dv);
+        acc.v[4] += tr_on * dot(ft, dv) + dot(tt, dw);
         acc.v[5] += dot(tr, dw);
       },
       Kokkos::Sum<Sum6>(sum));
@@ -941,8 +969,11 @@ void DemSolver::restore(const DemCheckpoint& c) {
   drag_tmp_ = Kokkos::View<double**, MemSpace>();
   if (c.drag.extent(1) > 0) {
     enable_drag();
-    if (c.drag.extent(0) != drag_.extent(0))
-      throw std::runtime_error("hdz::dem: drag state of the wrong size");
+    if (c.drag.extent(0) != drag_.extent(0) || c.drag.extent(1) != drag_.extent(1))
+      throw std::runtime_error("hdz::dem: the checkpoint's drag state has " +
+                               std::to_string(c.drag.extent(1)) + " columns, this hdz keeps " +
+                               std::to_string(drag_.extent(1)) +
+                               " (a checkpoint of an older hdz: start the wet run again)");
     auto dh = Kokkos::create_mirror_view(drag_);
     for (size_t i = 0; i < c.drag.extent(0); ++i)
       for (size_t k = 0; k < c.drag.extent(1); ++k) dh(i, k) = c.drag(i, k);

@@ -114,12 +114,16 @@ class DemSolver {
     drag_impulse = 5,   ///< 5-7: drag impulse on the grain since the last exchange [N s]
     drag_v_prev = 8,    ///< 8-10: grain velocity at the last exchange (virtual mass)
     drag_uf_prev = 11,  ///< 11-13: fluid velocity at the grain at the last exchange (virtual mass)
-    drag_cols = 14
+    drag_visc = 14,     ///< 14-16: the held viscous force V div(tau) [N] (its reaction is not returned)
+    drag_cols = 17
   };
   /// Allocate (zeroed) the drag state: from now on every half kick takes the drag implicitly.
   void enable_drag();
   bool drag_enabled() const { return drag_.extent(1) > 0; }
   Kokkos::View<double**, MemSpace>& drag_state() { return drag_; }
+  /// The fluid's whole force on every owned grain now [N]: the held forces plus, with the drag on,
+  /// the drag beta (u_p - v) the last half kick applied (out is resized to the capacity).
+  void total_fluid_force(Vec3View<>& out) const;
   /// Work done on the grains by the fluid forces (held forces and drag) since the start [J].
   double fluid_work() const { return fluid_work_; }
   /// One half kick with the implicit drag (both velocity halves of a step when the drag is on).

@@ -94,6 +94,7 @@ FluidSetup make_fluid_setup(const Scene& s, const SceneDerived& d, const HostGra
   c.smoothing.bandwidth = d.kernel_width;
   c.smoothing.eps_min = s.real("fluid.eps_min");
   c.virtual_mass = s.boolean("fluid.virtual_mass");
+  c.vm_mass_limit = s.real("fluid.vm_mass_limit");
   c.viscous_force = s.boolean("fluid.viscous_force");
   c.drain_x = d.x_end;
   if (s.is_set("fluid.fill_height")) {

@@ -98,6 +98,7 @@ struct Simulation::Impl {
   std::unique_ptr<coupling::CoupledFluid> cpl;
   long long coupling_interval = 0;
   std::vector<double> fluid_field_times;
+  Vec3View<> fluid_force;  // the tracked grains' F^f in a wet run (DemSolver::total_fluid_force)
   size_t next_fluid_field = 0;
   double slurry_volume0 = 0;
   io::H5File out;
@@ -156,7 +157,9 @@ struct Simulation::Impl {
     // Only the analysis's energy budget reads the dissipation counters, and counting them costs a
     // per-grain force sum in the contact kernel: the DEM alone does without.
     params.track_dissipation = scene.boolean("analysis.enabled");
-    params.exact_dissipation = scene.string("analysis.dissipation_count") == "end_of_step";
+    const std::string dcount = scene.string("analysis.dissipation_count");
+    params.exact_dissipation =
+        dcount == "end_of_step" || (dcount == "auto" && scene.boolean("fluid.enabled"));
     if (opt.resume) {
       if (!std::filesystem::exists(chk_path))
         throw std::runtime_error("--resume: no checkpoint at " + chk_path);
@@ -257,6 +260,16 @@ struct Simulation::Impl {
     out.append("/fluid/series/front", fl.front_position());
     out.append("/fluid/series/seconds_fluid", st.seconds_fluid);
     out.append("/fluid/series/seconds_transfer", st.seconds_transfer);
+    out.append("/fluid/series/vm_limited", st.vm_limited);
+    if (!std::isfinite(vol)) {
+      char buf[300];
+      std::snprintf(
+          buf, sizeof buf,
+          "the fluid diverged at t = %.6g s (exchange at step %lld): the slurry volume is not finite; "
+          "/fluid/series of the .partial output shows the sub-steps growing before it",
+          t, step);
+      throw std::runtime_error(buf);
+    }
     while (next_fluid_field < fluid_field_times.size() && t + 1e-12 >= fluid_field_times[next_fluid_field]) {
       char grp[64];
       std::snprintf(grp, sizeof grp, "/fluid/fields/%012lld", step);
@@ -314,6 +327,10 @@ struct Simulation::Impl {
   // Device phase: contacts and window sums of the current state; host phase on the worker.
   void analysis_sync(long long step) {
     // The fabric reads the DEM's neighbour rows in place: no contact snapshot is gathered.
+    if (dem->drag_enabled()) {  // the tracked grains' F^f: held forces plus the drag
+      dem->total_fluid_force(fluid_force);
+      ana->set_fluid_force(fluid_force);
+    }
     auto frame = std::make_shared<analysis::AnalysisFrame>(
         ana->compute(dem->grains(), dem->contacts(), dem->time(), step));
     auto diss = dem->dissipated();

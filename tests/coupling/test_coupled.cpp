@@ -54,6 +54,33 @@ double max_speed(const dem::DemSolver& s) {
   return m;
 }
 
+/// Sum over the grains of the held viscous force [N].
+Vec3 held_viscous_force(dem::DemSolver& s) {
+  auto S = Kokkos::create_mirror_view_and_copy(HostSpace(), s.drag_state());
+  double F[3] = {0, 0, 0};
+  for (int i = 0; i < s.grains().n_owned; ++i)
+    for (int d = 0; d < 3; ++d) F[d] += S(i, dem::DemSolver::drag_visc + d);
+  return Vec3{F[0], F[1], F[2]};
+}
+
+/// Kinetic energy of the grains plus that of the fluid (eps rho |u|^2 / 2 over the cells) [J].
+double total_kinetic_energy(const dem::DemSolver& s, CoupledFluid& c, double rho) {
+  HostGrains h(s.grains().capacity(), "copy");
+  deep_copy_grains(h, s.grains());
+  double E = 0;
+  for (int i = 0; i < h.n_owned; ++i) {
+    const Vec3 v = load3(h.v, i), w = load3(h.w, i);
+    E += 0.5 * h.m(i) * dot(v, v) + 0.2 * h.m(i) * h.r(i) * h.r(i) * dot(w, w);
+  }
+  const auto e = c.fluid().host_cell_field(c.fluid().void_fraction());
+  const double vc = c.fluid().grid().cell_volume();
+  for (int d = 0; d < 3; ++d) {
+    const auto u = c.fluid().host_cell_velocity(d);
+    for (std::size_t q = 0; q < u.size(); ++q) E += 0.5 * e[q] * rho * vc * u[q] * u[q];
+  }
+  return E;
+}
+
 /// The impulse the fluid received at the last exchange: -T V_c sum_c f_p.
 Vec3 fluid_received(CoupledFluid& c, double T) {
   auto fp = Kokkos::create_mirror_view_and_copy(HostSpace(), c.fluid().particle_force_density());
@@ -117,14 +144,19 @@ TEST(CouplingStep, MomentumIsExchangedExactlyAndTheStiffDragStaysBounded) {
   const Vec3 P0 = grain_momentum(dem);
   double worst_rel = 0;
   Vec3 Pf_total{0, 0, 0};
+  double visc_share = 0;
   for (int e = 0; e < 20; ++e) {
     const Vec3 before = grain_momentum(dem);
     for (int s = 0; s < cp.interval; ++s) dem.step();
     const Vec3 after = grain_momentum(dem);
+    // The held viscous force V div(tau) is the grains' share of the stress, which the fluid's
+    // eps div(tau) leaves out: it is not returned (coupled_fluid.cpp, grain_impulse).
+    const Vec3 Pv = T * held_viscous_force(dem);
     cf.exchange(dem, T);
     const Vec3 got = fluid_received(cf, T);
     Pf_total = Pf_total + got;
-    const Vec3 lost = before - after;
+    const Vec3 lost = before - after + Pv;
+    visc_share = std::max(visc_share, norm(Pv) / (norm(before - after) + 1e-300));
     const double scale = norm(before) + norm(lost);
     worst_rel = std::max(worst_rel, norm(lost - got) / scale);
   }
@@ -132,6 +164,8 @@ TEST(CouplingStep, MomentumIsExchangedExactlyAndTheStiffDragStaysBounded) {
   std::printf(
       "grain momentum %.6e -> %.6e kg m/s; fluid received %.6e; worst |lost - received| / |P| = %.2e\n",
       norm(P0), norm(P1), norm(Pf_total), worst_rel);
+  std::printf("largest share of the viscous force in an interval's momentum change: %.3g\n", visc_share);
+  EXPECT_GT(visc_share, 1e-6);                    // the exception above is exercised
   EXPECT_LT(worst_rel, 1e-12);                    // round-off of sums over 1000 grains
   EXPECT_LT(norm(P1), 0.5 * norm(P0));            // the drag did act
   EXPECT_LE(max_speed(dem), v0 * (1.0 + 1e-12));  // and nothing overshoots
@@ -190,4 +224,50 @@ TEST(CouplingStep, SingleSphereSettlesAtTheDallavalleSlipThroughTheWholeChain) {
               0.5 * h.m(0) * vz * vz, h.m(0) * g0 * (h.x(0, 2) - 0.15), dem.fluid_work(), E);
   EXPECT_LT(std::fabs(E), 1e-6 * std::fabs(dem.fluid_work()));
   EXPECT_GT(eps, 0.99);
+}
+
+// A dense bed (simple cubic packing of touching 4 mm grains, solid fraction 0.52, eps = 0.48) in a
+// viscous fluid, the grains stirred, no gravity, with the virtual mass and the viscous force on:
+// nothing feeds energy in, so the kinetic energy of grains plus fluid must not grow, and the
+// virtual mass's stability limit (CouplingParams::vm_mass_limit) must be what acts in a bed this
+// dense (its added mass is (1 - eps) / eps C_vm / 2 ~ 1.1 times the fluid's). This bed does not
+// reproduce the divergence the limit removed on the reduced wet case (that needed the gravity-driven
+// shear of the yield-stress slurry; docs/coupling.md gives the runs): it checks that the limited
+// exchange stays passive where it acts on every grain.
+TEST(CouplingStep, DenseStirredBedWithTheVirtualMassLimitedGainsNoEnergy) {
+  const double L = 0.08, r = 0.004, dt = 2e-5;
+  const int m = 10;  // 10^3 grains on a lattice of pitch 2 r = L / m
+  auto prm = dem::test::two_material_params(5e7, 0.3, 2650, 5e8, 0.3, 0.5, 0.5, 0.0, dt);
+  prm.track_dissipation = false;
+  std::mt19937_64 rng(11);
+  std::uniform_real_distribution<double> U(-1.0, 1.0);
+  std::vector<dem::test::Sphere> g;
+  for (int q = 0; q < m * m * m; ++q) {
+    const int i = q % m, j = (q / m) % m, k = q / (m * m);
+    g.push_back(dem::test::Sphere{Vec3{(i + 0.5) * 2 * r, (j + 0.5) * 2 * r, (k + 0.5) * 2 * r},
+                                  Vec3{0.3 * U(rng), 0.3 * U(rng), 0.3 * U(rng)}, Vec3{0, 0, 0}, r, 2650});
+  }
+  dem::DemSolver dem(prm, dem::test::make_grains(g));
+  CouplingParams cp;
+  cp.interval = 20;
+  cp.smoothing.bandwidth = 0.01;
+  CoupledFluid cf(box_fluid(8, L, 5.0, true, Vec3{0, 0, 0}), cp);
+  cf.fluid().fill_slurry();
+  cf.start(dem);
+  const double T = cp.interval * dt;
+  double E1 = 0, worst = 0;
+  int limited = 0;
+  for (int e = 0; e < 40; ++e) {
+    for (int s = 0; s < cp.interval; ++s) dem.step();
+    const auto st = cf.exchange(dem, T);
+    limited = std::max(limited, st.vm_limited);
+    const double E = total_kinetic_energy(dem, cf, 1000.0);
+    ASSERT_TRUE(std::isfinite(E));
+    if (e == 1) E1 = E;  // from the first exchange with the virtual mass on
+    if (e > 1) worst = std::max(worst, E / E1);
+  }
+  std::printf("largest E / E(exchange 1) over 40 exchanges %.4g; grains with the virtual mass limited %d\n",
+              worst, limited);
+  EXPECT_LE(worst, 1.0);
+  EXPECT_EQ(limited, m * m * m);
 }

@@ -410,3 +410,98 @@ TEST(CouplingVoidFraction, WindowWiderThanTheKernelArrayIsRejected) {
   sp.bandwidth = 0.07;
   EXPECT_NO_THROW(check_smoothing(g, sp));
 }
+
+// A barrier: a block of solid cells in the box. With the mask every grain next to it puts all its
+// volume into the fluid cells (none into the block), a constant field reads back as that constant
+// at every grain, and deposit and interpolation stay transposes (sum_i v_i . F(x_i) =
+// sum_c F_c . D_c), which the exchange's exact momentum and the fluid-mass shares rely on.
+TEST(CouplingVoidFraction, BarrierCellsAreKeptOutOfEveryTransfer) {
+  const cfd::MacGrid g = box_grid();
+  HostGrainSet s = random_grains(g, 600, 5);
+  // The block: cells 7..8 along x, every y, 0..3 along z (a barrier 6 cm high at x = 14..18 cm).
+  cfd::Flag3<> solid("hdz::test::barrier", g.n[0], g.n[1], g.n[2]);
+  auto hs = Kokkos::create_mirror_view(solid);
+  for (int i = 0; i < g.n[0]; ++i)
+    for (int j = 0; j < g.n[1]; ++j)
+      for (int k = 0; k < g.n[2]; ++k) hs(i, j, k) = (i >= 7 && i <= 8 && k <= 3) ? 1 : 0;
+  Kokkos::deep_copy(solid, hs);
+  // Keep the grains out of the block itself (their centres), as the DEM's barrier does.
+  HostGrainSet t;
+  for (size_t q = 0; q < s.x.size(); ++q) {
+    const Vec3 p = s.x[q];
+    if (p.x > 0.14 - s.r[q] && p.x < 0.18 + s.r[q] && p.z < 0.06 + s.r[q]) continue;
+    t.x.push_back(p);
+    t.r.push_back(s.r[q]);
+    t.v.push_back(s.v[q]);
+  }
+  const DeviceGrainSet d = to_device(t);
+  double vtot = 0.0;
+  for (double r : t.r) vtot += 4.0 / 3.0 * M_PI * r * r * r;
+  SmoothingParams sp;
+  sp.bandwidth = 0.015;
+  ScalarView<> iw;
+  const CellMask mask = fluid_weights(g, sp, d.x, d.n, solid, iw);
+  ASSERT_TRUE(mask.on);  // some grains reach the block
+  cfd::Field3<> vol = cell_field(g, "hdz::test::vol");
+  deposit_volume(g, sp, d.x, d.r, d.n, vol, mask);
+  auto hv = Kokkos::create_mirror_view_and_copy(HostSpace(), vol);
+  double in_block = 0.0;
+  for (int i = 0; i < g.n[0]; ++i)
+    for (int j = 0; j < g.n[1]; ++j)
+      for (int k = 0; k < g.n[2]; ++k)
+        if (hs(i, j, k)) in_block += std::fabs(hv(i, j, k));
+  EXPECT_EQ(in_block, 0.0);
+  EXPECT_NEAR(field_sum(vol) / vtot, 1.0, 1e-13);
+  // Without the mask the block takes a share (the defect the mask removes).
+  deposit_volume(g, sp, d.x, d.r, d.n, vol);
+  auto hu = Kokkos::create_mirror_view_and_copy(HostSpace(), vol);
+  double unmasked = 0.0;
+  for (int i = 0; i < g.n[0]; ++i)
+    for (int j = 0; j < g.n[1]; ++j)
+      for (int k = 0; k < g.n[2]; ++k)
+        if (hs(i, j, k)) unmasked += hu(i, j, k);
+  std::printf("solid volume put into the barrier's cells: %.3e of %.3e m^3 without the mask, 0 with it\n",
+              unmasked, vtot);
+  EXPECT_GT(unmasked, 1e-3 * vtot);
+  // A constant field (set to garbage inside the block) reads back as the constant.
+  cfd::Field3<> c = cell_field(g, "hdz::test::const");
+  auto hc = Kokkos::create_mirror_view(c);
+  for (int i = 0; i < g.n[0]; ++i)
+    for (int j = 0; j < g.n[1]; ++j)
+      for (int k = 0; k < g.n[2]; ++k) hc(i, j, k) = hs(i, j, k) ? 1e6 : 2.5;
+  Kokkos::deep_copy(c, hc);
+  ScalarView<> at("hdz::test::at", d.n);
+  interpolate_scalar(g, sp, d.x, d.n, c, at, mask);
+  auto ha = Kokkos::create_mirror_view_and_copy(HostSpace(), at);
+  double worst = 0.0;
+  for (int p = 0; p < d.n; ++p) worst = std::max(worst, std::fabs(ha(p) - 2.5));
+  EXPECT_LT(worst, 1e-12);
+  // Transposes: deposit v_i, dot with a field F; interpolate F, dot with v_i.
+  CellVec3<> D("hdz::test::D", g.n[0], g.n[1], g.n[2]), F("hdz::test::F", g.n[0], g.n[1], g.n[2]);
+  auto hF = Kokkos::create_mirror_view(F);
+  std::mt19937_64 rng(3);
+  std::uniform_real_distribution<double> U(-1.0, 1.0);
+  for (int i = 0; i < g.n[0]; ++i)
+    for (int j = 0; j < g.n[1]; ++j)
+      for (int k = 0; k < g.n[2]; ++k)
+        for (int e = 0; e < 3; ++e) hF(i, j, k, e) = U(rng);
+  Kokkos::deep_copy(F, hF);
+  deposit_vector(g, sp, d.x, d.v, d.n, 1.0, D, mask);
+  Vec3View<> Fi("hdz::test::Fi", d.n);
+  interpolate_vector(g, sp, d.x, d.n, F, Fi, mask);
+  auto hD = Kokkos::create_mirror_view_and_copy(HostSpace(), D);
+  auto hFi = Kokkos::create_mirror_view_and_copy(HostSpace(), Fi);
+  double lhs = 0.0, rhs = 0.0, scale = 0.0;
+  for (int p = 0; p < d.n; ++p) {
+    const double vp[3] = {t.v[p].x, t.v[p].y, t.v[p].z};
+    for (int e = 0; e < 3; ++e) {
+      lhs += vp[e] * hFi(p, e);
+      scale += std::fabs(vp[e] * hFi(p, e));
+    }
+  }
+  for (int i = 0; i < g.n[0]; ++i)
+    for (int j = 0; j < g.n[1]; ++j)
+      for (int k = 0; k < g.n[2]; ++k)
+        for (int e = 0; e < 3; ++e) rhs += hF(i, j, k, e) * hD(i, j, k, e);
+  EXPECT_NEAR(lhs, rhs, 1e-12 * scale);
+}
