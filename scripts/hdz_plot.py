@@ -324,19 +324,87 @@ def fig_energy(f, out):
     savefig(fig, out, "energy_budget.png")
 
 
+def _resolved_scene(f):
+    """The run's resolved scene (TOML echo) as a dict, or {}."""
+    try:
+        import tomllib
+        text = f["scene/resolved"][()]
+        return tomllib.loads(text.decode() if isinstance(text, bytes) else str(text))
+    except Exception:
+        return {}
+
+
+def fig_fluid(f, out):
+    """Slurry fraction and speed on the mid-width plane at each /fluid/fields time, and the
+    per-exchange series (volume, sub-steps, front, virtual-mass limit)."""
+    if "fluid/fields" not in f and "fluid/series" not in f:
+        note("no /fluid: a dry run")
+        return
+    sc = _resolved_scene(f)
+    h = sc.get("fluid", {}).get("cell_size", np.nan)
+    geo = sc.get("geometry", {})
+    x_B, H_B, W_B = geo.get("barrier_x", np.nan), geo.get("barrier_height", np.nan), geo.get("barrier_thickness", 0.0)
+    if "fluid/fields" in f and np.isfinite(h):
+        for step in sorted(f["fluid/fields"].keys()):
+            g = f["fluid/fields"][step]
+            a = np.asarray(g["alpha"], dtype=float)  # (z, y, x)
+            nz, ny, nx = a.shape
+            j = ny // 2
+            x = (np.arange(nx) + 0.5) * h
+            z = (np.arange(nz) + 0.5) * h
+            sp = np.sqrt(sum(np.asarray(g[c], dtype=float)[:, j, :] ** 2 for c in ("u_x", "u_y", "u_z")))
+            solid = np.asarray(g["solid"], dtype=float)[:, j, :] if "solid" in g else np.zeros((nz, nx))
+            fig, axes = plt.subplots(2, 1, figsize=(10, 4.6), sharex=True)
+            im = axes[0].pcolormesh(x, z, np.ma.masked_where(solid > 0, a[:, j, :]), shading="nearest",
+                                    cmap="YlOrBr", vmin=0, vmax=1)
+            fig.colorbar(im, ax=axes[0], label=r"slurry fraction $\alpha$")
+            im = axes[1].pcolormesh(x, z, np.ma.masked_where(solid > 0, sp), shading="nearest", cmap="magma")
+            fig.colorbar(im, ax=axes[1], label="|u| [m/s]")
+            axes[1].contour(x, z, a[:, j, :], levels=[0.5], colors="c", linewidths=0.8)
+            for ax in axes:
+                if np.isfinite(x_B) and np.isfinite(H_B):
+                    ax.add_patch(plt.Rectangle((x_B, 0), W_B, H_B, color="0.3"))
+                ax.set_ylabel("z [m]")
+                ax.set_aspect("equal", adjustable="box")
+            axes[0].set_title("fluid at t = %.3g s (mid-width plane; cyan: alpha = 1/2)" % g.attrs.get("time", np.nan))
+            axes[1].set_xlabel("x [m] (along the bed)")
+            fig.tight_layout()
+            savefig(fig, out, "fluid_%s.png" % step)
+    if "fluid/series" in f:
+        s = f["fluid/series"]
+        t = np.asarray(s["time"])
+        fig, axes = plt.subplots(3, 1, figsize=(8, 7), sharex=True)
+        v = np.asarray(s["slurry_volume"])
+        axes[0].plot(t, (v - v[0]) / v[0], label="slurry volume (relative change)")
+        if "vof_clipped" in s:
+            axes[0].plot(t, -np.cumsum(np.asarray(s["vof_clipped"])) / v[0], "--", label="- cumulative VOF clip")
+        axes[0].legend(fontsize=8)
+        axes[1].plot(t, np.asarray(s["front"]), label="slurry front x [m]")
+        if np.isfinite(x_B):
+            axes[1].axhline(x_B, color="k", lw=0.8, label="barrier face")
+        axes[1].legend(fontsize=8)
+        axes[2].plot(t, np.asarray(s["substeps"]), label="fluid sub-steps per exchange")
+        axes[2].plot(t, np.asarray(s["viscous_iterations"]) / 10.0, label="viscous CG iterations / 10")
+        axes[2].plot(t, np.asarray(s["poisson_iterations"]) / 10.0, label="pressure PCG iterations / 10")
+        axes[2].legend(fontsize=8)
+        axes[2].set_xlabel("t [s]")
+        fig.tight_layout()
+        savefig(fig, out, "fluid_series.png")
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("run", help="run file (RUN.h5 or RUN.h5.partial)")
     ap.add_argument("--out", default=None, help="output folder (default: RUN_plots next to the file)")
     ap.add_argument("--figures", default="all",
-                    help="comma-separated subset of: maps,profile,timeseries,roses,monitored,tracers,energy")
+                    help="comma-separated subset of: maps,profile,timeseries,roses,monitored,tracers,energy,fluid")
     a = ap.parse_args(argv)
     out = a.out or os.path.splitext(a.run.replace(".partial", ""))[0] + "_plots"
     os.makedirs(out, exist_ok=True)
     f, tmp = open_run(a.run)
     try:
         figures = {"maps": fig_maps, "profile": fig_profile, "timeseries": fig_timeseries, "roses": fig_roses,
-                   "monitored": fig_monitored, "tracers": fig_tracers, "energy": fig_energy}
+                   "monitored": fig_monitored, "tracers": fig_tracers, "energy": fig_energy, "fluid": fig_fluid}
         wanted = list(figures) if a.figures == "all" else [w.strip() for w in a.figures.split(",")]
         for fn in (figures[w] for w in wanted if w in figures):
             try:
