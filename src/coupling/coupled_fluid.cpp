@@ -21,6 +21,7 @@ CoupledFluid::CoupledFluid(const cfd::FluidParams& fp, const CouplingParams& cp)
   eps_old_ = cfd::Field3<>("hdz::coupling::eps_old", g.n[0], g.n[1], g.n[2]);
   eps_new_ = cfd::Field3<>("hdz::coupling::eps_new", g.n[0], g.n[1], g.n[2]);
   scalar_ = cfd::Field3<>("hdz::coupling::scalar", g.n[0], g.n[1], g.n[2]);
+  cell_mass_ = cfd::Field3<>("hdz::coupling::cell_mass", g.n[0], g.n[1], g.n[2]);
   cell_u_ = CellVec3<>("hdz::coupling::cell_u", g.n[0], g.n[1], g.n[2]);
   cell_div_tau_ = CellVec3<>("hdz::coupling::cell_div_tau", g.n[0], g.n[1], g.n[2]);
   cell_k_ = CellVec3<>("hdz::coupling::cell_k", g.n[0], g.n[1], g.n[2]);
@@ -39,27 +40,30 @@ void CoupledFluid::start(DemSolver& dem) {
   evaluate_grain_forces(dem, static_cast<double>(cp_.interval) * dem.params().dt, true);
 }
 
+void CoupledFluid::cell_fluid_mass(const cfd::Field3<>& eps, const cfd::Field3<>& out) {
+  // M_c = rho_c eps_c V_c, the mixture density from alpha; zero in the barrier's cells.
+  const auto& g = fluid_->grid();
+  auto M = out;
+  auto al = fluid_->alpha();
+  auto solid = fluid_->solid();
+  const double rs = fp_.rho_slurry, ra = fp_.rho_air, vc = g.cell_volume();
+  Kokkos::parallel_for(
+      "hdz::coupling::fluid_mass",
+      Kokkos::MDRangePolicy<ExecSpace, Kokkos::Rank<3>>({0, 0, 0}, {g.n[0], g.n[1], g.n[2]}),
+      KOKKOS_LAMBDA(int i, int j, int k) {
+        M(i, j, k) = solid(i, j, k) ? 0.0 : (al(i, j, k) * rs + (1.0 - al(i, j, k)) * ra) * eps(i, j, k) * vc;
+      });
+}
+
 void CoupledFluid::deposit_impulse(DemSolver& dem, double T, const cfd::Field3<>& eps) {
   auto& gr = dem.grains();
   const int n = gr.n_owned;
   const auto& g = fluid_->grid();
   const auto& sp = cp_.smoothing;
   // Fluid mass per cell M_c = rho eps V_c, and the mass each grain's kernel covers, N_i = sum_c w M.
-  {
-    auto M = scalar_;
-    auto al = fluid_->alpha();
-    auto solid = fluid_->solid();
-    const double rs = fp_.rho_slurry, ra = fp_.rho_air, vc = g.cell_volume();
-    Kokkos::parallel_for(
-        "hdz::coupling::fluid_mass",
-        Kokkos::MDRangePolicy<ExecSpace, Kokkos::Rank<3>>({0, 0, 0}, {g.n[0], g.n[1], g.n[2]}),
-        KOKKOS_LAMBDA(int i, int j, int k) {
-          M(i, j, k) =
-              solid(i, j, k) ? 0.0 : (al(i, j, k) * rs + (1.0 - al(i, j, k)) * ra) * eps(i, j, k) * vc;
-        });
-  }
+  cell_fluid_mass(eps, cell_mass_);
   ScalarView<> N("hdz::coupling::kernel_mass", n);
-  interpolate_scalar(g, sp, gr.x, n, scalar_, N, mask_);
+  interpolate_scalar(g, sp, gr.x, n, cell_mass_, N, mask_);
   Vec3View<> P("hdz::coupling::impulse", n);
   auto ff = gr.f_fluid;
   auto S = dem.drag_state();
@@ -84,7 +88,7 @@ void CoupledFluid::deposit_impulse(DemSolver& dem, double T, const cfd::Field3<>
   auto fpd = fluid_->particle_force_density();
   deposit_vector(g, sp, gr.x, P, n, 1.0 / T, fpd, mask_);
   {
-    auto M = scalar_;
+    auto M = cell_mass_;
     const double ivc = 1.0 / g.cell_volume();
     // f_p = + M_c sum_i w_ic P_i / (N_i T V_c): the fluid solver applies -f_p (the reaction).
     Kokkos::parallel_for(
@@ -187,20 +191,17 @@ int CoupledFluid::evaluate_grain_forces(DemSolver& dem, double T, bool first) {
   // 2. Each grain's share of the fluid mass: m_f = beta_i sum_c w_ic M_c / K_c. The shares of all
   // the grains sum to the fluid mass of the cells they touch (deposit and interpolation are
   // transposes), so the fluid never gives more than it holds.
+  cell_fluid_mass(fluid_->void_fraction(), cell_mass_);
   {
     auto R = scalar_;
     auto K = cell_k_;
-    auto al = fluid_->alpha();
-    auto ep = fluid_->void_fraction();
-    auto solid = fluid_->solid();
-    const double vc = g.cell_volume();
+    auto M = cell_mass_;
     Kokkos::parallel_for(
         "hdz::coupling::fluid_share",
         Kokkos::MDRangePolicy<ExecSpace, Kokkos::Rank<3>>({0, 0, 0}, {g.n[0], g.n[1], g.n[2]}),
         KOKKOS_LAMBDA(int i, int j, int k) {
           const double kc = K(i, j, k, 0);
-          const double rho = al(i, j, k) * rs + (1.0 - al(i, j, k)) * ra;
-          R(i, j, k) = (kc > 0.0 && !solid(i, j, k)) ? rho * ep(i, j, k) * vc / kc : 0.0;
+          R(i, j, k) = kc > 0.0 ? M(i, j, k) / kc : 0.0;
         });
   }
   interpolate_scalar(g, sp, x, n, scalar_, rg, mask_);
@@ -235,16 +236,14 @@ int CoupledFluid::evaluate_grain_forces(DemSolver& dem, double T, bool first) {
     deposit_vector(g, sp, x, kv, n, 1.0, cell_k_, mask_);
     auto R = scalar_;
     auto A = cell_k_;
-    auto al = fluid_->alpha();
-    auto ep = fluid_->void_fraction();
+    auto M = cell_mass_;
     auto solid = fluid_->solid();
-    const double vc = g.cell_volume(), lim = cp_.vm_mass_limit;
+    const double lim = cp_.vm_mass_limit;
     Kokkos::parallel_for(
         "hdz::coupling::vm_scale_cells",
         Kokkos::MDRangePolicy<ExecSpace, Kokkos::Rank<3>>({0, 0, 0}, {g.n[0], g.n[1], g.n[2]}),
         KOKKOS_LAMBDA(int i, int j, int k) {
-          const double ac = A(i, j, k, 0);
-          const double mc = (al(i, j, k) * rs + (1.0 - al(i, j, k)) * ra) * ep(i, j, k) * vc;
+          const double ac = A(i, j, k, 0), mc = M(i, j, k);
           R(i, j, k) = (ac > lim * mc && !solid(i, j, k)) ? lim * mc / ac : 1.0;
         });
     interpolate_scalar(g, sp, x, n, scalar_, vs, mask_);

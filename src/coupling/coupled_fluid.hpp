@@ -82,12 +82,14 @@ class CoupledFluid {
   /// Returns how many grains had their virtual mass scaled down (CouplingParams::vm_mass_limit).
   int evaluate_grain_forces(dem::DemSolver& dem, double T, bool first);
   void deposit_impulse(dem::DemSolver& dem, double T, const cfd::Field3<>& eps);
+  /// The fluid mass of every cell, rho eps V_c (zero in solid cells), into out.
+  void cell_fluid_mass(const cfd::Field3<>& eps, const cfd::Field3<>& out);
 
  private:
   cfd::FluidParams fp_;
   CouplingParams cp_;
   std::unique_ptr<cfd::FluidSolver> fluid_;
-  cfd::Field3<> solid_, eps_old_, eps_new_, scalar_;
+  cfd::Field3<> solid_, eps_old_, eps_new_, scalar_, cell_mass_;
   CellVec3<> cell_u_, cell_div_tau_, cell_k_;
   CellMask mask_;  // the barrier's cells, kept out of every transfer (void_fraction.hpp)
   ScalarView<> inv_w_;
