@@ -64,6 +64,18 @@ SceneDerived derive(const Scene& s) {
     if (s.real("run.end_time") / s.real("dem.timestep") < nc)
       throw SceneError(s.name() + ": key 'fluid.coupling_interval' = " + std::to_string(nc) +
                        " steps is longer than the whole run");
+    // What the held forces and the frozen fluid see is the interval in time, not in steps: at
+    // SPEC's step, N_c = 100 is 5e-5 s; docs/coupling_study.md finds the run-out's energy roughly
+    // proportional to the interval and no convergence at 1.5e-4 s.
+    const double T = static_cast<double>(nc) * s.real("dem.timestep");
+    if (T > 1e-4) {
+      std::snprintf(buf, sizeof buf,
+                    "the fluid exchange interval fluid.coupling_interval x dem.timestep = %.3g s is %.0f "
+                    "times SPEC's reference 5e-5 s: the coupling's splitting error grows with it and is "
+                    "large above 1e-4 s (docs/coupling_study.md)",
+                    T, T / 5e-5);
+      d.warnings.push_back(buf);
+    }
   }
   d.skin = s.is_set("dem.skin") ? s.real("dem.skin") : 0.25 * d.r_min;
 

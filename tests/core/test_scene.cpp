@@ -5,6 +5,7 @@
 #include <string>
 
 #include "src/io/scene.hpp"
+#include "src/run/derived.hpp"
 
 using hdz::Scene;
 using hdz::SceneError;
@@ -100,4 +101,22 @@ TEST(Scene, ResolvedTextParsesBackToTheSameScene) {
 
 TEST(Scene, EveryDefaultSceneInInputsIsValid) {
   EXPECT_NO_THROW(Scene::from_string(hdz::default_scene_text(), "default"));
+}
+
+// The fluid exchange interval is a time: N_c x dt above 1e-4 s warns (docs/coupling_study.md finds
+// the splitting error large there); SPEC's reference, 100 x 5e-7 s = 5e-5 s, does not.
+TEST(Scene, LongFluidExchangeIntervalWarns) {
+  auto has_warning = [](const std::string& text) {
+    const auto d = hdz::derive(Scene::from_string(text, "wet.toml"));
+    for (const auto& w : d.warnings)
+      if (w.find("exchange interval") != std::string::npos) return true;
+    return false;
+  };
+  EXPECT_FALSE(has_warning("[fluid]\nenabled = true\n"));  // the reference: 5e-5 s
+  EXPECT_TRUE(
+      has_warning("[grains]\nradii = [0.008]\nyoungs_modulus = 7e7\n[dem]\ntimestep = 3e-5\n"
+                  "[fluid]\nenabled = true\ncell_size = 0.02\n"));  // the default run: 3e-3 s
+  EXPECT_FALSE(
+      has_warning("[grains]\nradii = [0.008]\nyoungs_modulus = 7e7\n[dem]\ntimestep = 3e-5\n"
+                  "[fluid]\nenabled = true\ncell_size = 0.02\ncoupling_interval = 2\n"));
 }
