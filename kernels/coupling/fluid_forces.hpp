@@ -84,6 +84,23 @@ KOKKOS_INLINE_FUNCTION Vec3 viscous_force(Vec3 div_tau, double volume) { return 
 /// drag law reads the apparent viscosity of a shear-thinning fluid.
 KOKKOS_INLINE_FUNCTION double grain_shear_rate(double urel, double r) { return urel / (2.0 * r); }
 
+/// Which shear rate the drag reads the apparent viscosity at (docs/coupling.md, "The drag's
+/// viscosity"): the grain's own |u|/(2r), the fluid's resolved shear rate of the cell around the
+/// grain, or the two added in quadrature (the default).
+enum class DragShearRate { slip, cell, combined };
+
+KOKKOS_INLINE_FUNCTION double drag_shear_rate(DragShearRate mode, double urel, double r, double gdot_cell) {
+  const double gs = grain_shear_rate(urel, r);
+  switch (mode) {
+    case DragShearRate::slip:
+      return gs;
+    case DragShearRate::cell:
+      return gdot_cell;
+    default:
+      return math::sqrt(gs * gs + gdot_cell * gdot_cell);
+  }
+}
+
 /// Apparent Herschel–Bulkley viscosity at shear rate gdot, by the fluid solver's regularized law
 /// (kernels/cfd/herschel_bulkley.hpp; capped or Papanastasiou, as the scene selects).
 KOKKOS_INLINE_FUNCTION double slurry_viscosity(const cfd::HerschelBulkley& hb, double gdot) {

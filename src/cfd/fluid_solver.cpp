@@ -85,7 +85,10 @@ FluidSolver::FluidSolver(const FluidParams& prm) : prm_(prm) {
   alpha0_ = Field3<>("hdz::cfd::vof_q", nx, ny, nz);
   wy_ = Field3<>("hdz::cfd::vof_wy", nx, ny, nz);
   rho_ = Field3<>("hdz::cfd::rho", nx, ny, nz);
+  rhof_ = Field3<>("hdz::cfd::rho_fluid", nx, ny, nz);
+  lam_ = Field3<>("hdz::cfd::held_grain_density", nx, ny, nz);
   mu_ = Field3<>("hdz::cfd::mu", nx, ny, nz);
+  gdot_ = Field3<>("hdz::cfd::shear_rate", nx, ny, nz);
   p_ = Field3<>("hdz::cfd::p", nx, ny, nz);
   phi_ = Field3<>("hdz::cfd::phi", nx, ny, nz);
   div_ = Field3<>("hdz::cfd::div", nx, ny, nz);
@@ -101,6 +104,7 @@ FluidSolver::FluidSolver(const FluidParams& prm) : prm_(prm) {
     us_.c[d] = Field3<>("hdz::cfd::ustar_" + s, e0, e1, e2);
     eps_face_.c[d] = Field3<>("hdz::cfd::eps_face_" + s, e0, e1, e2);
     flux_.c[d] = Field3<>("hdz::cfd::vof_flux_" + s, e0, e1, e2);
+    vflux_.c[d] = Field3<>("hdz::cfd::vof_volume_flux_" + s, e0, e1, e2);
     cg_r_.c[d] = Field3<>("hdz::cfd::cg_r_" + s, e0, e1, e2);
     cg_z_.c[d] = Field3<>("hdz::cfd::cg_z_" + s, e0, e1, e2);
     cg_p_.c[d] = Field3<>("hdz::cfd::cg_p_" + s, e0, e1, e2);
@@ -302,11 +306,57 @@ void FluidSolver::fill_slurry() {
 }
 
 void FluidSolver::update_density() {
-  const Field3<> a = alpha_, rho = rho_;
+  const Field3<> a = alpha_, rho = rho_, rf = rhof_, lam = lam_;
   const double rl = prm_.rho_slurry, rg = prm_.rho_air;
+  const bool mix = mixture_;
   for3(
-      "hdz::cfd::density", cell_policy(g_),
-      KOKKOS_LAMBDA(int i, int j, int k) { rho(i, j, k) = a(i, j, k) * rl + (1.0 - a(i, j, k)) * rg; });
+      "hdz::cfd::density", cell_policy(g_), KOKKOS_LAMBDA(int i, int j, int k) {
+        const double r = a(i, j, k) * rl + (1.0 - a(i, j, k)) * rg;
+        rf(i, j, k) = r;
+        rho(i, j, k) = mix ? r + lam(i, j, k) : r;
+      });
+}
+
+void FluidSolver::set_mixture_inertia(const Field3<>& lam, const Field3<>& phth) {
+  if (!mixture_) {
+    mixture_ = true;
+    phth_ = Field3<>("hdz::cfd::held_grain_fraction", g_.n[0], g_.n[1], g_.n[2]);
+    const int nx = g_.n[0], ny = g_.n[1], nz = g_.n[2];
+    fpd_ = Kokkos::View<double*** [3], MemSpace>("hdz::cfd::f_p_drag", nx, ny, nz);
+    const char* names[3] = {"x", "y", "z"};
+    for (int d = 0; d < 3; ++d) {
+      const int e0 = g_.nface(d, 0), e1 = g_.nface(d, 1), e2 = g_.nface(d, 2);
+      u_pre_.c[d] = Field3<>("hdz::cfd::u_pre_" + std::string(names[d]), e0, e1, e2);
+      mix_delta_.c[d] = Field3<>("hdz::cfd::mix_delta_" + std::string(names[d]), e0, e1, e2);
+    }
+  }
+  Kokkos::deep_copy(lam_, lam);
+  Kokkos::deep_copy(phth_, phth);
+  update_density();
+}
+
+void FluidSolver::reset_mixture_delta() {
+  for (int d = 0; d < 3; ++d)
+    if (mix_delta_.c[d].extent(0)) Kokkos::deep_copy(mix_delta_.c[d], 0.0);
+}
+
+void FluidSolver::mixture_delta(const Kokkos::View<double*** [3], MemSpace>& out) {
+  if (!mixture_) {
+    Kokkos::deep_copy(out, 0.0);
+    return;
+  }
+  const MacGrid g = g_;
+  const FaceSet<> U = mix_delta_;
+  const MaskSet M{{mask_[0], mask_[1], mask_[2]}};
+  for3(
+      "hdz::cfd::cell_mixture_delta", cell_policy(g), KOKKOS_LAMBDA(int i, int j, int k) {
+        for (int d = 0; d < 3; ++d) {
+          int P[3] = {i, j, k};
+          P[d] += 1;
+          out(i, j, k, d) = 0.5 * (face_value(g, U.c[d], M.c[d], d, i, j, k) +
+                                   face_value(g, U.c[d], M.c[d], d, P[0], P[1], P[2]));
+        }
+      });
 }
 
 void FluidSolver::update_viscosity() {
@@ -314,7 +364,7 @@ void FluidSolver::update_viscosity() {
   const MacGrid g = g_;
   const FaceSet<> U = u_;
   const MaskSet M{{mask_[0], mask_[1], mask_[2]}};
-  const Field3<> a = alpha_, mu = mu_;
+  const Field3<> a = alpha_, mu = mu_, gd = gdot_;
   const Flag3<> solid = solid_;
   const HerschelBulkley hb = prm_.slurry;
   const double mu_air = prm_.mu_air;
@@ -322,6 +372,7 @@ void FluidSolver::update_viscosity() {
       "hdz::cfd::viscosity", cell_policy(g), KOKKOS_LAMBDA(int i, int j, int k) {
         if (solid(i, j, k)) {
           mu(i, j, k) = 0.0;
+          gd(i, j, k) = 0.0;
           return;
         }
         const int I[3] = {i, j, k};
@@ -344,6 +395,7 @@ void FluidSolver::update_viscosity() {
             g2 += 0.25 * s2;
           }
         const double gdot = math::sqrt(g2);
+        gd(i, j, k) = gdot;
         const double al = a(i, j, k);
         // Mixture viscosity: volume-fraction weighted, as interFoam's mixture.mu().
         mu(i, j, k) = al * apparent_viscosity(hb, gdot) + (1.0 - al) * mu_air;
@@ -360,9 +412,31 @@ void FluidSolver::advect_vof(double dt) {
   const bool cpl = coupled_;
   const Field3<> ep = coupled_ ? eps_prev_ : eps_;
   const Flag3<> solid = solid_;
-  const FaceSet<> U = u_, EF = eps_face_, F = flux_;
+  const FaceSet<> U = vflux_, F = flux_;
   const MaskSet M{{mask_[0], mask_[1], mask_[2]}};
   const double beta = prm_.thinc_beta;
+  {
+    // The volume flux per face area: eps u, and with the mixture inertia also the held grains'
+    // share of the velocity change, phth D, which the projection counted (pressure_projection):
+    // then div(flux) = -(eps - eps_prev)/dt holds for what the VOF transports, and a full cell stays
+    // exactly full.
+    const FaceSet<> UU = u_, EF = eps_face_, DL = mix_delta_;
+    const Field3<> pt = phth_;
+    const bool mix = mixture_;
+    for (int d = 0; d < 3; ++d) {
+      const int D = d;
+      const Field3<> out = vflux_.c[d];
+      for3(
+          "hdz::cfd::vof_volume_flux", face_policy(g, d), KOKKOS_LAMBDA(int i, int j, int k) {
+            double f = UU.c[D](i, j, k) * EF.c[D](i, j, k);
+            if (mix) {
+              const int I[3] = {i, j, k};
+              f += face_density(g, pt, D, I) * DL.c[D](i, j, k);
+            }
+            out(i, j, k) = f;
+          });
+    }
+  }
   // Weymouth & Yue (2010): the divergence term of each split sweep is weighted by the fixed
   // indicator H(alpha^n - 1/2), so the three sweeps together conserve volume exactly when
   // div(eps u) = 0, and full / empty cells stay exactly full / empty.
@@ -383,7 +457,7 @@ void FluidSolver::advect_vof(double dt) {
             Fd(i, j, k) = 0.0;
             return;
           }
-          const double vel = U.c[D](i, j, k) * EF.c[D](i, j, k);
+          const double vel = U.c[D](i, j, k);
           int C[3] = {i, j, k};
           if (vel > 0.0) C[D] -= 1;                       // upwind cell
           if (!cell_fluid(g, solid, C[0], C[1], C[2])) {  // inflow through the open top: air
@@ -416,10 +490,8 @@ void FluidSolver::advect_vof(double dt) {
           P[D] += 1;
           const double fm = face_value(g, Fd, M.c[D], D, i, j, k);
           const double fp = face_value(g, Fd, M.c[D], D, P[0], P[1], P[2]);
-          const double um =
-              face_value(g, U.c[D], M.c[D], D, i, j, k) * face_value(g, EF.c[D], M.c[D], D, i, j, k);
-          const double up = face_value(g, U.c[D], M.c[D], D, P[0], P[1], P[2]) *
-                            face_value(g, EF.c[D], M.c[D], D, P[0], P[1], P[2]);
+          const double um = face_value(g, U.c[D], M.c[D], D, i, j, k);
+          const double up = face_value(g, U.c[D], M.c[D], D, P[0], P[1], P[2]);
           q(i, j, k) += (-(fp - fm) + wy(i, j, k) * dt * (up - um)) / g.h[D];
         });
   }
@@ -499,11 +571,11 @@ void FluidSolver::apply_forcing(double dt) {
   // steady state of the implicit viscous step whatever dt.
   const MacGrid g = g_;
   const MaskSet M{{mask_[0], mask_[1], mask_[2]}};
-  const Field3<> rho = rho_, p = p_;
+  const Field3<> rho = rho_, rhof = rhof_, p = p_;
   const Flag3<> solid = solid_;
-  const FaceSet<> US = us_, EF = eps_face_;
-  const auto fp = fp_;
-  const bool use_fp = use_fp_;
+  const FaceSet<> US = us_, EF = eps_face_, UP = u_pre_;
+  const auto fp = fp_, fpd = fpd_;
+  const bool use_fp = use_fp_, mix = mixture_;
   for (int d = 0; d < 3; ++d) {
     const int D = d;
     const double gd = prm_.gravity[d];
@@ -516,7 +588,32 @@ void FluidSolver::apply_forcing(double dt) {
           L[D] -= 1;
           const double rf = face_density(g, rho, D, I);
           const double ef = EF.c[D](i, j, k);
-          double f = gd;
+          // Mixture inertia: the fluid's weight acts on the fluid plus its held grains (rf is then
+          // that inertia's density), and the drag's reaction on the fluid alone, first: the
+          // velocity it gives is the one the fluid's own forces then change (u_pre).
+          double f = mix ? gd * (face_density(g, rhof, D, I) / rf) : gd;
+          if (mix) {
+            double s = 0.0;
+            int c = 0;
+            if (use_fp) {
+              if (cell_fluid(g, solid, i, j, k)) {
+                int W[3] = {i, j, k};
+                for (int e = 0; e < 3; ++e)
+                  if (g.periodic[e]) W[e] = wrap_index(W[e], g.n[e]);
+                s += fpd(W[0], W[1], W[2], D);
+                ++c;
+              }
+              if (cell_fluid(g, solid, L[0], L[1], L[2])) {
+                int W[3] = {L[0], L[1], L[2]};
+                for (int e = 0; e < 3; ++e)
+                  if (g.periodic[e]) W[e] = wrap_index(W[e], g.n[e]);
+                s += fpd(W[0], W[1], W[2], D);
+                ++c;
+              }
+            }
+            us(i, j, k) -= dt * (c ? s / c : 0.0) / (ef * face_density(g, rhof, D, I));
+            UP.c[D](i, j, k) = us(i, j, k);
+          }
           if (!g.flat(D)) {
             const double pl = cell_value(g, p, L[0], L[1], L[2], 0.0);
             const double pr = (D == 2 && k == g.n[2]) ? -pl : cell_value(g, p, i, j, k, 0.0);
@@ -825,10 +922,10 @@ void FluidSolver::pressure_projection(double dt /* the increment is solved as dt
   Kokkos::Profiling::pushRegion("hdz::cfd::pressure_projection");
   const MacGrid g = g_;
   const MaskSet M{{mask_[0], mask_[1], mask_[2]}};
-  const Field3<> rho = rho_, div = div_, phi = phi_;
+  const Field3<> rho = rho_, div = div_, phi = phi_, pt = phth_;
   const Flag3<> solid = solid_;
-  const FaceSet<> US = us_, EF = eps_face_;
-  const bool cpl = coupled_;
+  const FaceSet<> US = us_, EF = eps_face_, UP = u_pre_, DL = mix_delta_;
+  const bool cpl = coupled_, mix = mixture_;
   const Field3<> eps = eps_, ep = coupled_ ? eps_prev_ : eps_;
   const double idt = 1.0 / dt;
   // Coefficients beta = 1/rho on the faces (zero on walls), periodic duplicates included.
@@ -844,7 +941,16 @@ void FluidSolver::pressure_projection(double dt /* the increment is solved as dt
             return;
           }
           if (g.periodic[D]) I[D] = wrap_index(I[D], g.n[D]);
-          b(i, j, k) = M.c[D](I[0], I[1], I[2]) == face_wall ? 0.0 : 1.0 / face_density(g, rho, D, I);
+          if (M.c[D](I[0], I[1], I[2]) == face_wall) {
+            b(i, j, k) = 0.0;
+          } else if (mix) {
+            // The correction -grad(phi) / (rho eps) moves the fluid and, shared, the held grains
+            // (volume fraction phth): their flux (eps + phth) of it enters the balance.
+            b(i, j, k) =
+                (1.0 + face_density(g, pt, D, I) / face_density(g, eps, D, I)) / face_density(g, rho, D, I);
+          } else {
+            b(i, j, k) = 1.0 / face_density(g, rho, D, I);
+          }
         });
   }
   mg_.update_coefficients();
@@ -866,6 +972,22 @@ void FluidSolver::pressure_projection(double dt /* the increment is solved as dt
                 face_value(g, US.c[d], M.c[d], d, i, j, k) * face_value(g, EF.c[d], M.c[d], d, i, j, k)) /
                g.h[d];
         }
+        // Mixture inertia: the held grains will also carry the velocity change shared so far
+        // (DL + u** - u_pre), phth times it, which the realized d eps/dt does not contain yet.
+        const int C[3] = {i, j, k};
+        if (mix)
+          for (int d = 0; d < 3; ++d) {
+            if (g.flat(d)) continue;
+            int P[3] = {i, j, k};
+            P[d] += 1;
+            const double wp = face_value(g, DL.c[d], M.c[d], d, P[0], P[1], P[2]) +
+                              face_value(g, US.c[d], M.c[d], d, P[0], P[1], P[2]) -
+                              face_value(g, UP.c[d], M.c[d], d, P[0], P[1], P[2]);
+            const double wm = face_value(g, DL.c[d], M.c[d], d, i, j, k) +
+                              face_value(g, US.c[d], M.c[d], d, i, j, k) -
+                              face_value(g, UP.c[d], M.c[d], d, i, j, k);
+            s += (face_density(g, pt, d, P) * wp - face_density(g, pt, d, C) * wm) / g.h[d];
+          }
         // Coupled: div(eps u) = -d eps/dt, the fluid the moving grains displace.
         div(i, j, k) = cpl ? -s - (eps(i, j, k) - ep(i, j, k)) * idt : -s;
         phi(i, j, k) = 0.0;  // the increment of an incremental projection starts from zero
@@ -881,7 +1003,8 @@ void FluidSolver::correct(double dt) {
   const MacGrid g = g_;
   const MaskSet M{{mask_[0], mask_[1], mask_[2]}};
   const Field3<> rho = rho_, phi = phi_, p = p_;
-  const FaceSet<> U = u_, US = us_, EF = eps_face_;
+  const FaceSet<> U = u_, US = us_, EF = eps_face_, UP = u_pre_, DL = mix_delta_;
+  const bool mix = mixture_;
   for (int d = 0; d < 3; ++d) {
     const int D = d;
     for3(
@@ -901,6 +1024,7 @@ void FluidSolver::correct(double dt) {
             grad = (pr - pl) / g.h[D];
           }
           U.c[D](i, j, k) = US.c[D](i, j, k) - grad / (face_density(g, rho, D, I) * EF.c[D](i, j, k));
+          if (mix) DL.c[D](i, j, k) += U.c[D](i, j, k) - UP.c[D](i, j, k);
         });
   }
   const double idt = 1.0 / dt;

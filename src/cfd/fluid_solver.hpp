@@ -115,6 +115,24 @@ class FluidSolver {
   /// div(2 mu D(u)) of the current velocity at the cell centres (mean of the two faces of each
   /// axis; faces that are not unknowns count as 0) into out [N/m^3]. Updates the viscosity first.
   void viscous_stress_divergence(const Kokkos::View<double*** [3], MemSpace>& out);
+  /// Mixture inertia (coupled mode): the grains held to the fluid by their drag add their mass to
+  /// the inertia the fluid's own forces act on (gravity, pressure, viscous stress and the reaction
+  /// of the grains' held forces), and the velocity change those forces make is shared with them
+  /// (docs/coupling.md, "Mixture inertia"). lam: the held grains' mass per fluid volume of each
+  /// cell [kg/m^3] (0 outside). Turns on the split of f_p: particle_force_density() then carries
+  /// the held forces' reaction and drag_force_density() the drag's, which acts on the fluid's mass
+  /// alone. The velocity change of the fluid's own forces accumulates in mixture_delta() from
+  /// reset_mixture_delta() on.
+  /// phth: the held grains' volume fraction sum_i w_ic theta_i V_i / V_c: the projection counts
+  /// the volume flux those grains will carry with the shared velocity change, so that grains and
+  /// fluid together stay divergence-free (without it a divergent mode grows by (1 - eps) / eps per
+  /// exchange).
+  void set_mixture_inertia(const Field3<>& lam, const Field3<>& phth);
+  bool mixture_inertia() const { return mixture_; }
+  Kokkos::View<double*** [3], MemSpace>& drag_force_density() { return fpd_; } void reset_mixture_delta();
+  /// The accumulated velocity change of the fluid's own forces at the cell centres (mean of the two
+  /// faces of each axis; wall faces count as 0) into out.
+  void mixture_delta(const Kokkos::View<double*** [3], MemSpace>& out);
   /// Remove the slurry of every cell whose centre lies beyond x (an outflow sink); returns the
   /// slurry volume removed [m^3].
   double drain_beyond(double x);
@@ -140,6 +158,8 @@ class FluidSolver {
   Field3<>& alpha() { return alpha_; }
   Field3<>& pressure() { return p_; }
   Field3<>& viscosity() { return mu_; }
+  /// The resolved shear rate sqrt(2 D:D) of each cell [1/s], written with mu by update_viscosity().
+  Field3<>& shear_rate() { return gdot_; }
   Field3<>& velocity(int d) { return u_.c[d]; }
   Flag3<>& solid() { return solid_; }
   /// Slurry volume sum(eps alpha V) [m^3].
@@ -190,9 +210,12 @@ class FluidSolver {
   // viscosities, and 1 on the edges whose shear needs no boundary logic (edge families xy, xz, yz).
   Field3<> tau_cell_[3], tau_edge_[3], mu_edge_[3];
   Flag3<> edge_inner_[3];
-  Field3<> alpha_, alpha0_, wy_, rho_, mu_, p_, phi_, div_, eps_;
-  Kokkos::View<double*** [3], MemSpace> fp_;
-  FaceSet<> u_, us_, eps_face_, flux_;
+  // rho_: the density the momentum's inertia sees (the fluid's, plus the held grains' lam_ in
+  // mixture mode); rhof_: the fluid's alone.
+  Field3<> alpha_, alpha0_, wy_, rho_, rhof_, lam_, phth_, mu_, gdot_, p_, phi_, div_, eps_;
+  Kokkos::View<double***[3], MemSpace> fp_, fpd_;
+  FaceSet<> u_, us_, eps_face_, flux_, vflux_, u_pre_, mix_delta_;
+  bool mixture_ = false;
   FaceSet<> cg_r_, cg_z_, cg_p_, cg_q_, diag_;
   PoissonMG mg_;
   bool use_fp_ = false;

@@ -25,6 +25,9 @@ CoupledFluid::CoupledFluid(const cfd::FluidParams& fp, const CouplingParams& cp)
   cell_u_ = CellVec3<>("hdz::coupling::cell_u", g.n[0], g.n[1], g.n[2]);
   cell_div_tau_ = CellVec3<>("hdz::coupling::cell_div_tau", g.n[0], g.n[1], g.n[2]);
   cell_k_ = CellVec3<>("hdz::coupling::cell_k", g.n[0], g.n[1], g.n[2]);
+  cell_delta_ = CellVec3<>("hdz::coupling::cell_delta", g.n[0], g.n[1], g.n[2]);
+  lam_ = cfd::Field3<>("hdz::coupling::held_grain_density", g.n[0], g.n[1], g.n[2]);
+  phth_ = cfd::Field3<>("hdz::coupling::held_grain_fraction", g.n[0], g.n[1], g.n[2]);
 }
 
 void CoupledFluid::start(DemSolver& dem) {
@@ -62,23 +65,90 @@ void CoupledFluid::deposit_impulse(DemSolver& dem, double T, const cfd::Field3<>
   const auto& sp = cp_.smoothing;
   // Fluid mass per cell M_c = rho eps V_c, and the mass each grain's kernel covers, N_i = sum_c w M.
   cell_fluid_mass(eps, cell_mass_);
-  ScalarView<> N("hdz::coupling::kernel_mass", n);
+  kernel_mass_ = ScalarView<>("hdz::coupling::kernel_mass", n);
+  auto N = kernel_mass_;
   interpolate_scalar(g, sp, gr.x, n, cell_mass_, N, mask_);
   Vec3View<> P("hdz::coupling::impulse", n);
   auto ff = gr.f_fluid;
   auto S = dem.drag_state();
+  const bool mix = cp_.mixture_inertia;
+  if (mix) {
+    // Mixture inertia. The drag holds a grain to its fluid partner at the rate k = beta (1/m +
+    // 1/m_f); over the interval T it follows the fraction theta = 1 - (1 - e^{-kT}) / (kT) of a
+    // velocity change the fluid makes at a steady rate. Those grains' mass theta_i m_i is added to
+    // the inertia of the fluid's own forces, deposited with the weights w_ic M_c / N_i of the
+    // reaction (so it goes where the fluid's mass is, and the velocity change is read back with
+    // the transpose, share_mixture_delta).
+    held_ = ScalarView<>("hdz::coupling::held_fraction", n);
+    auto th = held_;
+    auto m = gr.m;
+    Vec3View<> H("hdz::coupling::held_mass", n);
+    Kokkos::parallel_for(
+        "hdz::coupling::held_fraction", Kokkos::RangePolicy<ExecSpace>(0, n), KOKKOS_LAMBDA(int i) {
+          const double kT = S(i, DemSolver::drag_beta) * (1.0 / m(i) + S(i, DemSolver::drag_inv_mf)) * T;
+          double t = 0.0;
+          if (kT > 1e-4)
+            t = 1.0 - (1.0 - math::exp(-kT)) / kT;
+          else if (kT > 0.0)
+            t = 0.5 * kT;
+          th(i) = N(i) > 0.0 ? t : 0.0;
+          H(i, 0) = N(i) > 0.0 ? t * m(i) / N(i) : 0.0;
+          H(i, 1) = 0.0;
+          H(i, 2) = 0.0;
+        });
+    deposit_vector(g, sp, gr.x, H, n, 1.0, cell_k_, mask_);
+    auto K = cell_k_;
+    auto M = cell_mass_;
+    auto L = lam_;
+    auto e = eps;
+    const double ivc = 1.0 / g.cell_volume();
+    Kokkos::parallel_for(
+        "hdz::coupling::held_density",
+        Kokkos::MDRangePolicy<ExecSpace, Kokkos::Rank<3>>({0, 0, 0}, {g.n[0], g.n[1], g.n[2]}),
+        KOKKOS_LAMBDA(int i, int j, int k) {
+          // lam = L_c / (eps V_c), L_c = M_c sum_i w_ic theta_i m_i / N_i: per fluid volume, as rho.
+          const double mc = M(i, j, k);
+          L(i, j, k) = mc > 0.0 ? mc * K(i, j, k, 0) * ivc / e(i, j, k) : 0.0;
+        });
+    // The held grains' volume fraction, sum_i w_ic theta_i V_i / V_c (the plain volume weights of
+    // the void fraction): the projection counts the flux they will carry with the shared change.
+    auto r = gr.r;
+    Kokkos::parallel_for(
+        "hdz::coupling::held_volume", Kokkos::RangePolicy<ExecSpace>(0, n),
+        KOKKOS_LAMBDA(int i) { H(i, 0) = th(i) * (4.0 / 3.0) * M_PI * r(i) * r(i) * r(i); });
+    deposit_vector(g, sp, gr.x, H, n, 1.0 / g.cell_volume(), cell_k_, mask_);
+    {
+      auto F = phth_;
+      auto K2 = cell_k_;
+      Kokkos::parallel_for(
+          "hdz::coupling::held_fraction_cells",
+          Kokkos::MDRangePolicy<ExecSpace, Kokkos::Rank<3>>({0, 0, 0}, {g.n[0], g.n[1], g.n[2]}),
+          KOKKOS_LAMBDA(int i, int j, int k) { F(i, j, k) = K2(i, j, k, 0); });
+    }
+    fluid_->set_mixture_inertia(lam_, phth_);
+    fluid_->reset_mixture_delta();
+  }
   // The fluid's impulse on grain i over the interval: the held forces for T, plus the drag
   // impulses the half kicks summed; divided by the kernel's fluid mass. The viscous force is not
   // returned: the fluid's momentum equation carries eps div(tau) (SPEC §3), the stress on its own
   // volume fraction, and the grains' V div(tau) is the remaining (1 - eps) share of the same stress.
   // Returned as well, the fluid would feel (2 eps - 1) div(tau): a negative viscosity in a bed
   // denser than eps = 1/2, which is how the first wet runs diverged.
+  // With mixture inertia the drag's part (the impulses of the half kicks) goes to its own field: it
+  // acts on the fluid's mass alone, the held forces' reaction on the mixture's inertia.
+  Vec3View<> PD("hdz::coupling::drag_impulse", mix ? n : 0);
   Kokkos::parallel_for(
       "hdz::coupling::grain_impulse", Kokkos::RangePolicy<ExecSpace>(0, n), KOKKOS_LAMBDA(int i) {
         const double iN = N(i) > 0.0 ? 1.0 / N(i) : 0.0;
-        for (int d = 0; d < 3; ++d)
-          P(i, d) =
-              (T * (ff(i, d) - S(i, DemSolver::drag_visc + d)) + S(i, DemSolver::drag_impulse + d)) * iN;
+        for (int d = 0; d < 3; ++d) {
+          if (mix) {
+            P(i, d) = T * (ff(i, d) - S(i, DemSolver::drag_visc + d)) * iN;
+            PD(i, d) = S(i, DemSolver::drag_impulse + d) * iN;
+          } else {
+            P(i, d) =
+                (T * (ff(i, d) - S(i, DemSolver::drag_visc + d)) + S(i, DemSolver::drag_impulse + d)) * iN;
+          }
+        }
       });
   // The reaction is spread in proportion to w_ic M_c, not to w_ic alone: every cell of a grain's
   // kernel gets the same acceleration from it. Spread by volume, a slurry grain near the free
@@ -87,6 +157,11 @@ void CoupledFluid::deposit_impulse(DemSolver& dem, double T, const cfd::Field3<>
   // is still exactly sum_i P_i.
   auto fpd = fluid_->particle_force_density();
   deposit_vector(g, sp, gr.x, P, n, 1.0 / T, fpd, mask_);
+  CellVec3<> fdd;
+  if (mix) {
+    fdd = fluid_->drag_force_density();
+    deposit_vector(g, sp, gr.x, PD, n, 1.0 / T, fdd, mask_);
+  }
   {
     auto M = cell_mass_;
     const double ivc = 1.0 / g.cell_volume();
@@ -95,9 +170,55 @@ void CoupledFluid::deposit_impulse(DemSolver& dem, double T, const cfd::Field3<>
         "hdz::coupling::force_density",
         Kokkos::MDRangePolicy<ExecSpace, Kokkos::Rank<3>>({0, 0, 0}, {g.n[0], g.n[1], g.n[2]}),
         KOKKOS_LAMBDA(int i, int j, int k) {
-          for (int d = 0; d < 3; ++d) fpd(i, j, k, d) *= M(i, j, k) * ivc;
+          for (int d = 0; d < 3; ++d) {
+            fpd(i, j, k, d) *= M(i, j, k) * ivc;
+            if (mix) fdd(i, j, k, d) *= M(i, j, k) * ivc;
+          }
         });
   }
+}
+
+double CoupledFluid::share_mixture_delta(DemSolver& dem) {
+  // delta_i = sum_c w_ic M_c delta_c / N_i: the transpose of the held mass's deposit, so the grains
+  // gain sum_i theta_i m_i delta_i = sum_c L_c delta_c, exactly the momentum the fluid's own
+  // forces gave the held mass in the fluid's step.
+  auto& gr = dem.grains();
+  const int n = gr.n_owned;
+  const auto& g = fluid_->grid();
+  fluid_->mixture_delta(cell_delta_);
+  {
+    auto D = cell_delta_;
+    auto M = cell_mass_;
+    Kokkos::parallel_for(
+        "hdz::coupling::mass_delta",
+        Kokkos::MDRangePolicy<ExecSpace, Kokkos::Rank<3>>({0, 0, 0}, {g.n[0], g.n[1], g.n[2]}),
+        KOKKOS_LAMBDA(int i, int j, int k) {
+          for (int d = 0; d < 3; ++d) D(i, j, k, d) *= M(i, j, k);
+        });
+  }
+  Vec3View<> dv("hdz::coupling::grain_delta", n);
+  interpolate_vector(g, cp_.smoothing, gr.x, n, cell_delta_, dv, mask_);
+  auto v = gr.v;
+  auto m = gr.m;
+  auto N = kernel_mass_;
+  auto th = held_;
+  double work = 0.0;
+  Kokkos::parallel_reduce(
+      "hdz::coupling::share_delta", Kokkos::RangePolicy<ExecSpace>(0, n),
+      KOKKOS_LAMBDA(int i, double& w) {
+        const double s = N(i) > 0.0 ? th(i) / N(i) : 0.0;
+        double e = 0.0;
+        for (int d = 0; d < 3; ++d) {
+          const double dvd = s * dv(i, d);
+          const double v0 = v(i, d);
+          v(i, d) = v0 + dvd;
+          e += m(i) * dvd * (v0 + 0.5 * dvd);  // m (v'^2 - v^2) / 2
+        }
+        w += e;
+      },
+      work);
+  dem.add_fluid_work(work);
+  return work;
 }
 
 ExchangeStats CoupledFluid::exchange(DemSolver& dem, double T) {
@@ -141,6 +262,14 @@ ExchangeStats CoupledFluid::exchange(DemSolver& dem, double T) {
   st.dt_fluid = dts;
   st.drained = fluid_->drain_beyond(cp_.drain_x);
   drained_ += st.drained;
+  if (cp_.mixture_inertia) {
+    share_mixture_delta(dem);
+    auto th = held_;
+    auto m = gr.m;
+    Kokkos::parallel_reduce(
+        "hdz::coupling::held_mass_sum", Kokkos::RangePolicy<ExecSpace>(0, gr.n_owned),
+        KOKKOS_LAMBDA(int i, double& s) { s += th(i) * m(i); }, st.held_mass);
+  }
   Kokkos::fence();
   st.seconds_fluid = timer.seconds();
   timer.reset();
@@ -158,8 +287,15 @@ int CoupledFluid::evaluate_grain_forces(DemSolver& dem, double T, bool first) {
   const auto& sp = cp_.smoothing;
   Vec3View<> uf("hdz::coupling::uf", n), dtau("hdz::coupling::div_tau", n), kv("hdz::coupling::beta_vec", n);
   ScalarView<> eg("hdz::coupling::eps_at_grain", n), ag("hdz::coupling::alpha_at_grain", n),
-      rg("hdz::coupling::share_at_grain", n);
+      rg("hdz::coupling::share_at_grain", n), gg("hdz::coupling::shear_rate_at_grain", n);
   fluid_->cell_velocity(cell_u_);
+  const DragShearRate gmode = cp_.drag_shear_rate;
+  if (gmode != DragShearRate::slip) {
+    // The fluid's resolved shear rate of the velocity the grains see now (the viscosity field the
+    // fluid's next step uses is computed from the same velocity).
+    fluid_->update_viscosity();
+    interpolate_scalar(g, sp, gr.x, n, fluid_->shear_rate(), gg, mask_);
+  }
   interpolate_vector(g, sp, gr.x, n, cell_u_, uf, mask_);
   interpolate_scalar(g, sp, gr.x, n, fluid_->void_fraction(), eg, mask_);
   interpolate_scalar(g, sp, gr.x, n, fluid_->alpha(), ag, mask_);
@@ -180,7 +316,9 @@ int CoupledFluid::evaluate_grain_forces(DemSolver& dem, double T, bool first) {
         const double rho_f = a * rs + (1.0 - a) * ra;
         const Vec3 u = load3(uf, i) - load3(v, i);
         const double slip = norm(u);
-        const double mu = a * slurry_viscosity(hb, grain_shear_rate(slip, r(i))) + (1.0 - a) * mua;
+        const double gcell = gmode == DragShearRate::slip ? 0.0 : gg(i);
+        const double mu =
+            a * slurry_viscosity(hb, drag_shear_rate(gmode, slip, r(i), gcell)) + (1.0 - a) * mua;
         const double beta = di_felice_beta(eg(i), rho_f, mu, r(i), slip);
         S(i, DemSolver::drag_beta) = beta;
         kv(i, 0) = beta;

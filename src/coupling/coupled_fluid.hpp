@@ -17,6 +17,7 @@
 #include <memory>
 #include <vector>
 
+#include "kernels/coupling/fluid_forces.hpp"
 #include "src/cfd/fluid_solver.hpp"
 #include "src/coupling/void_fraction.hpp"
 #include "src/dem/dem_solver.hpp"
@@ -35,6 +36,11 @@ struct CouplingParams {
   /// Largest added mass, as a fraction of the fluid mass of a cell, whose reaction the fluid takes
   /// explicitly (the virtual mass is scaled down where the grains' sum exceeds it; see .cpp).
   double vm_mass_limit = 0.5;
+  /// The shear rate at which the drag reads the slurry's apparent viscosity.
+  DragShearRate drag_shear_rate = DragShearRate::combined;
+  /// Mixture inertia: the grains the drag holds to the fluid share the fluid's own forces
+  /// (gravity, pressure, viscous stress) in its step (docs/coupling.md, "Mixture inertia").
+  bool mixture_inertia = true;
 };
 
 /// What one exchange did (for the run's log and series).
@@ -43,6 +49,7 @@ struct ExchangeStats {
   double dt_fluid = 0;    ///< the fluid sub-step [s]
   int clipped_cells = 0;  ///< cells whose eps was clipped at eps_min
   int vm_limited = 0;     ///< grains whose virtual mass was scaled down by vm_mass_limit
+  double held_mass = 0;   ///< mixture inertia: the grains' mass held to the fluid, sum theta_i m_i [kg]
   double drained = 0;     ///< slurry removed at the outflow in this exchange [m^3]
   double seconds_transfer = 0, seconds_fluid = 0;
   cfd::FluidStepStats last;  ///< counters of the last fluid sub-step
@@ -82,6 +89,9 @@ class CoupledFluid {
   /// Returns how many grains had their virtual mass scaled down (CouplingParams::vm_mass_limit).
   int evaluate_grain_forces(dem::DemSolver& dem, double T, bool first);
   void deposit_impulse(dem::DemSolver& dem, double T, const cfd::Field3<>& eps);
+  /// Mixture inertia: give each held grain theta_i of the velocity change the fluid's own forces
+  /// made over the exchange (same weights as the held mass's deposit); returns its work [J].
+  double share_mixture_delta(dem::DemSolver& dem);
   /// The fluid mass of every cell, rho eps V_c (zero in solid cells), into out.
   void cell_fluid_mass(const cfd::Field3<>& eps, const cfd::Field3<>& out);
 
@@ -89,9 +99,10 @@ class CoupledFluid {
   cfd::FluidParams fp_;
   CouplingParams cp_;
   std::unique_ptr<cfd::FluidSolver> fluid_;
-  cfd::Field3<> solid_, eps_old_, eps_new_, scalar_, cell_mass_;
-  CellVec3<> cell_u_, cell_div_tau_, cell_k_;
-  CellMask mask_;  // the barrier's cells, kept out of every transfer (void_fraction.hpp)
+  cfd::Field3<> solid_, eps_old_, eps_new_, scalar_, cell_mass_, lam_, phth_;
+  CellVec3<> cell_u_, cell_div_tau_, cell_k_, cell_delta_;
+  ScalarView<> kernel_mass_, held_;  // N_i = sum_c w_ic M_c, and theta_i (mixture inertia)
+  CellMask mask_;                    // the barrier's cells, kept out of every transfer (void_fraction.hpp)
   ScalarView<> inv_w_;
   std::int64_t exchanges_ = 0;
   double drained_ = 0;

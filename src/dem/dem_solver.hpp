@@ -126,6 +126,9 @@ class DemSolver {
   void total_fluid_force(Vec3View<>& out) const;
   /// Work done on the grains by the fluid forces (held forces and drag) since the start [J].
   double fluid_work() const { return fluid_work_; }
+  /// Count work the fluid did on the grains outside the half kicks (the exchange's mixture-inertia
+  /// velocity change, src/coupling/coupled_fluid.cpp) [J].
+  void add_fluid_work(double w) { fluid_work_ += w; }
   /// One half kick with the implicit drag (both velocity halves of a step when the drag is on).
   void drag_half_kick();
 

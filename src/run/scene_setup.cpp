@@ -96,6 +96,13 @@ FluidSetup make_fluid_setup(const Scene& s, const SceneDerived& d, const HostGra
   c.virtual_mass = s.boolean("fluid.virtual_mass");
   c.vm_mass_limit = s.real("fluid.vm_mass_limit");
   c.viscous_force = s.boolean("fluid.viscous_force");
+  c.mixture_inertia = s.boolean("fluid.mixture_inertia");
+  {
+    const std::string m = s.string("fluid.drag_shear_rate");
+    c.drag_shear_rate = m == "slip"   ? coupling::DragShearRate::slip
+                        : m == "cell" ? coupling::DragShearRate::cell
+                                      : coupling::DragShearRate::combined;
+  }
   c.drain_x = d.x_end;
   if (s.is_set("fluid.fill_height")) {
     fs.fill_height = s.real("fluid.fill_height");

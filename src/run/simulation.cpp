@@ -261,6 +261,7 @@ struct Simulation::Impl {
     out.append("/fluid/series/seconds_fluid", st.seconds_fluid);
     out.append("/fluid/series/seconds_transfer", st.seconds_transfer);
     out.append("/fluid/series/vm_limited", st.vm_limited);
+    out.append("/fluid/series/held_mass", st.held_mass);
     if (!std::isfinite(vol)) {
       char buf[300];
       std::snprintf(

@@ -81,15 +81,20 @@ double total_kinetic_energy(const dem::DemSolver& s, CoupledFluid& c, double rho
   return E;
 }
 
-/// The impulse the fluid received at the last exchange: -T V_c sum_c f_p.
+/// The impulse the fluid received at the last exchange: -T V_c sum_c f_p (with the mixture
+/// inertia on, f_p is split in two fields, the held forces' reaction and the drag's).
 Vec3 fluid_received(CoupledFluid& c, double T) {
-  auto fp = Kokkos::create_mirror_view_and_copy(HostSpace(), c.fluid().particle_force_density());
   const double vc = c.fluid().grid().cell_volume();
   double P[3] = {0, 0, 0};
-  for (size_t i = 0; i < fp.extent(0); ++i)
-    for (size_t j = 0; j < fp.extent(1); ++j)
-      for (size_t k = 0; k < fp.extent(2); ++k)
-        for (int d = 0; d < 3; ++d) P[d] -= T * vc * fp(i, j, k, d);
+  auto add = [&](const Kokkos::View<double*** [3], MemSpace>& f) {
+    auto fp = Kokkos::create_mirror_view_and_copy(HostSpace(), f);
+    for (size_t i = 0; i < fp.extent(0); ++i)
+      for (size_t j = 0; j < fp.extent(1); ++j)
+        for (size_t k = 0; k < fp.extent(2); ++k)
+          for (int d = 0; d < 3; ++d) P[d] -= T * vc * fp(i, j, k, d);
+  };
+  add(c.fluid().particle_force_density());
+  if (c.fluid().mixture_inertia()) add(c.fluid().drag_force_density());
   return Vec3{P[0], P[1], P[2]};
 }
 
@@ -270,4 +275,86 @@ TEST(CouplingStep, DenseStirredBedWithTheVirtualMassLimitedGainsNoEnergy) {
               worst, limited);
   EXPECT_LE(worst, 1.0);
   EXPECT_EQ(limited, m * m * m);
+}
+
+// A suspension held to a very viscous fluid by its drag (beta T / m ~ 10^3 per interval), driven
+// down a periodic channel by its weight between two no-slip walls: plane Poiseuille flow of the
+// mixture. Its steady state does not depend on the coupling interval: grains and fluid creep
+// together at u(z) = f z (H - z) / (2 mu), f = (eps rho_f + (1 - eps) rho_s) g, the mean speed
+// f H^2 / (12 mu) (the fluid carries eps div(tau), the grains' held viscous force the rest, so the
+// mixture feels mu u''). The fluid's own forces (its weight, viscous stress, pressure) only reach the
+// grains at the exchanges; without the mixture inertia (CouplingParams::mixture_inertia) the grains
+// run ahead of the fluid by O(G T / m) each interval (G their net force less the drag), so their
+// creep grows with T — the splitting error of the wet cases (docs/coupling_study.md).
+namespace {
+struct CreepResult {
+  double grains, fluid;  // mean down-slope speeds [m/s]
+};
+CreepResult locked_suspension_creep(int interval, bool mixture, double mu) {
+  const int n = 10;
+  const double L = 0.1, h = L / n, r = 0.0039, dt = 1e-5, gx = 1.0;
+  auto prm = dem::test::two_material_params(5e7, 0.3, 2650, 5e8, 0.3, 0.5, 0.5, 0.0, dt);
+  prm.gravity = Vec3{gx, 0, 0};
+  prm.track_dissipation = false;
+  std::vector<dem::test::Sphere> s;
+  for (int i = 0; i < n; ++i)
+    for (int j = 0; j < n; ++j)
+      for (int k = 0; k < n; ++k)
+        s.push_back(dem::test::Sphere{Vec3{(i + 0.5) * h, (j + 0.5) * h, (k + 0.5) * h}, Vec3{0, 0, 0},
+                                      Vec3{0, 0, 0}, r, 2650});
+  dem::DemSolver dem(prm, dem::test::make_grains(s));
+  CouplingParams cp;
+  cp.interval = interval;
+  cp.smoothing.bandwidth = h;
+  cp.virtual_mass = false;
+  cp.mixture_inertia = mixture;
+  CoupledFluid cf(box_fluid(n, L, mu, true, Vec3{gx, 0, 0}), cp);
+  cf.fluid().fill_slurry();
+  cf.start(dem);
+  const double T = interval * dt;
+  // 0.01 s: 35 times the slowest mode's decay time rho_mix H^2 / (pi^2 mu) = 0.29 ms.
+  const int exchanges = static_cast<int>(std::lround(0.01 / T));
+  for (int e = 0; e < exchanges; ++e) {
+    for (int q = 0; q < interval; ++q) dem.step();
+    cf.exchange(dem, T);
+  }
+  CreepResult out{};
+  HostGrains hg(dem.grains().capacity(), "copy");
+  deep_copy_grains(hg, dem.grains());
+  for (int i = 0; i < hg.n_owned; ++i) out.grains += hg.v(i, 0) / hg.n_owned;
+  const auto u = cf.fluid().host_cell_velocity(0);
+  for (double q : u) out.fluid += q / u.size();
+  return out;
+}
+}  // namespace
+
+TEST(CouplingStep, LockedSuspensionCreepsAtTheMixtureViscosityWhateverTheInterval) {
+  const double mu = 5000.0, L = 0.1, r = 0.0039, h = 0.01;
+  const double eps = 1.0 - 4.0 / 3.0 * M_PI * r * r * r / (h * h * h);
+  const double f = (eps * 1000.0 + (1.0 - eps) * 2650.0) * 1.0;
+  // The closed form of the grid's equations: the cell-centred no-slip wall (ghost = - first cell)
+  // makes the discrete mean exactly (1 + 2 (h/H)^2) times the continuum's f H^2 / (12 mu) (the
+  // tridiagonal system of u'' = -f/mu on n cells: 1.02 at n = 10).
+  const double U = f * L * L / (12.0 * mu) * (1.0 + 2.0 * (h / L) * (h / L));
+  double grains[2][2];
+  for (int mixture = 1; mixture >= 0; --mixture)
+    for (int q = 0; q < 2; ++q) {
+      const int nc = q ? 100 : 10;
+      const CreepResult c = locked_suspension_creep(nc, mixture, mu);
+      grains[mixture][q] = c.grains;
+      std::printf(
+          "mixture inertia %d, N_c = %3d: grains %.6e, fluid %.6e m/s; closed form %.6e (ratios %.5f, "
+          "%.5f)\n",
+          mixture, nc, c.grains, c.fluid, U, c.grains / U, c.fluid / U);
+      EXPECT_NEAR(c.fluid / U, 1.0, 1e-3);  // the fluid's steady state is the same in both schemes
+      // Grains and fluid creep together at the closed form. 1e-3 covers the grains' slip: their
+      // net force less the drag, V (rho_s - rho_f - rho_mix) g, over beta, is 2.4e-4 of U (the grains'
+      // mean exceeds the fluid's by 2e-4, slip and the kernel's reading of the profile together).
+      if (mixture) EXPECT_NEAR(c.grains / U, 1.0, 1e-3);
+    }
+  // With the mixture inertia the interval does not matter; without it the grains run ahead of the
+  // fluid in proportion to T (5 % at N_c = 10, 33 % at 100 when this test was written), so the test
+  // is in the regime where the splitting error shows.
+  EXPECT_LT(std::fabs(grains[1][1] / grains[1][0] - 1.0), 1e-4);
+  EXPECT_GT(grains[0][1] / U, 1.2);
 }

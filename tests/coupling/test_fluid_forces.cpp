@@ -150,6 +150,11 @@ TEST(CouplingLaws, ViscousForceAndSlurryViscosity) {
   EXPECT_NEAR(norm(f + V * div_tau), 0.0, 1e-18);
   // Shear rate |u| / (2 r).
   EXPECT_NEAR(grain_shear_rate(0.1, 4e-3), 12.5, 1e-13);
+  // The drag's shear rate: the grain's own, the cell's, or both in quadrature (12.5, 30 -> 32.5).
+  EXPECT_NEAR(drag_shear_rate(DragShearRate::slip, 0.1, 4e-3, 30.0), 12.5, 1e-13);
+  EXPECT_EQ(drag_shear_rate(DragShearRate::cell, 0.1, 4e-3, 30.0), 30.0);
+  EXPECT_NEAR(drag_shear_rate(DragShearRate::combined, 0.1, 4e-3, 30.0), 32.5, 1e-12);
+  EXPECT_NEAR(drag_shear_rate(DragShearRate::combined, 0.1, 4e-3, 0.0), 12.5, 1e-13);  // resting fluid
   // The fluid solver's capped Herschel–Bulkley law, SPEC §3 values: at 10 1/s
   // mu = (180 + 90 * 10^0.34) / 10 (far above the cap's shear rate 0.011 1/s).
   cfd::HerschelBulkley hb;
