@@ -14,7 +14,9 @@ over the time window they all cover (the shortest run's end):
   - the slurry front and the slurry volume's relative change at the window's end (the fluid's
     series);
   - wall time of the window (the run's thermo log when the run went further) and its ratio to the
-    reference's.
+    reference's;
+  - with --motion: the grains' E_kt at the window's end and how far the granular front moved
+    (x_front at the end less at the start), for windows where the flow may not have started.
 The `noise` group holds runs that differ from the base only in what should not matter (a solver's
 iterates): their distance is the floor below which no difference means anything (the granular
 front is chaotic).
@@ -76,6 +78,7 @@ def main(argv=None):
     ap.add_argument("runs", nargs="+", help="GROUP:LABEL:RUN_DIR[:ref]")
     ap.add_argument("--table", required=True)
     ap.add_argument("--figure", required=True)
+    ap.add_argument("--motion", action="store_true", help="add E_kt and the front's travel at the window's end")
     a = ap.parse_args(argv)
     groups = {}
     for spec in a.runs:
@@ -111,19 +114,25 @@ def main(argv=None):
                              e_E=rel_l2(r["t"], r["E"], R["t"], R["E"], t_end),
                              e_x=rel_l2(r["t"], r["x"], R["t"], R["x"], t_end), front=float(r["front"][k]),
                              dvol=float((r["vol"][k] - r["vol"][0]) / r["vol"][0]),
-                             sub=float(np.mean(r["substeps"][: k + 1])), wall=w, ratio=w / w_ref))
+                             sub=float(np.mean(r["substeps"][: k + 1])), wall=w, ratio=w / w_ref,
+                             E_end=float(np.interp(t_end, r["t"], r["E"])),
+                             dx=float(np.interp(t_end, r["t"], r["x"]) - r["x"][0])))
     with open(a.table, "w") as out:
         out.write("Window: 0 to %.3g s of flow. Relative differences against each group's reference (ref).\n\n" % t_end)
+        extra = " E_kt(end) [J] | front moved [m] |" if a.motion else ""
         out.write("| group | run | t_impact [s] | Δt_impact | Δv | Δh | N_Fr | e_E | e_x | slurry front [m] | "
-                  "ΔV_slurry/V | sub-steps | wall [s] | wall / ref |\n")
-        out.write("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n")
+                  "ΔV_slurry/V | sub-steps | wall [s] | wall / ref |" + extra + "\n")
+        out.write("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|" + ("---|---|" if a.motion else "") + "\n")
         f3 = lambda v: "—" if v is None or (isinstance(v, float) and not np.isfinite(v)) else "%.3g" % v
         pc = lambda v: "—" if not np.isfinite(v) else "%+.1f %%" % (100 * v)
         for q in rows:
-            out.write("| %s | %s%s | %s | %s | %s | %s | %s | %.3f | %.3f | %s | %.2e | %.2f | %.0f | %.2f |\n" % (
+            out.write("| %s | %s%s | %s | %s | %s | %s | %s | %.3f | %.3f | %s | %.2e | %.2f | %.0f | %.2f |" % (
                 q["group"], q["label"], " (ref)" if q["ref"] else "", f3(q["t_imp"]), pc(q["d_t"]), pc(q["d_v"]),
                 pc(q["d_h"]), f3(q["N_Fr"]), q["e_E"], q["e_x"], f3(q["front"]), q["dvol"], q["sub"], q["wall"],
                 q["ratio"]))
+            if a.motion:
+                out.write(" %.3g | %.3f |" % (q["E_end"], q["dx"]))
+            out.write("\n")
     print(a.table)
     import matplotlib
     matplotlib.use("Agg")

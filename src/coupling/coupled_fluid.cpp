@@ -377,11 +377,18 @@ int CoupledFluid::evaluate_grain_forces(DemSolver& dem, double T, bool first) {
     auto M = cell_mass_;
     auto solid = fluid_->solid();
     const double lim = cp_.vm_mass_limit;
+    // With the mixture inertia the reaction acts on the fluid plus its held grains, M_c + L_c
+    // (L_c = lam eps V_c of the exchange just made), so the feedback factor is A / (M_c + L_c).
+    const bool mix = cp_.mixture_inertia && fluid_->mixture_inertia();
+    auto lam = lam_;
+    auto ef = fluid_->void_fraction();
+    const double vcell = g.cell_volume();
     Kokkos::parallel_for(
         "hdz::coupling::vm_scale_cells",
         Kokkos::MDRangePolicy<ExecSpace, Kokkos::Rank<3>>({0, 0, 0}, {g.n[0], g.n[1], g.n[2]}),
         KOKKOS_LAMBDA(int i, int j, int k) {
-          const double ac = A(i, j, k, 0), mc = M(i, j, k);
+          const double ac = A(i, j, k, 0);
+          const double mc = M(i, j, k) + (mix && !solid(i, j, k) ? lam(i, j, k) * ef(i, j, k) * vcell : 0.0);
           R(i, j, k) = (ac > lim * mc && !solid(i, j, k)) ? lim * mc / ac : 1.0;
         });
     interpolate_scalar(g, sp, x, n, scalar_, vs, mask_);

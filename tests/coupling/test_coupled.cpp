@@ -239,7 +239,12 @@ TEST(CouplingStep, SingleSphereSettlesAtTheDallavalleSlipThroughTheWholeChain) {
 // reproduce the divergence the limit removed on the reduced wet case (that needed the gravity-driven
 // shear of the yield-stress slurry; docs/coupling.md gives the runs): it checks that the limited
 // exchange stays passive where it acts on every grain.
-TEST(CouplingStep, DenseStirredBedWithTheVirtualMassLimitedGainsNoEnergy) {
+namespace {
+struct StirredBed {
+  double worst;  // largest E / E(first exchange with the virtual mass)
+  int limited;   // most grains with the virtual mass limited in one exchange
+};
+StirredBed stirred_bed(bool mixture) {
   const double L = 0.08, r = 0.004, dt = 2e-5;
   const int m = 10;  // 10^3 grains on a lattice of pitch 2 r = L / m
   auto prm = dem::test::two_material_params(5e7, 0.3, 2650, 5e8, 0.3, 0.5, 0.5, 0.0, dt);
@@ -256,6 +261,7 @@ TEST(CouplingStep, DenseStirredBedWithTheVirtualMassLimitedGainsNoEnergy) {
   CouplingParams cp;
   cp.interval = 20;
   cp.smoothing.bandwidth = 0.01;
+  cp.mixture_inertia = mixture;
   CoupledFluid cf(box_fluid(8, L, 5.0, true, Vec3{0, 0, 0}), cp);
   cf.fluid().fill_slurry();
   cf.start(dem);
@@ -267,14 +273,29 @@ TEST(CouplingStep, DenseStirredBedWithTheVirtualMassLimitedGainsNoEnergy) {
     const auto st = cf.exchange(dem, T);
     limited = std::max(limited, st.vm_limited);
     const double E = total_kinetic_energy(dem, cf, 1000.0);
-    ASSERT_TRUE(std::isfinite(E));
+    if (!std::isfinite(E)) return StirredBed{HUGE_VAL, limited};
     if (e == 1) E1 = E;  // from the first exchange with the virtual mass on
     if (e > 1) worst = std::max(worst, E / E1);
   }
-  std::printf("largest E / E(exchange 1) over 40 exchanges %.4g; grains with the virtual mass limited %d\n",
-              worst, limited);
-  EXPECT_LE(worst, 1.0);
-  EXPECT_EQ(limited, m * m * m);
+  std::printf(
+      "mixture inertia %d: largest E / E(exchange 1) over 40 exchanges %.4g; grains with the virtual mass "
+      "limited %d\n",
+      mixture, worst, limited);
+  return StirredBed{worst, limited};
+}
+}  // namespace
+
+TEST(CouplingStep, DenseStirredBedWithTheVirtualMassLimitedGainsNoEnergy) {
+  // The limit where it was made for: the fluid's mass alone takes the explicit reaction.
+  const StirredBed a = stirred_bed(false);
+  EXPECT_LE(a.worst, 1.0);
+  EXPECT_EQ(a.limited, 1000);
+  // With the mixture inertia the reaction acts on the fluid and its held grains, A / (M + L) is
+  // about 1.1 / 3.2 here, under the limit: SPEC's whole virtual mass acts, and still nothing
+  // gains energy.
+  const StirredBed b = stirred_bed(true);
+  EXPECT_LE(b.worst, 1.0);
+  EXPECT_EQ(b.limited, 0);
 }
 
 // A suspension held to a very viscous fluid by its drag (beta T / m ~ 10^3 per interval), driven
