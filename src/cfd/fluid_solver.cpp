@@ -66,6 +66,25 @@ KOKKOS_INLINE_FUNCTION double face_density(const MacGrid& g, const Field3<>& rho
   return 0.5 * (rl + rr);
 }
 
+// Component D of a cell-centred vector field on the face (D; I) between cells L and I: the mean
+// over those of the two that are fluid cells (0 if neither is).
+KOKKOS_INLINE_FUNCTION double face_cell_mean(const MacGrid& g, const Flag3<>& solid,
+                                             const Kokkos::View<double*** [3], MemSpace>& f, int D,
+                                             const int* I, const int* L) {
+  double s = 0.0;
+  int c = 0;
+  const int* C[2] = {I, L};
+  for (int q = 0; q < 2; ++q) {
+    if (!cell_fluid(g, solid, C[q][0], C[q][1], C[q][2])) continue;
+    int W[3] = {C[q][0], C[q][1], C[q][2]};
+    for (int e = 0; e < 3; ++e)
+      if (g.periodic[e]) W[e] = wrap_index(W[e], g.n[e]);
+    s += f(W[0], W[1], W[2], D);
+    ++c;
+  }
+  return c ? s / c : 0.0;
+}
+
 }  // namespace
 
 FluidSolver::FluidSolver(const FluidParams& prm) : prm_(prm) {
@@ -593,25 +612,8 @@ void FluidSolver::apply_forcing(double dt) {
           // velocity it gives is the one the fluid's own forces then change (u_pre).
           double f = mix ? gd * (face_density(g, rhof, D, I) / rf) : gd;
           if (mix) {
-            double s = 0.0;
-            int c = 0;
-            if (use_fp) {
-              if (cell_fluid(g, solid, i, j, k)) {
-                int W[3] = {i, j, k};
-                for (int e = 0; e < 3; ++e)
-                  if (g.periodic[e]) W[e] = wrap_index(W[e], g.n[e]);
-                s += fpd(W[0], W[1], W[2], D);
-                ++c;
-              }
-              if (cell_fluid(g, solid, L[0], L[1], L[2])) {
-                int W[3] = {L[0], L[1], L[2]};
-                for (int e = 0; e < 3; ++e)
-                  if (g.periodic[e]) W[e] = wrap_index(W[e], g.n[e]);
-                s += fpd(W[0], W[1], W[2], D);
-                ++c;
-              }
-            }
-            us(i, j, k) -= dt * (c ? s / c : 0.0) / (ef * face_density(g, rhof, D, I));
+            const double s = use_fp ? face_cell_mean(g, solid, fpd, D, I, L) : 0.0;
+            us(i, j, k) -= dt * s / (ef * face_density(g, rhof, D, I));
             UP.c[D](i, j, k) = us(i, j, k);
           }
           if (!g.flat(D)) {
@@ -620,24 +622,8 @@ void FluidSolver::apply_forcing(double dt) {
             f -= (pr - pl) / (g.h[D] * rf * ef);
           }
           if (use_fp) {
-            double s = 0.0;
-            int c = 0;
-            if (cell_fluid(g, solid, i, j, k)) {
-              int W[3] = {i, j, k};
-              for (int e = 0; e < 3; ++e)
-                if (g.periodic[e]) W[e] = wrap_index(W[e], g.n[e]);
-              s += fp(W[0], W[1], W[2], D);
-              ++c;
-            }
-            if (cell_fluid(g, solid, L[0], L[1], L[2])) {
-              int W[3] = {L[0], L[1], L[2]};
-              for (int e = 0; e < 3; ++e)
-                if (g.periodic[e]) W[e] = wrap_index(W[e], g.n[e]);
-              s += fp(W[0], W[1], W[2], D);
-              ++c;
-            }
             // -f_p / (eps rho): the particle force density on the fluid, SPEC §3.
-            f -= (c ? s / c : 0.0) / (ef * rf);
+            f -= face_cell_mean(g, solid, fp, D, I, L) / (ef * rf);
           }
           us(i, j, k) += dt * f;
         });
