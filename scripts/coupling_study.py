@@ -150,6 +150,9 @@ def main(argv=None):
         if noise and g != "noise":
             ax.axhline(max(noise), color="r", lw=0.8, ls="--", label="noise floor")
             ax.legend(fontsize=7)
+        es = [q["e_E"] for q in rows if q["group"] == g and q["e_E"] > 0]
+        if es and max(es) > 100 * min(es):  # a wide range: keep the small values readable
+            ax.set_yscale("symlog", linthresh=min(es))
         ax.set_title(g, fontsize=9)
         ax.set_xlabel("wall time / reference")
         ax.set_ylabel(r"$e_E$ (relative L2 of $E_k^t(t)$)")
@@ -166,6 +169,9 @@ def main(argv=None):
             m = r["t"] <= t_end + 1e-9
             ax.plot(r["t"][m], r["E"][m], "k-" if isref else "-", lw=1.6 if isref else 1.0,
                     label=label + (" (ref)" if isref else ""))
+        tops = [data[d]["E"][data[d]["t"] <= t_end + 1e-9].max() for (_, d, _) in runs]
+        if max(tops) > 100 * min(tops):
+            ax.set_yscale("log")
         ax.set_title(g, fontsize=9)
         ax.set_xlabel("t [s]")
         ax.set_ylabel(r"$E_k^t$ [J]")
