@@ -253,8 +253,8 @@ const std::vector<SchemaKey>& scene_schema() {
        -1,
        {"combined", "cell", "slip"},
        "",
-       "shear rate of the drag's apparent viscosity: the grain's |u|/2r (slip), the fluid cell's "
-       "(cell), or both in quadrature (combined; docs/coupling.md)"},
+       "shear rate of the drag's apparent viscosity: the grain's slip over its diameter (slip), the "
+       "fluid cell's (cell), or both in quadrature (combined; docs/coupling.md)"},
       {"fluid.fill_height",
        K::real,
        "auto",
