@@ -85,6 +85,21 @@ KOKKOS_INLINE_FUNCTION double face_cell_mean(const MacGrid& g, const Flag3<>& so
   return c ? s / c : 0.0;
 }
 
+// A face field at the cell centres: the mean of the two faces of each axis (faces that are not
+// active count as 0), into out.
+void face_to_cell(const MacGrid& g, const FaceSet<>& U, const MaskSet& M,
+                  const Kokkos::View<double*** [3], MemSpace>& out) {
+  for3(
+      "hdz::cfd::face_to_cell", cell_policy(g), KOKKOS_LAMBDA(int i, int j, int k) {
+        for (int d = 0; d < 3; ++d) {
+          int P[3] = {i, j, k};
+          P[d] += 1;
+          out(i, j, k, d) = 0.5 * (face_value(g, U.c[d], M.c[d], d, i, j, k) +
+                                   face_value(g, U.c[d], M.c[d], d, P[0], P[1], P[2]));
+        }
+      });
+}
+
 }  // namespace
 
 FluidSolver::FluidSolver(const FluidParams& prm) : prm_(prm) {
@@ -233,18 +248,7 @@ void FluidSolver::reset_void_fraction_history() {
 }
 
 void FluidSolver::cell_velocity(const Kokkos::View<double*** [3], MemSpace>& out) {
-  const MacGrid g = g_;
-  const FaceSet<> U = u_;
-  const MaskSet M{{mask_[0], mask_[1], mask_[2]}};
-  for3(
-      "hdz::cfd::cell_velocity", cell_policy(g), KOKKOS_LAMBDA(int i, int j, int k) {
-        for (int d = 0; d < 3; ++d) {
-          int P[3] = {i, j, k};
-          P[d] += 1;
-          out(i, j, k, d) = 0.5 * (face_value(g, U.c[d], M.c[d], d, i, j, k) +
-                                   face_value(g, U.c[d], M.c[d], d, P[0], P[1], P[2]));
-        }
-      });
+  face_to_cell(g_, u_, MaskSet{{mask_[0], mask_[1], mask_[2]}}, out);
 }
 
 void FluidSolver::viscous_stress_divergence(const Kokkos::View<double*** [3], MemSpace>& out) {
@@ -364,18 +368,7 @@ void FluidSolver::mixture_delta(const Kokkos::View<double*** [3], MemSpace>& out
     Kokkos::deep_copy(out, 0.0);
     return;
   }
-  const MacGrid g = g_;
-  const FaceSet<> U = mix_delta_;
-  const MaskSet M{{mask_[0], mask_[1], mask_[2]}};
-  for3(
-      "hdz::cfd::cell_mixture_delta", cell_policy(g), KOKKOS_LAMBDA(int i, int j, int k) {
-        for (int d = 0; d < 3; ++d) {
-          int P[3] = {i, j, k};
-          P[d] += 1;
-          out(i, j, k, d) = 0.5 * (face_value(g, U.c[d], M.c[d], d, i, j, k) +
-                                   face_value(g, U.c[d], M.c[d], d, P[0], P[1], P[2]));
-        }
-      });
+  face_to_cell(g_, mix_delta_, MaskSet{{mask_[0], mask_[1], mask_[2]}}, out);
 }
 
 void FluidSolver::update_viscosity() {
