@@ -289,20 +289,21 @@ int CoupledFluid::evaluate_grain_forces(DemSolver& dem, double T, bool first) {
   ScalarView<> eg("hdz::coupling::eps_at_grain", n), ag("hdz::coupling::alpha_at_grain", n),
       rg("hdz::coupling::share_at_grain", n), gg("hdz::coupling::shear_rate_at_grain", n);
   fluid_->cell_velocity(cell_u_);
+  if (cp_.viscous_force) {  // updates the fluid's viscosity (and shear rate) first
+    fluid_->viscous_stress_divergence(cell_div_tau_);
+    interpolate_vector(g, sp, gr.x, n, cell_div_tau_, dtau, mask_);
+  }
   const DragShearRate gmode = cp_.drag_shear_rate;
   if (gmode != DragShearRate::slip) {
     // The fluid's resolved shear rate of the velocity the grains see now (the viscosity field the
-    // fluid's next step uses is computed from the same velocity).
-    fluid_->update_viscosity();
+    // fluid's next step uses is computed from the same velocity); already current when the
+    // viscous force was evaluated above.
+    if (!cp_.viscous_force) fluid_->update_viscosity();
     interpolate_scalar(g, sp, gr.x, n, fluid_->shear_rate(), gg, mask_);
   }
   interpolate_vector(g, sp, gr.x, n, cell_u_, uf, mask_);
   interpolate_scalar(g, sp, gr.x, n, fluid_->void_fraction(), eg, mask_);
   interpolate_scalar(g, sp, gr.x, n, fluid_->alpha(), ag, mask_);
-  if (cp_.viscous_force) {
-    fluid_->viscous_stress_divergence(cell_div_tau_);
-    interpolate_vector(g, sp, gr.x, n, cell_div_tau_, dtau, mask_);
-  }
   const double rs = fp_.rho_slurry, ra = fp_.rho_air, mua = fp_.mu_air;
   const cfd::HerschelBulkley hb = fp_.slurry;
   auto x = gr.x;
