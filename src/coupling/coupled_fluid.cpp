@@ -24,7 +24,7 @@ CoupledFluid::CoupledFluid(const cfd::FluidParams& fp, const CouplingParams& cp)
   cell_mass_ = cfd::Field3<>("hdz::coupling::cell_mass", g.n[0], g.n[1], g.n[2]);
   cell_u_ = CellVec3<>("hdz::coupling::cell_u", g.n[0], g.n[1], g.n[2]);
   cell_div_tau_ = CellVec3<>("hdz::coupling::cell_div_tau", g.n[0], g.n[1], g.n[2]);
-  cell_k_ = CellVec3<>("hdz::coupling::cell_k", g.n[0], g.n[1], g.n[2]);
+  cell_k_ = cfd::Field3<>("hdz::coupling::cell_k", g.n[0], g.n[1], g.n[2]);
   cell_delta_ = CellVec3<>("hdz::coupling::cell_delta", g.n[0], g.n[1], g.n[2]);
   lam_ = cfd::Field3<>("hdz::coupling::held_grain_density", g.n[0], g.n[1], g.n[2]);
   phth_ = cfd::Field3<>("hdz::coupling::held_grain_fraction", g.n[0], g.n[1], g.n[2]);
@@ -34,8 +34,9 @@ void CoupledFluid::start(DemSolver& dem) {
   auto& gr = dem.grains();
   const auto& g = fluid_->grid();
   if (!dem.drag_enabled()) dem.enable_drag();
-  mask_ = fluid_weights(g, cp_.smoothing, gr.x, gr.n_owned, fluid_->solid(), inv_w_);
-  deposit_volume(g, cp_.smoothing, gr.x, gr.r, gr.n_owned, solid_, mask_);
+  build_kernel_table(g, cp_.smoothing, gr.x, gr.n_owned, table_);
+  mask_ = fluid_weights(table_, fluid_->solid(), inv_w_);
+  deposit_volume(table_, gr.r, solid_, mask_);
   void_fraction(g, cp_.smoothing, solid_, fluid_->void_fraction());
   fluid_->void_fraction_changed();
   fluid_->set_coupled(true);
@@ -62,12 +63,11 @@ void CoupledFluid::deposit_impulse(DemSolver& dem, double T, const cfd::Field3<>
   auto& gr = dem.grains();
   const int n = gr.n_owned;
   const auto& g = fluid_->grid();
-  const auto& sp = cp_.smoothing;
   // Fluid mass per cell M_c = rho eps V_c, and the mass each grain's kernel covers, N_i = sum_c w M.
   cell_fluid_mass(eps, cell_mass_);
   kernel_mass_ = ScalarView<>("hdz::coupling::kernel_mass", n);
   auto N = kernel_mass_;
-  interpolate_scalar(g, sp, gr.x, n, cell_mass_, N, mask_);
+  interpolate_scalar(table_, cell_mass_, N, mask_);
   Vec3View<> P("hdz::coupling::impulse", n);
   auto ff = gr.f_fluid;
   auto S = dem.drag_state();
@@ -82,7 +82,7 @@ void CoupledFluid::deposit_impulse(DemSolver& dem, double T, const cfd::Field3<>
     held_ = ScalarView<>("hdz::coupling::held_fraction", n);
     auto th = held_;
     auto m = gr.m;
-    Vec3View<> H("hdz::coupling::held_mass", n);
+    ScalarView<> H("hdz::coupling::held_mass", n);
     Kokkos::parallel_for(
         "hdz::coupling::held_fraction", Kokkos::RangePolicy<ExecSpace>(0, n), KOKKOS_LAMBDA(int i) {
           const double kT = S(i, DemSolver::drag_beta) * (1.0 / m(i) + S(i, DemSolver::drag_inv_mf)) * T;
@@ -92,11 +92,9 @@ void CoupledFluid::deposit_impulse(DemSolver& dem, double T, const cfd::Field3<>
           else if (kT > 0.0)
             t = 0.5 * kT;
           th(i) = N(i) > 0.0 ? t : 0.0;
-          H(i, 0) = N(i) > 0.0 ? t * m(i) / N(i) : 0.0;
-          H(i, 1) = 0.0;
-          H(i, 2) = 0.0;
+          H(i) = N(i) > 0.0 ? t * m(i) / N(i) : 0.0;
         });
-    deposit_vector(g, sp, gr.x, H, n, 1.0, cell_k_, mask_);
+    deposit_scalar(table_, H, 1.0, cell_k_, mask_);
     auto K = cell_k_;
     auto M = cell_mass_;
     auto L = lam_;
@@ -108,22 +106,22 @@ void CoupledFluid::deposit_impulse(DemSolver& dem, double T, const cfd::Field3<>
         KOKKOS_LAMBDA(int i, int j, int k) {
           // lam = L_c / (eps V_c), L_c = M_c sum_i w_ic theta_i m_i / N_i: per fluid volume, as rho.
           const double mc = M(i, j, k);
-          L(i, j, k) = mc > 0.0 ? mc * K(i, j, k, 0) * ivc / e(i, j, k) : 0.0;
+          L(i, j, k) = mc > 0.0 ? mc * K(i, j, k) * ivc / e(i, j, k) : 0.0;
         });
     // The held grains' volume fraction, sum_i w_ic theta_i V_i / V_c (the plain volume weights of
     // the void fraction): the projection counts the flux they will carry with the shared change.
     auto r = gr.r;
     Kokkos::parallel_for(
         "hdz::coupling::held_volume", Kokkos::RangePolicy<ExecSpace>(0, n),
-        KOKKOS_LAMBDA(int i) { H(i, 0) = th(i) * (4.0 / 3.0) * M_PI * r(i) * r(i) * r(i); });
-    deposit_vector(g, sp, gr.x, H, n, 1.0 / g.cell_volume(), cell_k_, mask_);
+        KOKKOS_LAMBDA(int i) { H(i) = th(i) * (4.0 / 3.0) * M_PI * r(i) * r(i) * r(i); });
+    deposit_scalar(table_, H, 1.0 / g.cell_volume(), cell_k_, mask_);
     {
       auto F = phth_;
       auto K2 = cell_k_;
       Kokkos::parallel_for(
           "hdz::coupling::held_fraction_cells",
           Kokkos::MDRangePolicy<ExecSpace, Kokkos::Rank<3>>({0, 0, 0}, {g.n[0], g.n[1], g.n[2]}),
-          KOKKOS_LAMBDA(int i, int j, int k) { F(i, j, k) = K2(i, j, k, 0); });
+          KOKKOS_LAMBDA(int i, int j, int k) { F(i, j, k) = K2(i, j, k); });
     }
     fluid_->set_mixture_inertia(lam_, phth_);
     fluid_->reset_mixture_delta();
@@ -156,11 +154,11 @@ void CoupledFluid::deposit_impulse(DemSolver& dem, double T, const cfd::Field3<>
   // then accelerated without bound. The weights w_ic M_c / N_i of each grain sum to 1: the total
   // is still exactly sum_i P_i.
   auto fpd = fluid_->particle_force_density();
-  deposit_vector(g, sp, gr.x, P, n, 1.0 / T, fpd, mask_);
+  deposit_vector(table_, P, 1.0 / T, fpd, mask_);
   CellVec3<> fdd;
   if (mix) {
     fdd = fluid_->drag_force_density();
-    deposit_vector(g, sp, gr.x, PD, n, 1.0 / T, fdd, mask_);
+    deposit_vector(table_, PD, 1.0 / T, fdd, mask_);
   }
   {
     auto M = cell_mass_;
@@ -197,7 +195,7 @@ double CoupledFluid::share_mixture_delta(DemSolver& dem) {
         });
   }
   Vec3View<> dv("hdz::coupling::grain_delta", n);
-  interpolate_vector(g, cp_.smoothing, gr.x, n, cell_delta_, dv, mask_);
+  interpolate_vector(table_, cell_delta_, dv, mask_);
   auto v = gr.v;
   auto m = gr.m;
   auto N = kernel_mass_;
@@ -227,8 +225,9 @@ ExchangeStats CoupledFluid::exchange(DemSolver& dem, double T) {
   auto& gr = dem.grains();
   const auto& g = fluid_->grid();
   Kokkos::deep_copy(eps_old_, fluid_->void_fraction());
-  mask_ = fluid_weights(g, cp_.smoothing, gr.x, gr.n_owned, fluid_->solid(), inv_w_);
-  deposit_volume(g, cp_.smoothing, gr.x, gr.r, gr.n_owned, solid_, mask_);
+  build_kernel_table(g, cp_.smoothing, gr.x, gr.n_owned, table_);
+  mask_ = fluid_weights(table_, fluid_->solid(), inv_w_);
+  deposit_volume(table_, gr.r, solid_, mask_);
   st.clipped_cells = void_fraction(g, cp_.smoothing, solid_, eps_new_);
   deposit_impulse(dem, T, eps_new_);
   Kokkos::fence();
@@ -284,14 +283,14 @@ int CoupledFluid::evaluate_grain_forces(DemSolver& dem, double T, bool first) {
   auto& gr = dem.grains();
   const int n = gr.n_owned;
   const auto& g = fluid_->grid();
-  const auto& sp = cp_.smoothing;
-  Vec3View<> uf("hdz::coupling::uf", n), dtau("hdz::coupling::div_tau", n), kv("hdz::coupling::beta_vec", n);
+  Vec3View<> uf("hdz::coupling::uf", n), dtau("hdz::coupling::div_tau", n);
+  ScalarView<> kv("hdz::coupling::beta", n);
   ScalarView<> eg("hdz::coupling::eps_at_grain", n), ag("hdz::coupling::alpha_at_grain", n),
       rg("hdz::coupling::share_at_grain", n), gg("hdz::coupling::shear_rate_at_grain", n);
   fluid_->cell_velocity(cell_u_);
   if (cp_.viscous_force) {  // updates the fluid's viscosity (and shear rate) first
     fluid_->viscous_stress_divergence(cell_div_tau_);
-    interpolate_vector(g, sp, gr.x, n, cell_div_tau_, dtau, mask_);
+    interpolate_vector(table_, cell_div_tau_, dtau, mask_);
   }
   const DragShearRate gmode = cp_.drag_shear_rate;
   if (gmode != DragShearRate::slip) {
@@ -299,11 +298,11 @@ int CoupledFluid::evaluate_grain_forces(DemSolver& dem, double T, bool first) {
     // fluid's next step uses is computed from the same velocity); already current when the
     // viscous force was evaluated above.
     if (!cp_.viscous_force) fluid_->update_viscosity();
-    interpolate_scalar(g, sp, gr.x, n, fluid_->shear_rate(), gg, mask_);
+    interpolate_scalar(table_, fluid_->shear_rate(), gg, mask_);
   }
-  interpolate_vector(g, sp, gr.x, n, cell_u_, uf, mask_);
-  interpolate_scalar(g, sp, gr.x, n, fluid_->void_fraction(), eg, mask_);
-  interpolate_scalar(g, sp, gr.x, n, fluid_->alpha(), ag, mask_);
+  interpolate_vector(table_, cell_u_, uf, mask_);
+  interpolate_scalar(table_, fluid_->void_fraction(), eg, mask_);
+  interpolate_scalar(table_, fluid_->alpha(), ag, mask_);
   const double rs = fp_.rho_slurry, ra = fp_.rho_air, mua = fp_.mu_air;
   const cfd::HerschelBulkley hb = fp_.slurry;
   auto x = gr.x;
@@ -322,11 +321,9 @@ int CoupledFluid::evaluate_grain_forces(DemSolver& dem, double T, bool first) {
             a * slurry_viscosity(hb, drag_shear_rate(gmode, slip, r(i), gcell)) + (1.0 - a) * mua;
         const double beta = di_felice_beta(eg(i), rho_f, mu, r(i), slip);
         S(i, DemSolver::drag_beta) = beta;
-        kv(i, 0) = beta;
-        kv(i, 1) = 0.0;
-        kv(i, 2) = 0.0;
+        kv(i) = beta;
       });
-  deposit_vector(g, sp, x, kv, n, 1.0, cell_k_, mask_);
+  deposit_scalar(table_, kv, 1.0, cell_k_, mask_);
   // 2. Each grain's share of the fluid mass: m_f = beta_i sum_c w_ic M_c / K_c. The shares of all
   // the grains sum to the fluid mass of the cells they touch (deposit and interpolation are
   // transposes), so the fluid never gives more than it holds.
@@ -339,11 +336,11 @@ int CoupledFluid::evaluate_grain_forces(DemSolver& dem, double T, bool first) {
         "hdz::coupling::fluid_share",
         Kokkos::MDRangePolicy<ExecSpace, Kokkos::Rank<3>>({0, 0, 0}, {g.n[0], g.n[1], g.n[2]}),
         KOKKOS_LAMBDA(int i, int j, int k) {
-          const double kc = K(i, j, k, 0);
+          const double kc = K(i, j, k);
           R(i, j, k) = kc > 0.0 ? M(i, j, k) / kc : 0.0;
         });
   }
-  interpolate_scalar(g, sp, x, n, scalar_, rg, mask_);
+  interpolate_scalar(table_, scalar_, rg, mask_);
   const bool vm = cp_.virtual_mass && !first, visc = cp_.viscous_force;
   const double iT = 1.0 / T;
   // 3. The virtual mass's stability limit. Its accelerations are the last interval's, so the
@@ -368,11 +365,9 @@ int CoupledFluid::evaluate_grain_forces(DemSolver& dem, double T, bool first) {
           const Vec3 fq{S(i, DemSolver::drag_uf_prev), S(i, DemSolver::drag_uf_prev + 1),
                         S(i, DemSolver::drag_uf_prev + 2)};
           const Vec3 arel = iT * (up - vp) - iT * (uu - fq);
-          kv(i, 0) = 0.5 * virtual_mass_coefficient(norm(up - uu), norm(arel), r(i)) * rho_f * vol;
-          kv(i, 1) = 0.0;
-          kv(i, 2) = 0.0;
+          kv(i) = 0.5 * virtual_mass_coefficient(norm(up - uu), norm(arel), r(i)) * rho_f * vol;
         });
-    deposit_vector(g, sp, x, kv, n, 1.0, cell_k_, mask_);
+    deposit_scalar(table_, kv, 1.0, cell_k_, mask_);
     auto R = scalar_;
     auto A = cell_k_;
     auto M = cell_mass_;
@@ -388,11 +383,11 @@ int CoupledFluid::evaluate_grain_forces(DemSolver& dem, double T, bool first) {
         "hdz::coupling::vm_scale_cells",
         Kokkos::MDRangePolicy<ExecSpace, Kokkos::Rank<3>>({0, 0, 0}, {g.n[0], g.n[1], g.n[2]}),
         KOKKOS_LAMBDA(int i, int j, int k) {
-          const double ac = A(i, j, k, 0);
+          const double ac = A(i, j, k);
           const double mc = M(i, j, k) + (mix && !solid(i, j, k) ? lam(i, j, k) * ef(i, j, k) * vcell : 0.0);
           R(i, j, k) = (ac > lim * mc && !solid(i, j, k)) ? lim * mc / ac : 1.0;
         });
-    interpolate_scalar(g, sp, x, n, scalar_, vs, mask_);
+    interpolate_scalar(table_, scalar_, vs, mask_);
     Kokkos::parallel_reduce(
         "hdz::coupling::vm_limited", Kokkos::RangePolicy<ExecSpace>(0, n),
         KOKKOS_LAMBDA(int i, int& c) { c += vs(i) < 1.0 - 1e-12 ? 1 : 0; }, vm_limited);

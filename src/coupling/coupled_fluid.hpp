@@ -85,7 +85,8 @@ class CoupledFluid {
   /// Momentum of the fluid from the cell-centred velocities, sum eps rho u V_c [kg m/s] (tests).
   Vec3 fluid_momentum() const;
 
-  // Implementation steps (public for nvcc's lambdas).
+  // Implementation steps (public for nvcc's lambdas). They transfer with the kernel table of the
+  // last start() or exchange(), so they belong to those calls: the grains must not have moved.
   /// Returns how many grains had their virtual mass scaled down (CouplingParams::vm_mass_limit).
   int evaluate_grain_forces(dem::DemSolver& dem, double T, bool first);
   void deposit_impulse(dem::DemSolver& dem, double T, const cfd::Field3<>& eps);
@@ -100,7 +101,9 @@ class CoupledFluid {
   CouplingParams cp_;
   std::unique_ptr<cfd::FluidSolver> fluid_;
   cfd::Field3<> solid_, eps_old_, eps_new_, scalar_, cell_mass_, lam_, phth_;
-  CellVec3<> cell_u_, cell_div_tau_, cell_k_, cell_delta_;
+  cfd::Field3<> cell_k_;  // a deposited per-grain scalar (drag coefficients, added or held mass)
+  CellVec3<> cell_u_, cell_div_tau_, cell_delta_;
+  KernelTable table_;  // the grains' kernel weights at the positions of the last start() or exchange()
   ScalarView<> kernel_mass_, held_;  // N_i = sum_c w_ic M_c, and theta_i (mixture inertia)
   CellMask mask_;                    // the barrier's cells, kept out of every transfer (void_fraction.hpp)
   ScalarView<> inv_w_;

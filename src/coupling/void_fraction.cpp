@@ -3,6 +3,7 @@
 #include "src/coupling/void_fraction.hpp"
 
 #include <Kokkos_ScatterView.hpp>
+#include <cmath>
 #include <stdexcept>
 #include <string>
 
@@ -32,80 +33,6 @@ void check_smoothing(const cfd::MacGrid& g, const SmoothingParams& sp) {
   }
 }
 
-void deposit_volume(const cfd::MacGrid& g, const SmoothingParams& sp, const Vec3View<>& x,
-                    const ScalarView<>& r, int n, const cfd::Field3<>& out, const CellMask& mask) {
-  Kokkos::Profiling::pushRegion("hdz::coupling::deposit_volume");
-  check_smoothing(g, sp);
-  Kokkos::deep_copy(out, 0.0);
-  Scatter1 sv(out);
-  const double b = sp.bandwidth, support = sp.support;
-  const bool masked = mask.on;
-  const cfd::Flag3<> solid = mask.solid;
-  const ScalarView<> iw = mask.inv_w;
-  Kokkos::parallel_for(
-      "hdz::coupling::deposit_volume", Kokkos::RangePolicy<ExecSpace>(0, n), KOKKOS_LAMBDA(int p) {
-        KernelWeights kw;
-        kernel_weights(g, load3(x, p), b, support, kw);
-        const double rp = r(p);
-        const double vol = (4.0 / 3.0) * M_PI * rp * rp * rp * (masked ? iw(p) : 1.0);
-        auto acc = sv.access();
-        const AxisWeights &wx = kw.ax[0], &wy = kw.ax[1], &wz = kw.ax[2];
-        for (int a = 0; a < wx.count; ++a) {
-          const int i = fold_cell_index(wx.i0 + a, g.n[0], g.periodic[0]);
-          for (int c = 0; c < wy.count; ++c) {
-            const int j = fold_cell_index(wy.i0 + c, g.n[1], g.periodic[1]);
-            const double vxy = vol * wx.w[a] * wy.w[c];
-            for (int d = 0; d < wz.count; ++d) {
-              const int k = fold_cell_index(wz.i0 + d, g.n[2], g.periodic[2]);
-              if (masked && solid(i, j, k)) continue;
-              acc(i, j, k) += vxy * wz.w[d];
-            }
-          }
-        }
-      });
-  auto dst = out;  // contribute takes the View by non-const reference
-  Kokkos::Experimental::contribute(dst, sv);
-  Kokkos::Profiling::popRegion();
-}
-
-void deposit_vector(const cfd::MacGrid& g, const SmoothingParams& sp, const Vec3View<>& x,
-                    const Vec3View<>& v, int n, double scale, const CellVec3<>& out, const CellMask& mask) {
-  Kokkos::Profiling::pushRegion("hdz::coupling::deposit_vector");
-  check_smoothing(g, sp);
-  Kokkos::deep_copy(out, 0.0);
-  Scatter3 sv(out);
-  const double b = sp.bandwidth, support = sp.support;
-  const bool masked = mask.on;
-  const cfd::Flag3<> solid = mask.solid;
-  const ScalarView<> iw = mask.inv_w;
-  Kokkos::parallel_for(
-      "hdz::coupling::deposit_vector", Kokkos::RangePolicy<ExecSpace>(0, n), KOKKOS_LAMBDA(int p) {
-        KernelWeights kw;
-        kernel_weights(g, load3(x, p), b, support, kw);
-        const Vec3 q = (scale * (masked ? iw(p) : 1.0)) * load3(v, p);
-        auto acc = sv.access();
-        const AxisWeights &wx = kw.ax[0], &wy = kw.ax[1], &wz = kw.ax[2];
-        for (int a = 0; a < wx.count; ++a) {
-          const int i = fold_cell_index(wx.i0 + a, g.n[0], g.periodic[0]);
-          for (int c = 0; c < wy.count; ++c) {
-            const int j = fold_cell_index(wy.i0 + c, g.n[1], g.periodic[1]);
-            const double wxy = wx.w[a] * wy.w[c];
-            for (int d = 0; d < wz.count; ++d) {
-              const int k = fold_cell_index(wz.i0 + d, g.n[2], g.periodic[2]);
-              if (masked && solid(i, j, k)) continue;
-              const double w = wxy * wz.w[d];
-              acc(i, j, k, 0) += w * q.x;
-              acc(i, j, k, 1) += w * q.y;
-              acc(i, j, k, 2) += w * q.z;
-            }
-          }
-        }
-      });
-  auto dst = out;  // contribute takes the View by non-const reference
-  Kokkos::Experimental::contribute(dst, sv);
-  Kokkos::Profiling::popRegion();
-}
-
 int void_fraction(const cfd::MacGrid& g, const SmoothingParams& sp, const cfd::Field3<>& solid,
                   const cfd::Field3<>& eps) {
   const double inv_vc = 1.0 / g.cell_volume(), eps_min = sp.eps_min;
@@ -126,31 +53,209 @@ int void_fraction(const cfd::MacGrid& g, const SmoothingParams& sp, const cfd::F
   return clipped;
 }
 
-void interpolate_scalar(const cfd::MacGrid& g, const SmoothingParams& sp, const Vec3View<>& x, int n,
-                        const cfd::Field3<>& f, const ScalarView<>& out, const CellMask& mask) {
-  Kokkos::Profiling::pushRegion("hdz::coupling::interpolate_scalar");
+int kernel_axis_width(const cfd::MacGrid& g, const SmoothingParams& sp, int e) {
+  if (g.periodic[e] && g.n[e] == 1) return 1;
+  const double h = g.h[e], b = sp.bandwidth;
+  if (b < min_bandwidth_cells * h) return 2;
+  // R as axis_weights takes it.
+  const double rmax = (0.5 * max_kernel_cells - 1.0) * h;
+  double R = sp.support * b > h ? sp.support * b : h;
+  R = R < rmax ? R : rmax;
+  const int w = static_cast<int>(std::floor(2.0 * R / h)) + 2;
+  return w < max_kernel_cells ? w : max_kernel_cells;
+}
+
+void build_kernel_table(const cfd::MacGrid& g, const SmoothingParams& sp, const Vec3View<>& x, int n,
+                        KernelTable& t) {
   check_smoothing(g, sp);
+  int width[3], cols = 0;
+  for (int e = 0; e < 3; ++e) {
+    width[e] = kernel_axis_width(g, sp, e);
+    t.offset[e] = cols;
+    cols += width[e];
+  }
+  const bool grow = static_cast<int>(t.cell.extent(0)) < n || static_cast<int>(t.cell.extent(1)) != cols;
+  if (grow) {
+    const int cap = n > 0 ? n : 1;
+    t.cell = Kokkos::View<int**, MemSpace>("hdz::coupling::kernel_cell", cap, cols);
+    t.w = Kokkos::View<double**, MemSpace>("hdz::coupling::kernel_weight", cap, cols);
+    t.count = Kokkos::View<int* [3], MemSpace>("hdz::coupling::kernel_count", cap);
+  }
+  t.grid = g;
+  t.n = n;
+  for (int e = 0; e < 3; ++e) t.width[e] = width[e];
   const double b = sp.bandwidth, support = sp.support;
+  const int o0 = t.offset[0], o1 = t.offset[1], o2 = t.offset[2];
+  const int w0 = width[0], w1 = width[1], w2 = width[2];
+  auto cell = t.cell;
+  auto wt = t.w;
+  auto cnt = t.count;
+  Kokkos::parallel_for(
+      "hdz::coupling::kernel_table", Kokkos::RangePolicy<ExecSpace>(0, n), KOKKOS_LAMBDA(int p) {
+        KernelWeights kw;
+        kernel_weights(g, load3(x, p), b, support, kw);
+        const int off[3] = {o0, o1, o2}, wid[3] = {w0, w1, w2};
+        for (int e = 0; e < 3; ++e) {
+          const AxisWeights& a = kw.ax[e];
+          if (a.count > wid[e]) Kokkos::abort("hdz::coupling::kernel_table: a window exceeds its columns");
+          cnt(p, e) = a.count;
+          for (int c = 0; c < a.count; ++c) {
+            cell(p, off[e] + c) = fold_cell_index(a.i0 + c, g.n[e], g.periodic[e]);
+            wt(p, off[e] + c) = a.w[c];
+          }
+        }
+      });
+}
+
+namespace {
+KernelTable table_of(const cfd::MacGrid& g, const SmoothingParams& sp, const Vec3View<>& x, int n) {
+  KernelTable t;
+  build_kernel_table(g, sp, x, n, t);
+  return t;
+}
+}  // namespace
+
+// Every transfer below walks a grain's window in the order (x, y, z) with the products formed as
+// the weights' own loops did before the table existed: (w_x w_y) w_z, so a table changes no sum.
+
+void deposit_volume(const KernelTable& t, const ScalarView<>& r, const cfd::Field3<>& out,
+                    const CellMask& mask) {
+  Kokkos::Profiling::pushRegion("hdz::coupling::deposit_volume");
+  Kokkos::deep_copy(out, 0.0);
+  Scatter1 sv(out);
   const bool masked = mask.on;
   const cfd::Flag3<> solid = mask.solid;
   const ScalarView<> iw = mask.inv_w;
+  const auto cell = t.cell;
+  const auto wt = t.w;
+  const auto cnt = t.count;
+  const int o0 = t.offset[0], o1 = t.offset[1], o2 = t.offset[2];
   Kokkos::parallel_for(
-      "hdz::coupling::interpolate_scalar", Kokkos::RangePolicy<ExecSpace>(0, n), KOKKOS_LAMBDA(int p) {
-        KernelWeights kw;
-        kernel_weights(g, load3(x, p), b, support, kw);
-        const AxisWeights &wx = kw.ax[0], &wy = kw.ax[1], &wz = kw.ax[2];
-        double s = 0.0;
-        for (int a = 0; a < wx.count; ++a) {
-          const int i = fold_cell_index(wx.i0 + a, g.n[0], g.periodic[0]);
-          for (int c = 0; c < wy.count; ++c) {
-            const int j = fold_cell_index(wy.i0 + c, g.n[1], g.periodic[1]);
-            double sz = 0.0;
-            for (int d = 0; d < wz.count; ++d) {
-              const int k = fold_cell_index(wz.i0 + d, g.n[2], g.periodic[2]);
+      "hdz::coupling::deposit_volume", Kokkos::RangePolicy<ExecSpace>(0, t.n), KOKKOS_LAMBDA(int p) {
+        const double rp = r(p);
+        const double vol = (4.0 / 3.0) * M_PI * rp * rp * rp * (masked ? iw(p) : 1.0);
+        auto acc = sv.access();
+        const int nx = cnt(p, 0), ny = cnt(p, 1), nz = cnt(p, 2);
+        for (int a = 0; a < nx; ++a) {
+          const int i = cell(p, o0 + a);
+          const double wx = wt(p, o0 + a);
+          for (int c = 0; c < ny; ++c) {
+            const int j = cell(p, o1 + c);
+            const double vxy = vol * wx * wt(p, o1 + c);
+            for (int d = 0; d < nz; ++d) {
+              const int k = cell(p, o2 + d);
               if (masked && solid(i, j, k)) continue;
-              sz += wz.w[d] * f(i, j, k);
+              acc(i, j, k) += vxy * wt(p, o2 + d);
             }
-            s += wx.w[a] * wy.w[c] * sz;
+          }
+        }
+      });
+  auto dst = out;  // contribute takes the View by non-const reference
+  Kokkos::Experimental::contribute(dst, sv);
+  Kokkos::Profiling::popRegion();
+}
+
+void deposit_vector(const KernelTable& t, const Vec3View<>& v, double scale, const CellVec3<>& out,
+                    const CellMask& mask) {
+  Kokkos::Profiling::pushRegion("hdz::coupling::deposit_vector");
+  Kokkos::deep_copy(out, 0.0);
+  Scatter3 sv(out);
+  const bool masked = mask.on;
+  const cfd::Flag3<> solid = mask.solid;
+  const ScalarView<> iw = mask.inv_w;
+  const auto cell = t.cell;
+  const auto wt = t.w;
+  const auto cnt = t.count;
+  const int o0 = t.offset[0], o1 = t.offset[1], o2 = t.offset[2];
+  Kokkos::parallel_for(
+      "hdz::coupling::deposit_vector", Kokkos::RangePolicy<ExecSpace>(0, t.n), KOKKOS_LAMBDA(int p) {
+        const Vec3 q = (scale * (masked ? iw(p) : 1.0)) * load3(v, p);
+        auto acc = sv.access();
+        const int nx = cnt(p, 0), ny = cnt(p, 1), nz = cnt(p, 2);
+        for (int a = 0; a < nx; ++a) {
+          const int i = cell(p, o0 + a);
+          const double wx = wt(p, o0 + a);
+          for (int c = 0; c < ny; ++c) {
+            const int j = cell(p, o1 + c);
+            const double wxy = wx * wt(p, o1 + c);
+            for (int d = 0; d < nz; ++d) {
+              const int k = cell(p, o2 + d);
+              if (masked && solid(i, j, k)) continue;
+              const double w = wxy * wt(p, o2 + d);
+              acc(i, j, k, 0) += w * q.x;
+              acc(i, j, k, 1) += w * q.y;
+              acc(i, j, k, 2) += w * q.z;
+            }
+          }
+        }
+      });
+  auto dst = out;  // contribute takes the View by non-const reference
+  Kokkos::Experimental::contribute(dst, sv);
+  Kokkos::Profiling::popRegion();
+}
+
+void deposit_scalar(const KernelTable& t, const ScalarView<>& s, double scale, const cfd::Field3<>& out,
+                    const CellMask& mask) {
+  Kokkos::Profiling::pushRegion("hdz::coupling::deposit_scalar");
+  Kokkos::deep_copy(out, 0.0);
+  Scatter1 sv(out);
+  const bool masked = mask.on;
+  const cfd::Flag3<> solid = mask.solid;
+  const ScalarView<> iw = mask.inv_w;
+  const auto cell = t.cell;
+  const auto wt = t.w;
+  const auto cnt = t.count;
+  const int o0 = t.offset[0], o1 = t.offset[1], o2 = t.offset[2];
+  Kokkos::parallel_for(
+      "hdz::coupling::deposit_scalar", Kokkos::RangePolicy<ExecSpace>(0, t.n), KOKKOS_LAMBDA(int p) {
+        const double q = (scale * (masked ? iw(p) : 1.0)) * s(p);
+        auto acc = sv.access();
+        const int nx = cnt(p, 0), ny = cnt(p, 1), nz = cnt(p, 2);
+        for (int a = 0; a < nx; ++a) {
+          const int i = cell(p, o0 + a);
+          const double wx = wt(p, o0 + a);
+          for (int c = 0; c < ny; ++c) {
+            const int j = cell(p, o1 + c);
+            const double wxy = wx * wt(p, o1 + c);
+            for (int d = 0; d < nz; ++d) {
+              const int k = cell(p, o2 + d);
+              if (masked && solid(i, j, k)) continue;
+              acc(i, j, k) += (wxy * wt(p, o2 + d)) * q;
+            }
+          }
+        }
+      });
+  auto dst = out;  // contribute takes the View by non-const reference
+  Kokkos::Experimental::contribute(dst, sv);
+  Kokkos::Profiling::popRegion();
+}
+
+void interpolate_scalar(const KernelTable& t, const cfd::Field3<>& f, const ScalarView<>& out,
+                        const CellMask& mask) {
+  Kokkos::Profiling::pushRegion("hdz::coupling::interpolate_scalar");
+  const bool masked = mask.on;
+  const cfd::Flag3<> solid = mask.solid;
+  const ScalarView<> iw = mask.inv_w;
+  const auto cell = t.cell;
+  const auto wt = t.w;
+  const auto cnt = t.count;
+  const int o0 = t.offset[0], o1 = t.offset[1], o2 = t.offset[2];
+  Kokkos::parallel_for(
+      "hdz::coupling::interpolate_scalar", Kokkos::RangePolicy<ExecSpace>(0, t.n), KOKKOS_LAMBDA(int p) {
+        const int nx = cnt(p, 0), ny = cnt(p, 1), nz = cnt(p, 2);
+        double s = 0.0;
+        for (int a = 0; a < nx; ++a) {
+          const int i = cell(p, o0 + a);
+          const double wx = wt(p, o0 + a);
+          for (int c = 0; c < ny; ++c) {
+            const int j = cell(p, o1 + c);
+            double sz = 0.0;
+            for (int d = 0; d < nz; ++d) {
+              const int k = cell(p, o2 + d);
+              if (masked && solid(i, j, k)) continue;
+              sz += wt(p, o2 + d) * f(i, j, k);
+            }
+            s += wx * wt(p, o1 + c) * sz;
           }
         }
         out(p) = masked ? s * iw(p) : s;
@@ -158,29 +263,30 @@ void interpolate_scalar(const cfd::MacGrid& g, const SmoothingParams& sp, const 
   Kokkos::Profiling::popRegion();
 }
 
-void interpolate_vector(const cfd::MacGrid& g, const SmoothingParams& sp, const Vec3View<>& x, int n,
-                        const CellVec3<>& f, const Vec3View<>& out, const CellMask& mask) {
+void interpolate_vector(const KernelTable& t, const CellVec3<>& f, const Vec3View<>& out,
+                        const CellMask& mask) {
   Kokkos::Profiling::pushRegion("hdz::coupling::interpolate_vector");
-  check_smoothing(g, sp);
-  const double b = sp.bandwidth, support = sp.support;
   const bool masked = mask.on;
   const cfd::Flag3<> solid = mask.solid;
   const ScalarView<> iw = mask.inv_w;
+  const auto cell = t.cell;
+  const auto wt = t.w;
+  const auto cnt = t.count;
+  const int o0 = t.offset[0], o1 = t.offset[1], o2 = t.offset[2];
   Kokkos::parallel_for(
-      "hdz::coupling::interpolate_vector", Kokkos::RangePolicy<ExecSpace>(0, n), KOKKOS_LAMBDA(int p) {
-        KernelWeights kw;
-        kernel_weights(g, load3(x, p), b, support, kw);
-        const AxisWeights &wx = kw.ax[0], &wy = kw.ax[1], &wz = kw.ax[2];
+      "hdz::coupling::interpolate_vector", Kokkos::RangePolicy<ExecSpace>(0, t.n), KOKKOS_LAMBDA(int p) {
+        const int nx = cnt(p, 0), ny = cnt(p, 1), nz = cnt(p, 2);
         double s[3] = {0.0, 0.0, 0.0};
-        for (int a = 0; a < wx.count; ++a) {
-          const int i = fold_cell_index(wx.i0 + a, g.n[0], g.periodic[0]);
-          for (int c = 0; c < wy.count; ++c) {
-            const int j = fold_cell_index(wy.i0 + c, g.n[1], g.periodic[1]);
-            const double wxy = wx.w[a] * wy.w[c];
-            for (int d = 0; d < wz.count; ++d) {
-              const int k = fold_cell_index(wz.i0 + d, g.n[2], g.periodic[2]);
+        for (int a = 0; a < nx; ++a) {
+          const int i = cell(p, o0 + a);
+          const double wx = wt(p, o0 + a);
+          for (int c = 0; c < ny; ++c) {
+            const int j = cell(p, o1 + c);
+            const double wxy = wx * wt(p, o1 + c);
+            for (int d = 0; d < nz; ++d) {
+              const int k = cell(p, o2 + d);
               if (masked && solid(i, j, k)) continue;
-              const double w = wxy * wz.w[d];
+              const double w = wxy * wt(p, o2 + d);
               for (int e = 0; e < 3; ++e) s[e] += w * f(i, j, k, e);
             }
           }
@@ -191,42 +297,71 @@ void interpolate_vector(const cfd::MacGrid& g, const SmoothingParams& sp, const 
   Kokkos::Profiling::popRegion();
 }
 
-CellMask fluid_weights(const cfd::MacGrid& g, const SmoothingParams& sp, const Vec3View<>& x, int n,
-                       const cfd::Flag3<>& solid, ScalarView<>& inv_w) {
+CellMask fluid_weights(const KernelTable& t, const cfd::Flag3<>& solid, ScalarView<>& inv_w) {
+  const int n = t.n;
   if (inv_w.extent(0) < static_cast<std::size_t>(n))
     inv_w = ScalarView<>("hdz::coupling::inv_fluid_weight", n);
   CellMask m;
   m.solid = solid;
   m.inv_w = inv_w;
-  check_smoothing(g, sp);
-  const double b = sp.bandwidth, support = sp.support;
   auto iw = inv_w;
+  const auto cell = t.cell;
+  const auto wt = t.w;
+  const auto cnt = t.count;
+  const int o0 = t.offset[0], o1 = t.offset[1], o2 = t.offset[2];
   int touching = 0;
   Kokkos::parallel_reduce(
       "hdz::coupling::fluid_weights", Kokkos::RangePolicy<ExecSpace>(0, n),
-      KOKKOS_LAMBDA(int p, int& cnt) {
-        KernelWeights kw;
-        kernel_weights(g, load3(x, p), b, support, kw);
-        const AxisWeights &wx = kw.ax[0], &wy = kw.ax[1], &wz = kw.ax[2];
+      KOKKOS_LAMBDA(int p, int& tc) {
+        const int nx = cnt(p, 0), ny = cnt(p, 1), nz = cnt(p, 2);
         double s = 0.0, all = 0.0;
-        for (int a = 0; a < wx.count; ++a) {
-          const int i = fold_cell_index(wx.i0 + a, g.n[0], g.periodic[0]);
-          for (int c = 0; c < wy.count; ++c) {
-            const int j = fold_cell_index(wy.i0 + c, g.n[1], g.periodic[1]);
-            for (int d = 0; d < wz.count; ++d) {
-              const int k = fold_cell_index(wz.i0 + d, g.n[2], g.periodic[2]);
-              const double w = wx.w[a] * wy.w[c] * wz.w[d];
+        for (int a = 0; a < nx; ++a) {
+          const int i = cell(p, o0 + a);
+          const double wx = wt(p, o0 + a);
+          for (int c = 0; c < ny; ++c) {
+            const int j = cell(p, o1 + c);
+            const double wy = wt(p, o1 + c);
+            for (int d = 0; d < nz; ++d) {
+              const int k = cell(p, o2 + d);
+              const double w = wx * wy * wt(p, o2 + d);
               all += w;
               if (!solid(i, j, k)) s += w;
             }
           }
         }
         iw(p) = s > 0.0 ? 1.0 / s : 0.0;
-        if (s < all) ++cnt;
+        if (s < all) ++tc;
       },
       touching);
   m.on = touching > 0;
   return m;
+}
+
+// The forms that compute the weights for one transfer (tests, one-off transfers).
+
+void deposit_volume(const cfd::MacGrid& g, const SmoothingParams& sp, const Vec3View<>& x,
+                    const ScalarView<>& r, int n, const cfd::Field3<>& out, const CellMask& mask) {
+  deposit_volume(table_of(g, sp, x, n), r, out, mask);
+}
+
+void deposit_vector(const cfd::MacGrid& g, const SmoothingParams& sp, const Vec3View<>& x,
+                    const Vec3View<>& v, int n, double scale, const CellVec3<>& out, const CellMask& mask) {
+  deposit_vector(table_of(g, sp, x, n), v, scale, out, mask);
+}
+
+void interpolate_scalar(const cfd::MacGrid& g, const SmoothingParams& sp, const Vec3View<>& x, int n,
+                        const cfd::Field3<>& f, const ScalarView<>& out, const CellMask& mask) {
+  interpolate_scalar(table_of(g, sp, x, n), f, out, mask);
+}
+
+void interpolate_vector(const cfd::MacGrid& g, const SmoothingParams& sp, const Vec3View<>& x, int n,
+                        const CellVec3<>& f, const Vec3View<>& out, const CellMask& mask) {
+  interpolate_vector(table_of(g, sp, x, n), f, out, mask);
+}
+
+CellMask fluid_weights(const cfd::MacGrid& g, const SmoothingParams& sp, const Vec3View<>& x, int n,
+                       const cfd::Flag3<>& solid, ScalarView<>& inv_w) {
+  return fluid_weights(table_of(g, sp, x, n), solid, inv_w);
 }
 
 double field_sum(const cfd::Field3<>& f) {

@@ -31,10 +31,34 @@ struct CellMask {
   ScalarView<> inv_w;
 };
 
+/// The kernel weights of grains [0, n) at their current positions, each axis' cells already
+/// folded onto the grid (walls, periodic wrap): computed once by build_kernel_table and read by
+/// every transfer until the grains move. The weights and the folds cost more than the sums they
+/// feed (an exchange makes about fifteen transfers at the same positions), and the transfers with a
+/// table give the same sums, bit for bit, as those that compute the weights themselves.
+struct KernelTable {
+  cfd::MacGrid grid;
+  int n = 0;
+  int width[3] = {0, 0, 0};                ///< most cells one axis' window may hold (columns reserved)
+  int offset[3] = {0, 0, 0};               ///< first column of each axis in cell and w
+  Kokkos::View<int**, MemSpace> cell;      ///< (grain, offset[e] + a): the folded cell index
+  Kokkos::View<double**, MemSpace> w;      ///< (grain, offset[e] + a): its weight
+  Kokkos::View<int* [3], MemSpace> count;  ///< (grain, e): cells in the window of axis e
+};
+
+/// Columns axis e of a table needs: the window of axis_weights (kernels/coupling/smoothing_kernel.hpp)
+/// holds at most floor(2R/h) + 1 cells; one more absorbs the rounding of the window's ends.
+int kernel_axis_width(const cfd::MacGrid& g, const SmoothingParams& sp, int e);
+
+/// Fill t for the grains [0, n) at x (reallocates only when n or the widths grow).
+void build_kernel_table(const cfd::MacGrid& g, const SmoothingParams& sp, const Vec3View<>& x, int n,
+                        KernelTable& t);
+
 /// inv_w(i) = 1 / sum_c w_ic (1 - solid_c) for the grains [0, n) (0 where no fluid cell is in
 /// reach); returns a mask that is on only if the grid has solid cells in reach of some grain.
 CellMask fluid_weights(const cfd::MacGrid& g, const SmoothingParams& sp, const Vec3View<>& x, int n,
                        const cfd::Flag3<>& solid, ScalarView<>& inv_w);
+CellMask fluid_weights(const KernelTable& t, const cfd::Flag3<>& solid, ScalarView<>& inv_w);
 
 /// Throws std::invalid_argument if the kernel's window does not fit max_kernel_cells per axis or
 /// b is not positive.
@@ -52,6 +76,16 @@ void deposit_vector(const cfd::MacGrid& g, const SmoothingParams& sp, const Vec3
                     const Vec3View<>& v, int n, double scale, const CellVec3<>& out,
                     const CellMask& mask = {});
 
+/// The same transfers with the weights of a table (the grains [0, t.n)).
+void deposit_volume(const KernelTable& t, const ScalarView<>& r, const cfd::Field3<>& out,
+                    const CellMask& mask = {});
+void deposit_vector(const KernelTable& t, const Vec3View<>& v, double scale, const CellVec3<>& out,
+                    const CellMask& mask = {});
+/// Per-cell sum of scale * s_i spread by the kernel (the first component of deposit_vector, with
+/// the same arithmetic). Overwrites out.
+void deposit_scalar(const KernelTable& t, const ScalarView<>& s, double scale, const cfd::Field3<>& out,
+                    const CellMask& mask = {});
+
 /// eps_f = 1 - solid / V_cell, clipped below at sp.eps_min; returns the number of cells clipped.
 int void_fraction(const cfd::MacGrid& g, const SmoothingParams& sp, const cfd::Field3<>& solid,
                   const cfd::Field3<>& eps);
@@ -62,6 +96,11 @@ void interpolate_scalar(const cfd::MacGrid& g, const SmoothingParams& sp, const 
                         const cfd::Field3<>& f, const ScalarView<>& out, const CellMask& mask = {});
 void interpolate_vector(const cfd::MacGrid& g, const SmoothingParams& sp, const Vec3View<>& x, int n,
                         const CellVec3<>& f, const Vec3View<>& out, const CellMask& mask = {});
+
+void interpolate_scalar(const KernelTable& t, const cfd::Field3<>& f, const ScalarView<>& out,
+                        const CellMask& mask = {});
+void interpolate_vector(const KernelTable& t, const CellVec3<>& f, const Vec3View<>& out,
+                        const CellMask& mask = {});
 
 /// Sum of a cell field (parallel_reduce).
 double field_sum(const cfd::Field3<>& f);

@@ -241,9 +241,38 @@ struct Simulation::Impl {
     return fs.fill_height;
   }
 
+  /// Where the exchanges' time goes (the log's breakdown of coupling.exchange).
+  struct ExchangeProfile {
+    long long exchanges = 0, substeps = 0, viscous_it = 0, poisson_it = 0;
+    double transfer = 0, stage[6] = {0, 0, 0, 0, 0, 0};
+    void add(const coupling::ExchangeStats& st) {
+      ++exchanges;
+      substeps += st.substeps;
+      viscous_it += st.last.viscous_iterations;
+      poisson_it += st.last.poisson_iterations;
+      transfer += st.seconds_transfer;
+      for (int i = 0; i < 6; ++i) stage[i] += st.last.seconds[i];
+    }
+    std::string report() const {
+      const double per = 1e3 / static_cast<double>(exchanges);
+      char buf[600];
+      std::snprintf(buf, sizeof buf,
+                    "hdz: exchange timings (ms per exchange, %lld exchanges, %.2f fluid sub-steps each; the "
+                    "stages of the last sub-step): grain<->grid transfers %.2f; fluid: viscosity %.2f, VOF "
+                    "%.2f, predictor %.2f, viscous solve %.2f (%.1f CG iterations), projection %.2f (%.1f "
+                    "MG-PCG iterations), correction %.2f",
+                    exchanges, static_cast<double>(substeps) / exchanges, transfer * per, stage[0] * per,
+                    stage[1] * per, stage[2] * per, stage[3] * per,
+                    static_cast<double>(viscous_it) / exchanges, stage[4] * per,
+                    static_cast<double>(poisson_it) / exchanges, stage[5] * per);
+      return buf;
+    }
+  } exch_prof;
+
   void exchange(long long step) {
     const double T = coupling_interval * scene.real("dem.timestep");
     const auto st = cpl->exchange(*dem, T);
+    exch_prof.add(st);
     auto& fl = cpl->fluid();
     const double t = dem->time();
     const double vol = fl.slurry_volume();
@@ -640,6 +669,7 @@ struct Simulation::Impl {
     write_checkpoint();
     say("hdz: checkpoint " + chk_path);
     say("hdz: stage timings\n" + graph.report());
+    if (cpl && exch_prof.exchanges > 0) say(exch_prof.report());
     write_summary(res, interrupted);
     if (post) say(headline_text());
     {

@@ -505,3 +505,57 @@ TEST(CouplingVoidFraction, BarrierCellsAreKeptOutOfEveryTransfer) {
         for (int e = 0; e < 3; ++e) rhs += hF(i, j, k, e) * hD(i, j, k, e);
   EXPECT_NEAR(lhs, rhs, 1e-12 * scale);
 }
+
+TEST(CouplingVoidFraction, KernelTableHoldsEachGrainsFoldedWeights) {
+  // The table every transfer of an exchange reads: for each grain and axis, the cells and weights
+  // of axis_weights, folded as fold_cell_index folds them; within the columns kernel_axis_width
+  // reserves, for a narrow kernel (the cloud-in-cell branch), one of a cell and a wide one, with
+  // walls and with a periodic axis; and a table refilled after the grains moved equals a new one.
+  cfd::MacGrid g = box_grid();
+  g.periodic[1] = true;
+  HostGrainSet s = random_grains(g, 800, 5);
+  for (const double bw : {0.008, 0.02, 0.05}) {
+    SmoothingParams sp;
+    sp.bandwidth = bw;
+    KernelTable t;
+    DeviceGrainSet d = to_device(random_grains(g, 300, 9));
+    build_kernel_table(g, sp, d.x, d.n, t);  // filled once at other positions, then refilled
+    d = to_device(s);
+    build_kernel_table(g, sp, d.x, d.n, t);
+    ASSERT_EQ(t.n, d.n);
+    auto cell = Kokkos::create_mirror_view_and_copy(HostSpace(), t.cell);
+    auto w = Kokkos::create_mirror_view_and_copy(HostSpace(), t.w);
+    auto cnt = Kokkos::create_mirror_view_and_copy(HostSpace(), t.count);
+    for (int p = 0; p < d.n; ++p) {
+      KernelWeights kw;
+      kernel_weights(g, s.x[p], sp.bandwidth, sp.support, kw);
+      for (int e = 0; e < 3; ++e) {
+        const AxisWeights& a = kw.ax[e];
+        ASSERT_EQ(cnt(p, e), a.count) << bw << " " << p << " " << e;
+        ASSERT_LE(a.count, t.width[e]) << bw << " " << e;
+        for (int c = 0; c < a.count; ++c) {
+          ASSERT_EQ(cell(p, t.offset[e] + c), fold_cell_index(a.i0 + c, g.n[e], g.periodic[e]));
+          ASSERT_EQ(w(p, t.offset[e] + c), a.w[c]);  // the same arithmetic: equal to the bit
+        }
+      }
+    }
+    // deposit_scalar is deposit_vector's first component, bit for bit.
+    ScalarView<> q("hdz::test::q", d.n);
+    Vec3View<> qv("hdz::test::qv", d.n);
+    Kokkos::parallel_for(
+        "hdz::test::fill", Kokkos::RangePolicy<ExecSpace>(0, d.n), KOKKOS_LAMBDA(int i) {
+          q(i) = 1.0 + 0.37 * i;
+          qv(i, 0) = q(i);
+          qv(i, 1) = qv(i, 2) = 0.0;
+        });
+    cfd::Field3<> fs = cell_field(g, "hdz::test::fs");
+    CellVec3<> fv("hdz::test::fv", g.n[0], g.n[1], g.n[2]);
+    deposit_scalar(t, q, 0.5, fs);
+    deposit_vector(t, qv, 0.5, fv);
+    auto hs = Kokkos::create_mirror_view_and_copy(HostSpace(), fs);
+    auto hv = Kokkos::create_mirror_view_and_copy(HostSpace(), fv);
+    for (int i = 0; i < g.n[0]; ++i)
+      for (int j = 0; j < g.n[1]; ++j)
+        for (int k = 0; k < g.n[2]; ++k) ASSERT_EQ(hs(i, j, k), hv(i, j, k, 0));
+  }
+}
