@@ -87,6 +87,12 @@ void save_checkpoint(io::H5File& file, const FluidSolver& s, const std::string& 
   file.write_array(group + "/p", st.p, {std::uint64_t(st.p.size())});
   const char* u[3] = {"/u_x", "/u_y", "/u_z"};
   for (int d = 0; d < 3; ++d) file.write_array(group + u[d], st.u[d], {std::uint64_t(st.u[d].size())});
+  if (st.visc_inc_dt > 0.0) {  // the viscous solve's warm start: a resumed run repeats it exactly
+    const char* v[3] = {"/viscous_increment_x", "/viscous_increment_y", "/viscous_increment_z"};
+    for (int d = 0; d < 3; ++d)
+      file.write_array(group + v[d], st.visc_inc[d], {std::uint64_t(st.visc_inc[d].size())});
+    file.write_array(group + "/viscous_increment_dt", std::vector<double>{st.visc_inc_dt}, {1});
+  }
   // Time and step also as datasets: doubles round-trip exactly through HDF5.
   file.write_array(group + "/time", std::vector<double>{st.time}, {1});
   file.write_array(group + "/step", std::vector<std::int64_t>{st.step}, {1});
@@ -100,6 +106,11 @@ void load_checkpoint(const io::H5File& file, FluidSolver& s, const std::string& 
   st.p = file.read_doubles(group + "/p");
   const char* u[3] = {"/u_x", "/u_y", "/u_z"};
   for (int d = 0; d < 3; ++d) st.u[d] = file.read_doubles(group + u[d]);
+  if (file.exists(group + "/viscous_increment_dt")) {
+    const char* v[3] = {"/viscous_increment_x", "/viscous_increment_y", "/viscous_increment_z"};
+    for (int d = 0; d < 3; ++d) st.visc_inc[d] = file.read_doubles(group + v[d]);
+    st.visc_inc_dt = file.read_doubles(group + "/viscous_increment_dt").at(0);
+  }
   s.restore_state(st);
 }
 

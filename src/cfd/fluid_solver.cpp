@@ -144,6 +144,7 @@ FluidSolver::FluidSolver(const FluidParams& prm) : prm_(prm) {
     cg_p_.c[d] = Field3<>("hdz::cfd::cg_p_" + s, e0, e1, e2);
     cg_q_.c[d] = Field3<>("hdz::cfd::cg_q_" + s, e0, e1, e2);
     diag_.c[d] = Field3<>("hdz::cfd::cg_diag_" + s, e0, e1, e2);
+    visc_inc_.c[d] = Field3<>("hdz::cfd::viscous_increment_" + s, e0, e1, e2);
   }
   for (int f = 0; f < 3; ++f) {
     const Ext3 x = edge_policy(g_, f);
@@ -822,8 +823,24 @@ void FluidSolver::viscous_solve(double dt) {
   const Flag3<> solid = solid_;
   const double idt = 1.0 / dt;
   update_edge_viscosity();
-  // Initial residual r = (rho/dt) u* - A(u*), the lid and the open-top velocities included (bc=1).
-  apply_viscous(us_, cg_q_, dt, 1.0);
+  // The initial guess x0: u*, or (warm start) u* plus the last increment u** - u* scaled to this
+  // step, held in cg_z_; visc_inc_ keeps u* until the solve ends.
+  const bool warm = prm_.viscous_warm_start;
+  if (warm) {
+    const double sc = visc_inc_dt_ > 0.0 ? dt / visc_inc_dt_ : 0.0;
+    for (int d = 0; d < 3; ++d) {
+      const int D = d;
+      const Field3<> x = us_.c[d], z = cg_z_.c[d], V = visc_inc_.c[d];
+      for3(
+          "hdz::cfd::viscous_guess", face_policy(g, d), KOKKOS_LAMBDA(int i, int j, int k) {
+            const double inc = M.c[D](i, j, k) == face_unknown ? sc * V(i, j, k) : 0.0;
+            V(i, j, k) = x(i, j, k);
+            z(i, j, k) = x(i, j, k) + inc;
+          });
+    }
+  }
+  // Initial residual r = (rho/dt) u* - A(x0), the lid and the open-top velocities included (bc=1).
+  apply_viscous(warm ? cg_z_ : us_, cg_q_, dt, 1.0);
   double bnorm2 = 0.0;
   for (int d = 0; d < 3; ++d) {
     const int D = d;
@@ -842,6 +859,7 @@ void FluidSolver::viscous_solve(double dt) {
           const double ro = face_density(g, rho, D, I) * idt;
           const double b = ro * x(i, j, k);
           acc += b * b;
+          if (warm) x(i, j, k) = z(i, j, k);
           r(i, j, k) = b - q(i, j, k);
           dg(i, j, k) = viscous_diagonal(g, mu, solid, D, I, ro);
           z(i, j, k) = r(i, j, k) / dg(i, j, k);
@@ -894,6 +912,15 @@ void FluidSolver::viscous_solve(double dt) {
   }
   stats_.viscous_iterations = it;
   stats_.viscous_residual = rn;
+  if (warm) {
+    for (int d = 0; d < 3; ++d) {
+      const Field3<> x = us_.c[d], V = visc_inc_.c[d];
+      for3(
+          "hdz::cfd::viscous_increment", face_policy(g, d),
+          KOKKOS_LAMBDA(int i, int j, int k) { V(i, j, k) = x(i, j, k) - V(i, j, k); });
+    }
+    visc_inc_dt_ = dt;
+  }
   Kokkos::Profiling::popRegion();
 }
 
@@ -1219,6 +1246,10 @@ FluidState FluidSolver::save_state() const {
   s.p = host_cell_field(p_);
   for (int d = 0; d < 3; ++d) s.u[d] = host_cell_field(u_.c[d]);
   if (coupled_) s.eps = host_cell_field(eps_);
+  if (visc_inc_dt_ > 0.0) {
+    for (int d = 0; d < 3; ++d) s.visc_inc[d] = host_cell_field(visc_inc_.c[d]);
+    s.visc_inc_dt = visc_inc_dt_;
+  }
   return s;
 }
 
@@ -1246,6 +1277,13 @@ void FluidSolver::restore_state(const FluidState& s) {
     fill_from(eps_, s.eps);
     void_fraction_changed();
     reset_void_fraction_history();
+  }
+  if (s.visc_inc_dt > 0.0) {
+    for (int d = 0; d < 3; ++d) fill_from(visc_inc_.c[d], s.visc_inc[d]);
+    visc_inc_dt_ = s.visc_inc_dt;
+  } else {  // a state saved before the warm start existed: none yet
+    for (int d = 0; d < 3; ++d) Kokkos::deep_copy(visc_inc_.c[d], 0.0);
+    visc_inc_dt_ = 0.0;
   }
   update_density();
 }

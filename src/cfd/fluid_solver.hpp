@@ -54,6 +54,9 @@ struct FluidParams {
   int poisson_max_iter = 200;
   double viscous_rtol = 1e-8;
   int viscous_max_iter = 1000;
+  /// Start the viscous CG from u* plus the last step's viscous increment u** - u* (scaled by the
+  /// ratio of the steps) instead of from u*: the same tolerance, from a closer guess.
+  bool viscous_warm_start = true;
 
   /// Set the slurry dynamic parameters from kinematic ones as OpenFOAM's transportProperties
   /// gives them (k, tau0 per unit density, nu0).
@@ -78,6 +81,10 @@ struct FluidState {
   std::int64_t step = 0;
   std::vector<double> alpha, p, u[3];
   std::vector<double> eps;  ///< the void fraction of the last step (coupled runs; empty otherwise)
+  /// The last viscous increment u** - u* on the faces of each component, and its step (the warm
+  /// start of the next viscous solve; empty: none yet).
+  std::vector<double> visc_inc[3];
+  double visc_inc_dt = 0.0;
 };
 
 class FluidSolver {
@@ -217,6 +224,8 @@ class FluidSolver {
   FaceSet<> u_, us_, eps_face_, flux_, vflux_, u_pre_, mix_delta_;
   bool mixture_ = false;
   FaceSet<> cg_r_, cg_z_, cg_p_, cg_q_, diag_;
+  FaceSet<> visc_inc_;      // u** - u* of the last viscous solve (its warm start)
+  double visc_inc_dt_ = 0;  // the step it was made with (0: none yet)
   PoissonMG mg_;
   bool use_fp_ = false;
   bool coupled_ = false;

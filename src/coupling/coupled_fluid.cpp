@@ -484,6 +484,12 @@ void write_fluid_checkpoint(io::H5File& f, const CoupledState& s) {
   put("u_y", st.u[1]);
   put("u_z", st.u[2]);
   put("eps", st.eps);
+  if (st.visc_inc_dt > 0.0) {  // the viscous solve's warm start (a resumed run repeats it exactly)
+    put("viscous_increment_x", st.visc_inc[0]);
+    put("viscous_increment_y", st.visc_inc[1]);
+    put("viscous_increment_z", st.visc_inc[2]);
+    f.write_array("/fluid/viscous_increment_dt", std::vector<double>{st.visc_inc_dt}, {1});
+  }
   f.write_array("/fluid/time", std::vector<double>{st.time}, {1});
   f.write_array("/fluid/step", std::vector<std::int64_t>{st.step}, {1});
   f.write_array("/fluid/exchanges", std::vector<std::int64_t>{s.exchanges}, {1});
@@ -499,6 +505,12 @@ CoupledState read_fluid_checkpoint(const io::H5File& f) {
   st.u[1] = f.read_doubles("/fluid/u_y");
   st.u[2] = f.read_doubles("/fluid/u_z");
   st.eps = f.read_doubles("/fluid/eps");
+  if (f.exists("/fluid/viscous_increment_dt")) {
+    st.visc_inc[0] = f.read_doubles("/fluid/viscous_increment_x");
+    st.visc_inc[1] = f.read_doubles("/fluid/viscous_increment_y");
+    st.visc_inc[2] = f.read_doubles("/fluid/viscous_increment_z");
+    st.visc_inc_dt = f.read_doubles("/fluid/viscous_increment_dt").at(0);
+  }
   st.time = f.read_doubles("/fluid/time").at(0);
   st.step = f.read_ints("/fluid/step").at(0);
   s.exchanges = f.read_ints("/fluid/exchanges").at(0);

@@ -88,6 +88,7 @@ FluidSetup make_fluid_setup(const Scene& s, const SceneDerived& d, const HostGra
   f.slurry.m = s.real("fluid.papanastasiou_m");
   f.cfl = s.real("fluid.cfl");
   f.viscous_rtol = s.real("fluid.viscous_rtol");
+  f.viscous_warm_start = s.boolean("fluid.viscous_warm_start");
   f.poisson_rtol = s.real("fluid.pressure_rtol");
   auto& c = fs.coupling;
   c.interval = static_cast<int>(s.integer("fluid.coupling_interval"));

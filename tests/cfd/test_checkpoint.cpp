@@ -2,6 +2,8 @@
 // host arrays and through the HDF5 file), and the field/XDMF writer produces readable output.
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <cmath>
 #include <cstdio>
 #include <fstream>
 #include <string>
@@ -37,8 +39,8 @@ void start(FluidSolver& s) {
 
 bool same(const FluidState& a, const FluidState& b) {
   bool ok = a.time == b.time && a.step == b.step && a.alpha == b.alpha && a.p == b.p;
-  for (int d = 0; d < 3; ++d) ok = ok && a.u[d] == b.u[d];
-  return ok;
+  for (int d = 0; d < 3; ++d) ok = ok && a.u[d] == b.u[d] && a.visc_inc[d] == b.visc_inc[d];
+  return ok && a.visc_inc_dt == b.visc_inc_dt;
 }
 
 }  // namespace
@@ -99,4 +101,40 @@ TEST(CfdCheckpoint, FieldsAndXdmf) {
   EXPECT_NE(text.find(h5 + ":/fluid/fields/000001/u_x"), std::string::npos);
   std::remove(h5.c_str());
   std::remove(xmf.c_str());
+}
+
+TEST(CfdViscousWarmStart, SameFlowInFewerIterations) {
+  // The viscous CG started from u* plus the last step's increment solves the same system to the
+  // same tolerance: after 20 steps of the slurry column collapsing against the barrier (the
+  // viscosity at its cap in the unyielded core) the two runs differ only by the solver's error,
+  // which shrinks with the tolerance: at most 1e-4 of the largest speed at rtol = 1e-6 (the
+  // default) and 1e-6 of it at rtol = 1e-8. And the warm solves take fewer iterations.
+  for (const double rtol : {1e-6, 1e-8}) {
+    FluidParams pw = small_scene(), pc = small_scene();
+    pw.viscous_rtol = pc.viscous_rtol = rtol;
+    pw.viscous_warm_start = true;
+    pc.viscous_warm_start = false;
+    FluidSolver w(pw), c(pc);
+    start(w);
+    start(c);
+    long long iw = 0, ic = 0;
+    for (int n = 0; n < 20; ++n) {
+      iw += w.step(5e-4).viscous_iterations;
+      ic += c.step(5e-4).viscous_iterations;
+    }
+    double umax = 0.0, dmax = 0.0;
+    for (int d = 0; d < 3; ++d) {
+      const auto a = w.host_cell_field(w.velocity(d)), b = c.host_cell_field(c.velocity(d));
+      for (std::size_t q = 0; q < a.size(); ++q) {
+        umax = std::max(umax, std::fabs(b[q]));
+        dmax = std::max(dmax, std::fabs(a[q] - b[q]));
+      }
+    }
+    EXPECT_GT(umax, 0.03);  // the column is moving
+    EXPECT_LE(dmax, 100.0 * rtol * umax) << rtol;
+    EXPECT_LT(iw, ic) << rtol;
+    std::printf(
+        "rtol %.0e: viscous CG iterations over 20 steps: warm %lld, cold %lld; max |du| / max |u| = %.2e\n",
+        rtol, iw, ic, dmax / umax);
+  }
 }
