@@ -64,16 +64,20 @@ SceneDerived derive(const Scene& s) {
     if (s.real("run.end_time") / s.real("dem.timestep") < nc)
       throw SceneError(s.name() + ": key 'fluid.coupling_interval' = " + std::to_string(nc) +
                        " steps is longer than the whole run");
-    // What the held forces and the frozen fluid see is the interval in time, not in steps: at
-    // SPEC's step, N_c = 100 is 5e-5 s; docs/coupling_study.md finds the run-out's energy roughly
-    // proportional to the interval and no convergence at 1.5e-4 s.
+    // What the held forces and the frozen fluid see is the interval in time, not in steps.
+    // docs/coupling_study.md: with the mixture inertia the splitting error is second order in the
+    // interval and 3e-4 s is accepted on reduced M (N_c = 10 there; 3e-3 s gives 107 times the
+    // grains' kinetic energy at 0.3 s); without it the error is first order and large above 1e-4 s.
     const double T = static_cast<double>(nc) * s.real("dem.timestep");
-    if (T > 1e-4) {
-      std::snprintf(buf, sizeof buf,
-                    "the fluid exchange interval fluid.coupling_interval x dem.timestep = %.3g s is %.0f "
-                    "times SPEC's reference 5e-5 s: the coupling's splitting error grows with it and is "
-                    "large above 1e-4 s (docs/coupling_study.md)",
-                    T, T / 5e-5);
+    const bool mix = s.boolean("fluid.mixture_inertia");
+    const double T_ok = mix ? 3e-4 : 1e-4;
+    if (T > T_ok * (1.0 + 1e-9)) {
+      std::snprintf(
+          buf, sizeof buf,
+          "the fluid exchange interval fluid.coupling_interval x dem.timestep = %.3g s is %.1f times "
+          "the %.0e s the coupling study accepts%s: the coupling's splitting error grows with it "
+          "(docs/coupling_study.md)",
+          T, T / T_ok, T_ok, mix ? "" : " without the mixture inertia");
       d.warnings.push_back(buf);
     }
   }
