@@ -98,11 +98,22 @@ void build_kernel_table(const cfd::MacGrid& g, const SmoothingParams& sp, const 
         for (int e = 0; e < 3; ++e) {
           const AxisWeights& a = kw.ax[e];
           if (a.count > wid[e]) Kokkos::abort("hdz::coupling::kernel_table: a window exceeds its columns");
-          cnt(p, e) = a.count;
+          // Cells the fold maps together (a window wider than a narrow axis, or reaching past a
+          // wall) are merged, their weights summed in window order: each cell appears once.
+          int m = 0;
           for (int c = 0; c < a.count; ++c) {
-            cell(p, off[e] + c) = fold_cell_index(a.i0 + c, g.n[e], g.periodic[e]);
-            wt(p, off[e] + c) = a.w[c];
+            const int ic = fold_cell_index(a.i0 + c, g.n[e], g.periodic[e]);
+            int q = 0;
+            while (q < m && cell(p, off[e] + q) != ic) ++q;
+            if (q < m) {
+              wt(p, off[e] + q) += a.w[c];
+            } else {
+              cell(p, off[e] + m) = ic;
+              wt(p, off[e] + m) = a.w[c];
+              ++m;
+            }
           }
+          cnt(p, e) = m;
         }
       });
 }
@@ -115,8 +126,8 @@ KernelTable table_of(const cfd::MacGrid& g, const SmoothingParams& sp, const Vec
 }
 }  // namespace
 
-// Every transfer below walks a grain's window in the order (x, y, z) with the products formed as
-// the weights' own loops did before the table existed: (w_x w_y) w_z, so a table changes no sum.
+// Every transfer below walks a grain's window in the order (x, y, z), the weights' products formed
+// as (w_x w_y) w_z.
 
 void deposit_volume(const KernelTable& t, const ScalarView<>& r, const cfd::Field3<>& out,
                     const CellMask& mask) {

@@ -31,11 +31,12 @@ struct CellMask {
   ScalarView<> inv_w;
 };
 
-/// The kernel weights of grains [0, n) at their current positions, each axis' cells already
-/// folded onto the grid (walls, periodic wrap): computed once by build_kernel_table and read by
-/// every transfer until the grains move. The weights and the folds cost more than the sums they
-/// feed (an exchange makes about fifteen transfers at the same positions), and the transfers with a
-/// table give the same sums, bit for bit, as those that compute the weights themselves.
+/// The kernel weights of grains [0, n) at their current positions, each axis' cells folded onto
+/// the grid (walls, periodic wrap) and merged where the fold maps two onto one: computed once by
+/// build_kernel_table and read by every transfer until the grains move. The weights and the folds
+/// cost more than the sums they feed (an exchange makes about fifteen transfers at the same
+/// positions), and on a narrow axis (5 cells across the channel, a window of 7 to 16) the merge
+/// removes up to two thirds of the products.
 struct KernelTable {
   cfd::MacGrid grid;
   int n = 0;
@@ -43,7 +44,7 @@ struct KernelTable {
   int offset[3] = {0, 0, 0};               ///< first column of each axis in cell and w
   Kokkos::View<int**, MemSpace> cell;      ///< (grain, offset[e] + a): the folded cell index
   Kokkos::View<double**, MemSpace> w;      ///< (grain, offset[e] + a): its weight
-  Kokkos::View<int* [3], MemSpace> count;  ///< (grain, e): cells in the window of axis e
+  Kokkos::View<int* [3], MemSpace> count;  ///< (grain, e): distinct cells in the window of axis e
 };
 
 /// Columns axis e of a table needs: the window of axis_weights (kernels/coupling/smoothing_kernel.hpp)

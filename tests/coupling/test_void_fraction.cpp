@@ -507,10 +507,12 @@ TEST(CouplingVoidFraction, BarrierCellsAreKeptOutOfEveryTransfer) {
 }
 
 TEST(CouplingVoidFraction, KernelTableHoldsEachGrainsFoldedWeights) {
-  // The table every transfer of an exchange reads: for each grain and axis, the cells and weights
-  // of axis_weights, folded as fold_cell_index folds them; within the columns kernel_axis_width
-  // reserves, for a narrow kernel (the cloud-in-cell branch), one of a cell and a wide one, with
-  // walls and with a periodic axis; and a table refilled after the grains moved equals a new one.
+  // The table every transfer of an exchange reads: for each grain and axis, the cells of
+  // axis_weights folded as fold_cell_index folds them, each cell once with the sum of the weights
+  // folded onto it (in window order, so equal to the bit); within the columns kernel_axis_width
+  // reserves and at most the axis' cells; for a narrow kernel (the cloud-in-cell branch), one of a
+  // cell and a wide one (wider than the 5-cell periodic axis), with walls; and a table refilled
+  // after the grains moved equals a new one.
   cfd::MacGrid g = box_grid();
   g.periodic[1] = true;
   HostGrainSet s = random_grains(g, 800, 5);
@@ -526,19 +528,36 @@ TEST(CouplingVoidFraction, KernelTableHoldsEachGrainsFoldedWeights) {
     auto cell = Kokkos::create_mirror_view_and_copy(HostSpace(), t.cell);
     auto w = Kokkos::create_mirror_view_and_copy(HostSpace(), t.w);
     auto cnt = Kokkos::create_mirror_view_and_copy(HostSpace(), t.count);
+    int merged = 0;
     for (int p = 0; p < d.n; ++p) {
       KernelWeights kw;
       kernel_weights(g, s.x[p], sp.bandwidth, sp.support, kw);
       for (int e = 0; e < 3; ++e) {
         const AxisWeights& a = kw.ax[e];
-        ASSERT_EQ(cnt(p, e), a.count) << bw << " " << p << " " << e;
-        ASSERT_LE(a.count, t.width[e]) << bw << " " << e;
+        std::vector<int> ec;
+        std::vector<double> ew;
         for (int c = 0; c < a.count; ++c) {
-          ASSERT_EQ(cell(p, t.offset[e] + c), fold_cell_index(a.i0 + c, g.n[e], g.periodic[e]));
-          ASSERT_EQ(w(p, t.offset[e] + c), a.w[c]);  // the same arithmetic: equal to the bit
+          const int ic = fold_cell_index(a.i0 + c, g.n[e], g.periodic[e]);
+          std::size_t q = 0;
+          while (q < ec.size() && ec[q] != ic) ++q;
+          if (q < ec.size()) {
+            ew[q] += a.w[c];
+          } else {
+            ec.push_back(ic);
+            ew.push_back(a.w[c]);
+          }
+        }
+        merged += a.count - static_cast<int>(ec.size());
+        ASSERT_EQ(cnt(p, e), static_cast<int>(ec.size())) << bw << " " << p << " " << e;
+        ASSERT_LE(a.count, t.width[e]) << bw << " " << e;
+        ASSERT_LE(cnt(p, e), g.n[e]);
+        for (std::size_t c = 0; c < ec.size(); ++c) {
+          ASSERT_EQ(cell(p, t.offset[e] + c), ec[c]);
+          ASSERT_EQ(w(p, t.offset[e] + c), ew[c]);
         }
       }
     }
+    if (bw > 0.04) EXPECT_GT(merged, 0);  // the wide kernel folds onto the walls and wraps
     // deposit_scalar is deposit_vector's first component, bit for bit.
     ScalarView<> q("hdz::test::q", d.n);
     Vec3View<> qv("hdz::test::qv", d.n);
