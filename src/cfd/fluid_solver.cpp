@@ -253,8 +253,8 @@ void FluidSolver::cell_velocity(const Kokkos::View<double*** [3], MemSpace>& out
 }
 
 void FluidSolver::viscous_stress_divergence(const Kokkos::View<double*** [3], MemSpace>& out) {
-  update_viscosity();
-  update_edge_viscosity();
+  ensure_viscosity();
+  if (edge_stamp_ != mu_stamp_) update_edge_viscosity();
   // apply_viscous with dt = 1 gives y = rho u - div(2 mu D u) on the unknown faces.
   apply_viscous(u_, cg_q_, 1.0, 1.0);
   const MacGrid g = g_;
@@ -280,6 +280,7 @@ void FluidSolver::viscous_stress_divergence(const Kokkos::View<double*** [3], Me
 }
 
 double FluidSolver::drain_beyond(double x) {
+  ++version_;
   const MacGrid g = g_;
   const Field3<> a = alpha_, eps = eps_;
   const Flag3<> solid = solid_;
@@ -300,6 +301,7 @@ double FluidSolver::drain_beyond(double x) {
 }
 
 void FluidSolver::set_slurry_box(const Box& b) {
+  ++version_;
   auto h = Kokkos::create_mirror_view(alpha_);
   for (int i = 0; i < g_.n[0]; ++i)
     for (int j = 0; j < g_.n[1]; ++j)
@@ -314,6 +316,7 @@ void FluidSolver::set_slurry_box(const Box& b) {
 }
 
 void FluidSolver::set_fraction(const std::vector<double>& a) {
+  ++version_;
   if (a.size() != g_.n_cells()) throw std::invalid_argument("hdz::cfd::FluidSolver::set_fraction: size");
   auto h = Kokkos::create_mirror_view(alpha_);
   std::size_t q = 0;
@@ -325,6 +328,7 @@ void FluidSolver::set_fraction(const std::vector<double>& a) {
 }
 
 void FluidSolver::fill_slurry() {
+  ++version_;
   Kokkos::deep_copy(alpha_, 1.0);
   update_density();
 }
@@ -413,10 +417,17 @@ void FluidSolver::update_viscosity() {
         // Mixture viscosity: volume-fraction weighted, as interFoam's mixture.mu().
         mu(i, j, k) = al * apparent_viscosity(hb, gdot) + (1.0 - al) * mu_air;
       });
+  visc_version_ = version_;
+  ++mu_stamp_;
   Kokkos::Profiling::popRegion();
 }
 
+void FluidSolver::ensure_viscosity() {
+  if (visc_version_ != version_) update_viscosity();
+}
+
 void FluidSolver::advect_vof(double dt) {
+  ++version_;
   Kokkos::Profiling::pushRegion("hdz::cfd::advect_vof");
   const MacGrid g = g_;
   const Field3<> a = alpha_, q = alpha0_, wy = wy_, eps = eps_;
@@ -649,6 +660,7 @@ void FluidSolver::update_edge_viscosity() {
           me(i, j, k) = edge_viscosity(g, mu, solid, d, e, I, I[d], I[e]);
         });
   }
+  edge_stamp_ = mu_stamp_;
 }
 
 // The two-pass viscous operator, one instantiation per axis so that every stencil offset is a
@@ -822,7 +834,7 @@ void FluidSolver::viscous_solve(double dt) {
   const Field3<> mu = mu_, rho = rho_;
   const Flag3<> solid = solid_;
   const double idt = 1.0 / dt;
-  update_edge_viscosity();
+  if (edge_stamp_ != mu_stamp_) update_edge_viscosity();
   // The initial guess x0: u*, or (warm start) u* plus the last increment u** - u* scaled to this
   // step, held in cg_z_; visc_inc_ keeps u* until the solve ends.
   const bool warm = prm_.viscous_warm_start;
@@ -1005,6 +1017,7 @@ void FluidSolver::pressure_projection(double dt /* the increment is solved as dt
 }
 
 void FluidSolver::correct(double dt) {
+  ++version_;
   Kokkos::Profiling::pushRegion("hdz::cfd::correct");
   const MacGrid g = g_;
   const MaskSet M{{mask_[0], mask_[1], mask_[2]}};
@@ -1052,7 +1065,7 @@ FluidStepStats FluidSolver::step(double dt) {
     t = timer.seconds();
     timer.reset();
   };
-  update_viscosity();
+  ensure_viscosity();
   lap(stats_.seconds[0]);
   if (!coupled_) {
     advect_vof(dt);
@@ -1267,6 +1280,7 @@ void fill_from(Field3<>& f, const std::vector<double>& v) {
 }  // namespace
 
 void FluidSolver::restore_state(const FluidState& s) {
+  ++version_;
   time_ = s.time;
   nstep_ = s.step;
   pressure_ready_ = true;

@@ -145,7 +145,12 @@ class FluidSolver {
   double drain_beyond(double x);
 
   // --- the stages of one step ---
+  /// mu and the shear rate from u and alpha (always computed).
   void update_viscosity();
+  /// update_viscosity() unless u and alpha are unchanged since it last ran (bit-identical: the
+  /// coupled exchange computes them for the grains' forces after a step, and the next step would
+  /// compute the same fields again).
+  void ensure_viscosity();
   void advect_vof(double dt);
   void momentum_predictor(double dt);
   void viscous_solve(double dt);
@@ -162,12 +167,32 @@ class FluidSolver {
   double time() const { return time_; }
   std::int64_t step_count() const { return nstep_; }
   const FluidStepStats& last_stats() const { return stats_; }
-  Field3<>& alpha() { return alpha_; }
+  // The non-const accessors of alpha, u, mu and the shear rate count as a change of the fluid:
+  // the next step recomputes the viscosity (which it otherwise skips when neither u nor alpha has
+  // changed since it was computed). Read through the const ones.
+  Field3<>& alpha() {
+    ++version_;
+    return alpha_;
+  }
+  const Field3<>& alpha() const { return alpha_; }
   Field3<>& pressure() { return p_; }
-  Field3<>& viscosity() { return mu_; }
+  Field3<>& viscosity() {
+    ++version_;
+    ++mu_stamp_;
+    return mu_;
+  }
+  const Field3<>& viscosity() const { return mu_; }
   /// The resolved shear rate sqrt(2 D:D) of each cell [1/s], written with mu by update_viscosity().
-  Field3<>& shear_rate() { return gdot_; }
-  Field3<>& velocity(int d) { return u_.c[d]; }
+  Field3<>& shear_rate() {
+    ++version_;
+    return gdot_;
+  }
+  const Field3<>& shear_rate() const { return gdot_; }
+  Field3<>& velocity(int d) {
+    ++version_;
+    return u_.c[d];
+  }
+  const Field3<>& velocity(int d) const { return u_.c[d]; }
   Flag3<>& solid() { return solid_; }
   /// Slurry volume sum(eps alpha V) [m^3].
   double slurry_volume() const;
@@ -209,6 +234,11 @@ class FluidSolver {
   double time_ = 0.0;
   std::int64_t nstep_ = 0;
   FluidStepStats stats_;
+  // version_ counts the changes of u and alpha (and the hand-outs of non-const references to
+  // them, mu or the shear rate); visc_version_ is its value when mu and the shear rate were last
+  // computed. mu_stamp_ counts the changes of mu; edge_stamp_ is its value when the edge
+  // viscosities were last computed from it.
+  std::uint64_t version_ = 1, visc_version_ = 0, mu_stamp_ = 1, edge_stamp_ = 0;
 
   Flag3<> solid_;
   Flag3<> mask_[3];      // FaceMaskValue per face

@@ -4,6 +4,7 @@
 #include <cmath>
 #include <stdexcept>
 #include <string>
+#include <utility>
 
 #include "kernels/coupling/fluid_forces.hpp"
 
@@ -48,7 +49,7 @@ void CoupledFluid::cell_fluid_mass(const cfd::Field3<>& eps, const cfd::Field3<>
   // M_c = rho_c eps_c V_c, the mixture density from alpha; zero in the barrier's cells.
   const auto& g = fluid_->grid();
   auto M = out;
-  auto al = fluid_->alpha();
+  auto al = std::as_const(*fluid_).alpha();
   auto solid = fluid_->solid();
   const double rs = fp_.rho_slurry, ra = fp_.rho_air, vc = g.cell_volume();
   Kokkos::parallel_for(
@@ -298,11 +299,11 @@ int CoupledFluid::evaluate_grain_forces(DemSolver& dem, double T, bool first) {
     // fluid's next step uses is computed from the same velocity); already current when the
     // viscous force was evaluated above.
     if (!cp_.viscous_force) fluid_->update_viscosity();
-    interpolate_scalar(table_, fluid_->shear_rate(), gg, mask_);
+    interpolate_scalar(table_, std::as_const(*fluid_).shear_rate(), gg, mask_);
   }
   interpolate_vector(table_, cell_u_, uf, mask_);
   interpolate_scalar(table_, fluid_->void_fraction(), eg, mask_);
-  interpolate_scalar(table_, fluid_->alpha(), ag, mask_);
+  interpolate_scalar(table_, std::as_const(*fluid_).alpha(), ag, mask_);
   const double rs = fp_.rho_slurry, ra = fp_.rho_air, mua = fp_.mu_air;
   const cfd::HerschelBulkley hb = fp_.slurry;
   auto x = gr.x;
