@@ -289,21 +289,29 @@ int CoupledFluid::evaluate_grain_forces(DemSolver& dem, double T, bool first) {
   ScalarView<> eg("hdz::coupling::eps_at_grain", n), ag("hdz::coupling::alpha_at_grain", n),
       rg("hdz::coupling::share_at_grain", n), gg("hdz::coupling::shear_rate_at_grain", n);
   fluid_->cell_velocity(cell_u_);
+  // What the grains read of the fluid, in one pass: its velocity, the divergence of its viscous
+  // stress, its void fraction and slurry fraction, and the resolved shear rate of the velocity the
+  // grains see now (the viscosity field the fluid's next step uses is computed from the same
+  // velocity).
+  GrainReads rd;
+  rd.vec_in[0] = cell_u_;
+  rd.vec_out[0] = uf;
   if (cp_.viscous_force) {  // updates the fluid's viscosity (and shear rate) first
     fluid_->viscous_stress_divergence(cell_div_tau_);
-    interpolate_vector(table_, cell_div_tau_, dtau, mask_);
+    rd.vec_in[1] = cell_div_tau_;
+    rd.vec_out[1] = dtau;
   }
   const DragShearRate gmode = cp_.drag_shear_rate;
   if (gmode != DragShearRate::slip) {
-    // The fluid's resolved shear rate of the velocity the grains see now (the viscosity field the
-    // fluid's next step uses is computed from the same velocity); already current when the
-    // viscous force was evaluated above.
-    if (!cp_.viscous_force) fluid_->update_viscosity();
-    interpolate_scalar(table_, std::as_const(*fluid_).shear_rate(), gg, mask_);
+    fluid_->ensure_viscosity();
+    rd.sca_in[2] = std::as_const(*fluid_).shear_rate();
+    rd.sca_out[2] = gg;
   }
-  interpolate_vector(table_, cell_u_, uf, mask_);
-  interpolate_scalar(table_, fluid_->void_fraction(), eg, mask_);
-  interpolate_scalar(table_, std::as_const(*fluid_).alpha(), ag, mask_);
+  rd.sca_in[0] = fluid_->void_fraction();
+  rd.sca_out[0] = eg;
+  rd.sca_in[1] = std::as_const(*fluid_).alpha();
+  rd.sca_out[1] = ag;
+  interpolate_many(table_, rd, mask_);
   const double rs = fp_.rho_slurry, ra = fp_.rho_air, mua = fp_.mu_air;
   const cfd::HerschelBulkley hb = fp_.slurry;
   auto x = gr.x;

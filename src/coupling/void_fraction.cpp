@@ -308,6 +308,63 @@ void interpolate_vector(const KernelTable& t, const CellVec3<>& f, const Vec3Vie
   Kokkos::Profiling::popRegion();
 }
 
+void interpolate_many(const KernelTable& t, const GrainReads& r, const CellMask& mask) {
+  Kokkos::Profiling::pushRegion("hdz::coupling::interpolate_many");
+  const bool masked = mask.on;
+  const cfd::Flag3<> solid = mask.solid;
+  const ScalarView<> iw = mask.inv_w;
+  const auto cell = t.cell;
+  const auto wt = t.w;
+  const auto cnt = t.count;
+  const int o0 = t.offset[0], o1 = t.offset[1], o2 = t.offset[2];
+  const CellVec3<> v0 = r.vec_in[0], v1 = r.vec_in[1];
+  const Vec3View<> w0 = r.vec_out[0], w1 = r.vec_out[1];
+  const cfd::Field3<> f0 = r.sca_in[0], f1 = r.sca_in[1], f2 = r.sca_in[2];
+  const ScalarView<> g0 = r.sca_out[0], g1 = r.sca_out[1], g2 = r.sca_out[2];
+  const bool hv0 = v0.data() != nullptr, hv1 = v1.data() != nullptr;
+  const bool hs0 = f0.data() != nullptr, hs1 = f1.data() != nullptr, hs2 = f2.data() != nullptr;
+  Kokkos::parallel_for(
+      "hdz::coupling::interpolate_many", Kokkos::RangePolicy<ExecSpace>(0, t.n), KOKKOS_LAMBDA(int p) {
+        const int nx = cnt(p, 0), ny = cnt(p, 1), nz = cnt(p, 2);
+        double a0[3] = {0.0, 0.0, 0.0}, a1[3] = {0.0, 0.0, 0.0};
+        double s0 = 0.0, s1 = 0.0, s2 = 0.0;
+        for (int a = 0; a < nx; ++a) {
+          const int i = cell(p, o0 + a);
+          const double wx = wt(p, o0 + a);
+          for (int c = 0; c < ny; ++c) {
+            const int j = cell(p, o1 + c);
+            const double wxy = wx * wt(p, o1 + c);
+            double z0 = 0.0, z1 = 0.0, z2 = 0.0;
+            for (int d = 0; d < nz; ++d) {
+              const int k = cell(p, o2 + d);
+              if (masked && solid(i, j, k)) continue;
+              const double wz = wt(p, o2 + d);
+              const double w = wxy * wz;
+              if (hv0)
+                for (int e = 0; e < 3; ++e) a0[e] += w * v0(i, j, k, e);
+              if (hv1)
+                for (int e = 0; e < 3; ++e) a1[e] += w * v1(i, j, k, e);
+              if (hs0) z0 += wz * f0(i, j, k);
+              if (hs1) z1 += wz * f1(i, j, k);
+              if (hs2) z2 += wz * f2(i, j, k);
+            }
+            s0 += wxy * z0;
+            s1 += wxy * z1;
+            s2 += wxy * z2;
+          }
+        }
+        const double q = masked ? iw(p) : 1.0;
+        if (hv0)
+          for (int e = 0; e < 3; ++e) w0(p, e) = q * a0[e];
+        if (hv1)
+          for (int e = 0; e < 3; ++e) w1(p, e) = q * a1[e];
+        if (hs0) g0(p) = masked ? s0 * iw(p) : s0;
+        if (hs1) g1(p) = masked ? s1 * iw(p) : s1;
+        if (hs2) g2(p) = masked ? s2 * iw(p) : s2;
+      });
+  Kokkos::Profiling::popRegion();
+}
+
 CellMask fluid_weights(const KernelTable& t, const cfd::Flag3<>& solid, ScalarView<>& inv_w) {
   const int n = t.n;
   if (inv_w.extent(0) < static_cast<std::size_t>(n))

@@ -103,6 +103,17 @@ void interpolate_scalar(const KernelTable& t, const cfd::Field3<>& f, const Scal
 void interpolate_vector(const KernelTable& t, const CellVec3<>& f, const Vec3View<>& out,
                         const CellMask& mask = {});
 
+/// Up to two vector and three scalar cell fields read at the grains in one pass over the table
+/// (each the same sum, bit for bit, as its own interpolate_vector / interpolate_scalar); a field
+/// whose View is empty (default-constructed) is skipped, and its output is not written.
+struct GrainReads {
+  CellVec3<> vec_in[2];
+  Vec3View<> vec_out[2];
+  cfd::Field3<> sca_in[3];
+  ScalarView<> sca_out[3];
+};
+void interpolate_many(const KernelTable& t, const GrainReads& r, const CellMask& mask = {});
+
 /// Sum of a cell field (parallel_reduce).
 double field_sum(const cfd::Field3<>& f);
 /// Sum of one component of a cell vector field (parallel_reduce).

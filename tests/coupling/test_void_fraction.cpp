@@ -578,3 +578,82 @@ TEST(CouplingVoidFraction, KernelTableHoldsEachGrainsFoldedWeights) {
         for (int k = 0; k < g.n[2]; ++k) ASSERT_EQ(hs(i, j, k), hv(i, j, k, 0));
   }
 }
+
+TEST(CouplingVoidFraction, OnePassReadsEqualTheSeparateInterpolations) {
+  // interpolate_many reads two vector and three scalar fields in one pass: each output equal to
+  // the bit to its own interpolate_vector / interpolate_scalar, with the barrier's mask on; a
+  // field left out is not written.
+  cfd::MacGrid g = box_grid();
+  const HostGrainSet s = random_grains(g, 600, 17);
+  const DeviceGrainSet d = to_device(s);
+  SmoothingParams sp;
+  sp.bandwidth = 0.025;
+  KernelTable t;
+  build_kernel_table(g, sp, d.x, d.n, t);
+  cfd::Flag3<> solid("hdz::test::solid_flags", g.n[0], g.n[1], g.n[2]);
+  Kokkos::parallel_for(
+      "hdz::test::barrier",
+      Kokkos::MDRangePolicy<ExecSpace, Kokkos::Rank<3>>({0, 0, 0}, {g.n[0], g.n[1], g.n[2]}),
+      KOKKOS_LAMBDA(int i, int j, int k) { solid(i, j, k) = (i >= 9 && i <= 10 && k <= 2) ? 1 : 0; });
+  ScalarView<> inv_w;
+  const CellMask mask = fluid_weights(t, solid, inv_w);
+  ASSERT_TRUE(mask.on);
+  CellVec3<> u("hdz::test::u", g.n[0], g.n[1], g.n[2]), tau("hdz::test::tau", g.n[0], g.n[1], g.n[2]);
+  cfd::Field3<> f[3] = {cell_field(g, "hdz::test::f0"), cell_field(g, "hdz::test::f1"),
+                        cell_field(g, "hdz::test::f2")};
+  auto f0 = f[0], f1 = f[1], f2 = f[2];
+  Kokkos::parallel_for(
+      "hdz::test::fields",
+      Kokkos::MDRangePolicy<ExecSpace, Kokkos::Rank<3>>({0, 0, 0}, {g.n[0], g.n[1], g.n[2]}),
+      KOKKOS_LAMBDA(int i, int j, int k) {
+        for (int e = 0; e < 3; ++e) {
+          u(i, j, k, e) = std::sin(0.3 * i + e) + 0.1 * j * k;
+          tau(i, j, k, e) = std::cos(0.7 * k - e) * (1.0 + i);
+        }
+        f0(i, j, k) = 0.4 + 0.01 * i * j;
+        f1(i, j, k) = std::exp(-0.1 * k) * (j + 1);
+        f2(i, j, k) = 3.0 * i - 2.0 * k + 0.5 * j;
+      });
+  GrainReads r;
+  r.vec_in[0] = u;
+  r.vec_in[1] = tau;
+  for (int q = 0; q < 3; ++q) {
+    r.sca_in[q] = f[q];
+    r.sca_out[q] = ScalarView<>("hdz::test::many_s", d.n);
+  }
+  r.vec_out[0] = Vec3View<>("hdz::test::many_u", d.n);
+  r.vec_out[1] = Vec3View<>("hdz::test::many_t", d.n);
+  interpolate_many(t, r, mask);
+  Vec3View<> ru("hdz::test::one_u", d.n), rt("hdz::test::one_t", d.n);
+  interpolate_vector(t, u, ru, mask);
+  interpolate_vector(t, tau, rt, mask);
+  auto hu = Kokkos::create_mirror_view_and_copy(HostSpace(), ru);
+  auto ht = Kokkos::create_mirror_view_and_copy(HostSpace(), rt);
+  auto mu = Kokkos::create_mirror_view_and_copy(HostSpace(), r.vec_out[0]);
+  auto mt = Kokkos::create_mirror_view_and_copy(HostSpace(), r.vec_out[1]);
+  for (int p = 0; p < d.n; ++p)
+    for (int e = 0; e < 3; ++e) {
+      ASSERT_EQ(mu(p, e), hu(p, e));
+      ASSERT_EQ(mt(p, e), ht(p, e));
+    }
+  for (int q = 0; q < 3; ++q) {
+    ScalarView<> one("hdz::test::one_s", d.n);
+    interpolate_scalar(t, f[q], one, mask);
+    auto h1 = Kokkos::create_mirror_view_and_copy(HostSpace(), one);
+    auto hm = Kokkos::create_mirror_view_and_copy(HostSpace(), r.sca_out[q]);
+    for (int p = 0; p < d.n; ++p) ASSERT_EQ(hm(p), h1(p)) << q;
+  }
+  // Left out: the second vector and the last scalar keep what they held.
+  GrainReads partial = r;
+  partial.vec_in[1] = CellVec3<>();
+  partial.sca_in[2] = cfd::Field3<>();
+  Kokkos::deep_copy(partial.vec_out[1], -7.0);
+  Kokkos::deep_copy(partial.sca_out[2], -7.0);
+  interpolate_many(t, partial, mask);
+  auto pt = Kokkos::create_mirror_view_and_copy(HostSpace(), partial.vec_out[1]);
+  auto ps = Kokkos::create_mirror_view_and_copy(HostSpace(), partial.sca_out[2]);
+  for (int p = 0; p < d.n; ++p) {
+    ASSERT_EQ(pt(p, 0), -7.0);
+    ASSERT_EQ(ps(p), -7.0);
+  }
+}
