@@ -182,6 +182,7 @@ struct Simulation::Impl {
       wall_before = c.wall_s;
       out = io::H5File(out_path, io::H5File::Mode::append);
       truncate_series(out, c.series_rows);
+      skip_past_fluid_fields();
       say("hdz: resumed from " + chk_path + " at step " + std::to_string(start_step));
     } else {
       std::string sample_log;
@@ -306,6 +307,35 @@ struct Simulation::Impl {
       if (!out.exists(grp)) cfd::write_fields(out, fl, grp);
       ++next_fluid_field;
     }
+  }
+
+  /// After a restore (resume, tracer replay): the field times the restored fluid has passed were
+  /// written before the checkpoint; the next field is the first after the fluid's last exchange.
+  void skip_past_fluid_fields() {
+    if (!cpl) return;
+    const double tf = cpl->fluid().time();
+    next_fluid_field = 0;
+    while (next_fluid_field < fluid_field_times.size() && tf + 1e-12 >= fluid_field_times[next_fluid_field])
+      ++next_fluid_field;
+  }
+
+  /// At the end of a completed run: the field times up to the end time that no exchange reached
+  /// (the last exchange falls short of the end time unless the step count is a multiple of N_c),
+  /// from the fluid of the last exchange.
+  void write_final_fluid_fields(long long step) {
+    if (!cpl) return;
+    const double t_end = scene.real("run.end_time");
+    bool due = false;
+    while (next_fluid_field < fluid_field_times.size() &&
+           fluid_field_times[next_fluid_field] <= t_end + 1e-12) {
+      due = true;
+      ++next_fluid_field;
+    }
+    if (!due) return;
+    char grp[64];
+    std::snprintf(grp, sizeof grp, "/fluid/fields/%012lld", step);
+    std::lock_guard<std::mutex> lock(out_mutex);
+    if (!out.exists(grp)) cfd::write_fields(out, cpl->fluid(), grp);
   }
 
   void setup_analysis() {
@@ -583,6 +613,7 @@ struct Simulation::Impl {
     RunCheckpoint c = read_checkpoint(replay_path);
     dem->restore(c.dem);
     if (cpl && c.fluid) cpl->restore(*c.fluid);
+    skip_past_fluid_fields();
     post->load_state(c.analysis_state);
     {
       std::lock_guard<std::mutex> lock(out_mutex);
@@ -653,6 +684,7 @@ struct Simulation::Impl {
     }
     graph.drain();
     const bool interrupted = step < n_steps;
+    if (!interrupted) write_final_fluid_fields(step);
     if (progress) std::fputs("\r\033[K", stderr);
     res.steps = step;
     res.simulated_s = dem->time();

@@ -115,6 +115,8 @@ TEST(Simulation, WetResumeFromCheckpointIsBitForBit) {
 enabled = true
 cell_size = 0.012
 coupling_interval = 50
+[analysis]
+field_times = [0.003, 0.012, 0.02]
 )";
   RunOptions o;
   o.progress = 0;
@@ -138,11 +140,42 @@ coupling_interval = 50
     EXPECT_EQ(a.read_doubles(ds), b.read_doubles(ds)) << ds;
   }
   EXPECT_EQ(a.read_doubles("/fluid/series/time").size(), 2000u / 50u);
+  // The fluid fields at the three field times, once each, at the same steps with and without the
+  // interruption (a resumed run wrote the passed field times again at its first exchange), the
+  // last one at the end time.
+  ASSERT_TRUE(a.exists("/fluid/fields") && b.exists("/fluid/fields"));
+  EXPECT_EQ(a.children("/fluid/fields").size(), 3u);
+  EXPECT_EQ(a.children("/fluid/fields"), b.children("/fluid/fields"));
   for (const char* key : {"fluid_slurry_volume_m3", "fluid_work_on_grains_J", "hdz_Ts_max"})
     EXPECT_EQ(json_value(o.output_dir + "/summary.json", key), json_value(full.summary_file, key)) << key;
   // The slurry is conserved as the grains displace it: sum eps alpha V plus what drained.
   const double rel = std::stod(json_value(full.summary_file, "fluid_slurry_volume_rel_change"));
   EXPECT_LT(std::fabs(rel), 1e-6) << rel;
+}
+
+TEST(Simulation, WetRunWritesTheEndTimeFieldThatNoExchangeReaches) {
+  // 1020 steps with an exchange every 50: the last exchange is at step 1000, short of the end
+  // time; the field asked for at the end time is written when the run completes, from the fluid
+  // of that last exchange.
+  std::string wet = std::string(kScene) + R"(
+[fluid]
+enabled = true
+cell_size = 0.012
+coupling_interval = 50
+[analysis]
+field_times = [0.0102]
+)";
+  auto scene = Scene::from_string(wet, "tiny_wet_end.toml");
+  scene.set("run.end_time", "0.0102");
+  RunOptions o;
+  o.progress = 0;
+  o.quiet = true;
+  o.output_dir = tmpdir("wet_end");
+  auto r = Simulation(scene, o).run();
+  ASSERT_TRUE(r.completed);
+  hdz::io::H5File f(r.output_file, hdz::io::H5File::Mode::read);
+  ASSERT_TRUE(f.exists("/fluid/fields"));
+  EXPECT_EQ(f.children("/fluid/fields"), std::vector<std::string>{"000000001020"});
 }
 
 TEST(Simulation, TrackedGroupGetsItsPastByDeterministicReplay) {
