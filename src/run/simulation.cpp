@@ -362,8 +362,13 @@ struct Simulation::Impl {
     post = std::make_unique<analysis::AnalysisPost>(ana->geometry(), ana->params());
     analysis_interval = scene.integer("analysis.interval");
     const double dt = scene.real("dem.timestep");
+    // The analysis frame nearest each field time; a field time at (or rounding past) the end
+    // time takes the run's last frame (the end time is rarely a multiple of the interval).
+    const long long last_frame =
+        std::max(analysis_interval, (n_steps / analysis_interval) * analysis_interval);
     for (double t : scene.reals("analysis.field_times")) {
       long long st = std::llround(t / dt / analysis_interval) * analysis_interval;
+      if (t <= scene.real("run.end_time") + 1e-12) st = std::min(st, last_frame);
       field_steps.insert(std::max(analysis_interval, st));
     }
     const auto& box = scene.reals("analysis.tracer_box");

@@ -153,20 +153,22 @@ field_times = [0.003, 0.012, 0.02]
   EXPECT_LT(std::fabs(rel), 1e-6) << rel;
 }
 
-TEST(Simulation, WetRunWritesTheEndTimeFieldThatNoExchangeReaches) {
-  // 1020 steps with an exchange every 50: the last exchange is at step 1000, short of the end
-  // time; the field asked for at the end time is written when the run completes, from the fluid
-  // of that last exchange.
+TEST(Simulation, FieldsAtTheEndTimeAreWrittenThoughNoExchangeOrFrameFallsOnIt) {
+  // 1025 steps, an exchange every 50 and an analysis frame every 10: the last exchange is at step
+  // 1000 and the last frame at 1020, both short of the end time (and the frame nearest it, 1030,
+  // lies beyond the run). The fluid field asked for at the end time is written when the run
+  // completes, from the fluid of the last exchange; the grains' snapshot takes the last frame.
   std::string wet = std::string(kScene) + R"(
 [fluid]
 enabled = true
 cell_size = 0.012
 coupling_interval = 50
 [analysis]
-field_times = [0.0102]
+field_times = [0.01025]
 )";
   auto scene = Scene::from_string(wet, "tiny_wet_end.toml");
-  scene.set("run.end_time", "0.0102");
+  scene.set("run.end_time", "0.01025");
+  ASSERT_EQ(scene.integer("analysis.interval"), 10);
   RunOptions o;
   o.progress = 0;
   o.quiet = true;
@@ -175,7 +177,9 @@ field_times = [0.0102]
   ASSERT_TRUE(r.completed);
   hdz::io::H5File f(r.output_file, hdz::io::H5File::Mode::read);
   ASSERT_TRUE(f.exists("/fluid/fields"));
-  EXPECT_EQ(f.children("/fluid/fields"), std::vector<std::string>{"000000001020"});
+  EXPECT_EQ(f.children("/fluid/fields"), std::vector<std::string>{"000000001025"});
+  ASSERT_TRUE(f.exists("/particles"));
+  EXPECT_EQ(f.children("/particles"), std::vector<std::string>{"1020"});
 }
 
 TEST(Simulation, TrackedGroupGetsItsPastByDeterministicReplay) {
