@@ -561,12 +561,17 @@ TEST(CouplingVoidFraction, KernelTableHoldsEachGrainsFoldedWeights) {
     // deposit_scalar is deposit_vector's first component, bit for bit.
     ScalarView<> q("hdz::test::q", d.n);
     Vec3View<> qv("hdz::test::qv", d.n);
-    Kokkos::parallel_for(
-        "hdz::test::fill", Kokkos::RangePolicy<ExecSpace>(0, d.n), KOKKOS_LAMBDA(int i) {
-          q(i) = 1.0 + 0.37 * i;
-          qv(i, 0) = q(i);
-          qv(i, 1) = qv(i, 2) = 0.0;
-        });
+    {
+      auto hq = Kokkos::create_mirror_view(q);
+      auto hqv = Kokkos::create_mirror_view(qv);
+      for (int i = 0; i < d.n; ++i) {
+        hq(i) = 1.0 + 0.37 * i;
+        hqv(i, 0) = hq(i);
+        hqv(i, 1) = hqv(i, 2) = 0.0;
+      }
+      Kokkos::deep_copy(q, hq);
+      Kokkos::deep_copy(qv, hqv);
+    }
     cfd::Field3<> fs = cell_field(g, "hdz::test::fs");
     CellVec3<> fv("hdz::test::fv", g.n[0], g.n[1], g.n[2]);
     deposit_scalar(t, q, 0.5, fs);
@@ -591,29 +596,42 @@ TEST(CouplingVoidFraction, OnePassReadsEqualTheSeparateInterpolations) {
   KernelTable t;
   build_kernel_table(g, sp, d.x, d.n, t);
   cfd::Flag3<> solid("hdz::test::solid_flags", g.n[0], g.n[1], g.n[2]);
-  Kokkos::parallel_for(
-      "hdz::test::barrier",
-      Kokkos::MDRangePolicy<ExecSpace, Kokkos::Rank<3>>({0, 0, 0}, {g.n[0], g.n[1], g.n[2]}),
-      KOKKOS_LAMBDA(int i, int j, int k) { solid(i, j, k) = (i >= 9 && i <= 10 && k <= 2) ? 1 : 0; });
+  {
+    auto hs = Kokkos::create_mirror_view(solid);
+    for (int i = 0; i < g.n[0]; ++i)
+      for (int j = 0; j < g.n[1]; ++j)
+        for (int k = 0; k < g.n[2]; ++k) hs(i, j, k) = (i >= 9 && i <= 10 && k <= 2) ? 1 : 0;
+    Kokkos::deep_copy(solid, hs);
+  }
   ScalarView<> inv_w;
   const CellMask mask = fluid_weights(t, solid, inv_w);
   ASSERT_TRUE(mask.on);
   CellVec3<> u("hdz::test::u", g.n[0], g.n[1], g.n[2]), tau("hdz::test::tau", g.n[0], g.n[1], g.n[2]);
   cfd::Field3<> f[3] = {cell_field(g, "hdz::test::f0"), cell_field(g, "hdz::test::f1"),
                         cell_field(g, "hdz::test::f2")};
-  auto f0 = f[0], f1 = f[1], f2 = f[2];
-  Kokkos::parallel_for(
-      "hdz::test::fields",
-      Kokkos::MDRangePolicy<ExecSpace, Kokkos::Rank<3>>({0, 0, 0}, {g.n[0], g.n[1], g.n[2]}),
-      KOKKOS_LAMBDA(int i, int j, int k) {
-        for (int e = 0; e < 3; ++e) {
-          u(i, j, k, e) = std::sin(0.3 * i + e) + 0.1 * j * k;
-          tau(i, j, k, e) = std::cos(0.7 * k - e) * (1.0 + i);
+  {
+    auto hu = Kokkos::create_mirror_view(u);
+    auto ht = Kokkos::create_mirror_view(tau);
+    auto h0 = Kokkos::create_mirror_view(f[0]);
+    auto h1 = Kokkos::create_mirror_view(f[1]);
+    auto h2 = Kokkos::create_mirror_view(f[2]);
+    for (int i = 0; i < g.n[0]; ++i)
+      for (int j = 0; j < g.n[1]; ++j)
+        for (int k = 0; k < g.n[2]; ++k) {
+          for (int e = 0; e < 3; ++e) {
+            hu(i, j, k, e) = std::sin(0.3 * i + e) + 0.1 * j * k;
+            ht(i, j, k, e) = std::cos(0.7 * k - e) * (1.0 + i);
+          }
+          h0(i, j, k) = 0.4 + 0.01 * i * j;
+          h1(i, j, k) = std::exp(-0.1 * k) * (j + 1);
+          h2(i, j, k) = 3.0 * i - 2.0 * k + 0.5 * j;
         }
-        f0(i, j, k) = 0.4 + 0.01 * i * j;
-        f1(i, j, k) = std::exp(-0.1 * k) * (j + 1);
-        f2(i, j, k) = 3.0 * i - 2.0 * k + 0.5 * j;
-      });
+    Kokkos::deep_copy(u, hu);
+    Kokkos::deep_copy(tau, ht);
+    Kokkos::deep_copy(f[0], h0);
+    Kokkos::deep_copy(f[1], h1);
+    Kokkos::deep_copy(f[2], h2);
+  }
   GrainReads r;
   r.vec_in[0] = u;
   r.vec_in[1] = tau;
