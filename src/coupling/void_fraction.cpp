@@ -127,7 +127,9 @@ KernelTable table_of(const cfd::MacGrid& g, const SmoothingParams& sp, const Vec
 }  // namespace
 
 // Every transfer below walks a grain's window in the order (x, y, z), the weights' products formed
-// as (w_x w_y) w_z.
+// as (w_x w_y) w_z. Each writes its own loop on purpose: one shared walker taking the row and
+// cell steps as lambdas gave the same sums but made the transfers of the reduced wet demo 1.45
+// times slower (one thread, measured against this form side by side).
 
 void deposit_volume(const KernelTable& t, const ScalarView<>& r, const cfd::Field3<>& out,
                     const CellMask& mask) {
