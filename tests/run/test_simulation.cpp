@@ -106,18 +106,17 @@ TEST(Simulation, ResumeFromCheckpointIsBitForBit) {
     EXPECT_EQ(json_value(o.output_dir + "/summary.json", key), json_value(full.summary_file, key)) << key;
 }
 
+// The tiny scene with the slurry and air (an exchange every 50 steps), fluid fields at `times`.
+std::string wet_scene(const std::string& times) {
+  return std::string(kScene) + "\n[fluid]\nenabled = true\ncell_size = 0.012\ncoupling_interval = 50\n" +
+         "[analysis]\nfield_times = " + times + "\n";
+}
+
 // The same tiny scene with the slurry and air: the fluid, the per-grain drag state and the
 // exchange counters are part of the checkpoint, so a wet run resumed mid-interval (777 is not a
 // multiple of N_c = 50) ends bit for bit where the uninterrupted one ends, fluid series included.
 TEST(Simulation, WetResumeFromCheckpointIsBitForBit) {
-  std::string wet = std::string(kScene) + R"(
-[fluid]
-enabled = true
-cell_size = 0.012
-coupling_interval = 50
-[analysis]
-field_times = [0.003, 0.012, 0.02]
-)";
+  const std::string wet = wet_scene("[0.003, 0.012, 0.02]");
   RunOptions o;
   o.progress = 0;
   o.quiet = true;
@@ -158,14 +157,7 @@ TEST(Simulation, FieldsAtTheEndTimeAreWrittenThoughNoExchangeOrFrameFallsOnIt) {
   // 1000 and the last frame at 1020, both short of the end time (and the frame nearest it, 1030,
   // lies beyond the run). The fluid field asked for at the end time is written when the run
   // completes, from the fluid of the last exchange; the grains' snapshot takes the last frame.
-  std::string wet = std::string(kScene) + R"(
-[fluid]
-enabled = true
-cell_size = 0.012
-coupling_interval = 50
-[analysis]
-field_times = [0.01025]
-)";
+  const std::string wet = wet_scene("[0.01025]");
   auto scene = Scene::from_string(wet, "tiny_wet_end.toml");
   scene.set("run.end_time", "0.01025");
   ASSERT_EQ(scene.integer("analysis.interval"), 10);
