@@ -61,6 +61,7 @@ int main(int argc, char** argv) {
   for (int a = 1; a + 1 < argc; a += 2) {  // solver tolerances may be loosened for the timing study
     if (std::string(argv[a]) == "--poisson-rtol") p.poisson_rtol = std::atof(argv[a + 1]);
     if (std::string(argv[a]) == "--viscous-rtol") p.viscous_rtol = std::atof(argv[a + 1]);
+    if (std::string(argv[a]) == "--viscous-multigrid") p.viscous_multigrid = std::atoi(argv[a + 1]) != 0;
   }
   hdz::cfd::FluidSolver s(p);
   hdz::cfd::Box col;

@@ -173,6 +173,15 @@ FluidSolver::FluidSolver(const FluidParams& prm) : prm_(prm) {
   build_masks();
   void_fraction_changed();
   mg_.allocate(g_, g_.top_open);
+  if (prm_.viscous_multigrid) {
+    // Each component's faces as a cell grid of their own (extents nface(d, .)), its V-cycle in
+    // the shifted mode: rho/dt on the unknown faces makes it regular, walls are Dirichlet faces.
+    for (int d = 0; d < 3; ++d) {
+      MacGrid gd = g_;
+      for (int e = 0; e < 3; ++e) gd.n[e] = g_.nface(d, e);
+      visc_mg_[d].allocate(gd, false, true);
+    }
+  }
   update_density();
 }
 
@@ -880,6 +889,12 @@ void FluidSolver::viscous_solve(double dt) {
         s);
     bnorm2 += s;
   }
+  const bool mgp = prm_.viscous_multigrid;
+  if (mgp) {
+    build_viscous_preconditioner(dt);
+    precondition_viscous(cg_r_, cg_z_);
+    for (int d = 0; d < 3; ++d) Kokkos::deep_copy(cg_p_.c[d], cg_z_.c[d]);
+  }
   double rz = face_dot(cg_r_, cg_z_);
   double rn = std::sqrt(face_dot(cg_r_, cg_r_));
   // Relative to the larger of |b| and |r0|: a fluid at rest set in motion by a lid has b = 0.
@@ -897,22 +912,39 @@ void FluidSolver::viscous_solve(double dt) {
       const Field3<> x = us_.c[d], q = cg_q_.c[d], r = cg_r_.c[d], z = cg_z_.c[d], p = cg_p_.c[d],
                      dg = diag_.c[d];
       Sum2 part;
-      reduce3(
-          "hdz::cfd::viscous_cg_update", face_policy(g, d),
-          KOKKOS_LAMBDA(int i, int j, int k, Sum2& acc) {
-            x(i, j, k) += al * p(i, j, k);
-            const double rv = r(i, j, k) - al * q(i, j, k);
-            const double zv = rv / dg(i, j, k);
-            r(i, j, k) = rv;
-            z(i, j, k) = zv;
-            acc.v[0] += rv * rv;
-            acc.v[1] += rv * zv;
-          },
-          Kokkos::Sum<Sum2>(part));
+      if (mgp) {  // z comes from the V-cycles below
+        reduce3(
+            "hdz::cfd::viscous_cg_update_mg", face_policy(g, d),
+            KOKKOS_LAMBDA(int i, int j, int k, double& acc) {
+              x(i, j, k) += al * p(i, j, k);
+              const double rv = r(i, j, k) - al * q(i, j, k);
+              r(i, j, k) = rv;
+              acc += rv * rv;
+            },
+            part.v[0]);
+      } else {
+        reduce3(
+            "hdz::cfd::viscous_cg_update", face_policy(g, d),
+            KOKKOS_LAMBDA(int i, int j, int k, Sum2& acc) {
+              x(i, j, k) += al * p(i, j, k);
+              const double rv = r(i, j, k) - al * q(i, j, k);
+              const double zv = rv / dg(i, j, k);
+              r(i, j, k) = rv;
+              z(i, j, k) = zv;
+              acc.v[0] += rv * rv;
+              acc.v[1] += rv * zv;
+            },
+            Kokkos::Sum<Sum2>(part));
+      }
       rr += part.v[0];
       rz_new += part.v[1];
     }
     rn = std::sqrt(rr);
+    if (mgp) {
+      if (rn <= target) break;  // converged: no new direction needed
+      precondition_viscous(cg_r_, cg_z_);
+      rz_new = face_dot(cg_r_, cg_z_);
+    }
     const double bt = rz_new / rz;
     rz = rz_new;
     for (int d = 0; d < 3; ++d) {
@@ -934,6 +966,82 @@ void FluidSolver::viscous_solve(double dt) {
     visc_inc_dt_ = dt;
   }
   Kokkos::Profiling::popRegion();
+}
+
+void FluidSolver::build_viscous_preconditioner(double dt) {
+  const MacGrid g = g_;
+  const Field3<> mu = mu_, rho = rho_;
+  const Flag3<> solid = solid_;
+  const double idt = 1.0 / dt;
+  for (int d = 0; d < 3; ++d) {
+    const int D = d;
+    const Flag3<> m = mask_[d];
+    PoissonMG& mg = visc_mg_[d];
+    for (int e = 0; e < 3; ++e) {
+      const int E = e;
+      const Field3<> b = mg.beta(e);
+      for3(
+          "hdz::cfd::viscous_mg_beta", Ext3{{int(b.extent(0)), int(b.extent(1)), int(b.extent(2))}},
+          KOKKOS_LAMBDA(int i, int j, int k) {
+            // The coupling between the faces A = J - e_E and B = J of component D.
+            const int J[3] = {i, j, k};
+            if (g.flat(E)) {
+              b(i, j, k) = 0.0;
+              return;
+            }
+            int A[3] = {i, j, k}, B[3] = {i, j, k};
+            A[E] -= 1;
+            const int ka = face_resolve(g, m, D, A), kb = face_resolve(g, m, D, B);
+            const bool ua = ka == kind_active && m(A[0], A[1], A[2]) == face_unknown;
+            const bool ub = kb == kind_active && m(B[0], B[1], B[2]) == face_unknown;
+            if (!ua && !ub) {
+              b(i, j, k) = 0.0;
+              return;
+            }
+            double c;
+            if (E == D) {  // 2 mu of the cell between the two faces
+              c = 2.0 * cell_value(g, mu, J[0] - (D == 0), J[1] - (D == 1), J[2] - (D == 2), 0.0);
+            } else if (g.top_open && ((E == 2 && J[2] == g.n[2]) || (D == 2 && J[2] == g.n[2]))) {
+              c = 0.0;  // a free-surface edge carries no shear
+            } else {
+              c = edge_viscosity(g, mu, solid, D, E, J, J[D], J[E]);
+            }
+            if (ua && ub) {
+              b(i, j, k) = c;
+              return;
+            }
+            // One unknown: the other face is a Dirichlet value. A boundary value (the open top's
+            // faces) and a wall along the component's own axis enter once; a wall, the lid or a
+            // solid across it by the mirror ghost 2 U_wall - u, twice; behind the open top the
+            // gradient vanishes.
+            const int ko = ua ? kb : ka;
+            double f = 1.0;
+            if (ko == kind_open) {
+              f = 0.0;
+            } else if (ko != kind_active && E != D) {
+              f = 2.0;
+            }
+            b(i, j, k) = f * c;
+          });
+    }
+    const Field3<> sh = mg.shift();
+    for3(
+        "hdz::cfd::viscous_mg_shift", face_policy(g, d), KOKKOS_LAMBDA(int i, int j, int k) {
+          const int I[3] = {i, j, k};
+          sh(i, j, k) = m(i, j, k) == face_unknown ? face_density(g, rho, D, I) * idt : 0.0;
+        });
+    mg.update_coefficients();
+  }
+  visc_mg_ready_ = true;
+}
+
+void FluidSolver::apply_viscous_preconditioner_operator(int d, const Field3<>& x, const Field3<>& y) {
+  visc_mg_[d].apply(x, y);
+}
+
+void FluidSolver::precondition_viscous(const FaceSet<>& r, const FaceSet<>& z) {
+  if (!visc_mg_ready_) throw std::logic_error("hdz::cfd::FluidSolver: no viscous preconditioner built");
+  for (int d = 0; d < 3; ++d) visc_mg_[d].precondition(r.c[d], z.c[d]);
 }
 
 void FluidSolver::pressure_projection(double dt /* the increment is solved as dt p */) {

@@ -57,6 +57,11 @@ struct FluidParams {
   /// Start the viscous CG from u* plus the last step's viscous increment u** - u* (scaled by the
   /// ratio of the steps) instead of from u*: the same tolerance, from a closer guess.
   bool viscous_warm_start = true;
+  /// Precondition the viscous CG with one multigrid V-cycle per velocity component on the
+  /// operator's same-component part instead of Jacobi (the operator's diagonal). Off by default:
+  /// it takes 2.4-3.5 times fewer iterations on hbDamBreak3D but each costs 4 times more, so it
+  /// is slower there (docs/cfd.md, "Multigrid for the viscous step").
+  bool viscous_multigrid = false;
 
   /// Set the slurry dynamic parameters from kinematic ones as OpenFOAM's transportProperties
   /// gives them (k, tau0 per unit density, nu0).
@@ -105,6 +110,10 @@ class FluidSolver {
   // --- optional coupling fields (cell-centred, device); eps_f defaults to 1, f_p to 0 ---
   Field3<>& void_fraction() { return eps_; }
   Kokkos::View<double*** [3], MemSpace>& particle_force_density() { return fp_; }
+  /// FaceMaskValue of every face of component d (wall, unknown, boundary value).
+  const Flag3<>& face_mask(int d) const {
+    return mask_[d];
+  }
   /// Call after writing eps_f (face averages are refreshed).
   void void_fraction_changed();
   /// Coupled mode (the grains move): f_p acts on the fluid; the projection enforces
@@ -225,6 +234,14 @@ class FluidSolver {
   /// The same operator face by face (the reference the two-pass form is tested against).
   void apply_viscous_facewise(const FaceSet<>& x, const FaceSet<>& y, double dt, double bc);
   void update_edge_viscosity();
+  /// Coefficients of the viscous preconditioner's three V-cycles: for component d, the
+  /// couplings of (rho/dt) u_d - div(2 mu grad-part of u_d) between its unknown faces, the wall,
+  /// lid and boundary-value faces as Dirichlet faces, the cross terms d_e(mu d_d u_e) left out.
+  void build_viscous_preconditioner(double dt);
+  /// y_d = the preconditioner's operator applied to x_d (component d alone; tests).
+  void apply_viscous_preconditioner_operator(int d, const Field3<>& x, const Field3<>& y);
+  /// z = M^{-1} r with the preconditioner of the last viscous solve (tests).
+  void precondition_viscous(const FaceSet<>& r, const FaceSet<>& z);
   void viscous_stresses(const FaceSet<>& x, double bc);
   double face_dot(const FaceSet<>& a, const FaceSet<>& b) const;
 
@@ -257,6 +274,8 @@ class FluidSolver {
   FaceSet<> visc_inc_;      // u** - u* of the last viscous solve (its warm start)
   double visc_inc_dt_ = 0;  // the step it was made with (0: none yet)
   PoissonMG mg_;
+  PoissonMG visc_mg_[3];  // the viscous CG's preconditioner, one hierarchy per component
+  bool visc_mg_ready_ = false;
   bool use_fp_ = false;
   bool coupled_ = false;
   Field3<> eps_prev_;

@@ -85,8 +85,9 @@ double dot(Field3<> a, Field3<> b) {
 
 }  // namespace
 
-void PoissonMG::allocate(const MacGrid& g, bool dirichlet_top) {
+void PoissonMG::allocate(const MacGrid& g, bool dirichlet_top, bool shifted) {
   dirichlet_top_ = dirichlet_top;
+  shifted_ = shifted;
   levels_.clear();
   PoissonLevel L;
   for (int d = 0; d < 3; ++d) {
@@ -108,6 +109,7 @@ void PoissonMG::allocate(const MacGrid& g, bool dirichlet_top) {
     L.x = Field3<>(s + "x", L.n[0], L.n[1], L.n[2]);
     L.b = Field3<>(s + "b", L.n[0], L.n[1], L.n[2]);
     L.r = Field3<>(s + "r", L.n[0], L.n[1], L.n[2]);
+    if (shifted) L.shift = Field3<>(s + "shift", L.n[0], L.n[1], L.n[2]);
     levels_.push_back(L);
     // Coarsen an axis by two (a periodic one must stay even). A non-periodic odd extent n
     // coarsens too, to (n + 1)/2: its last coarse cell has one child (the coarse grid reaches one
@@ -169,8 +171,52 @@ void PoissonMG::update_coefficients() {
               cb(I, J, K) = s / double(cnt[0] * cnt[1] * cnt[2]);
             });
       }
+      if (shifted_) {
+        int r[3], fn[3];
+        for (int e = 0; e < 3; ++e) {
+          r[e] = F.n[e] == L.n[e] ? 1 : 2;
+          fn[e] = F.n[e];
+        }
+        const Field3<> fs = F.shift, cs = L.shift;
+        for3(
+            "hdz::cfd::mg_restrict_shift", Ext3{{L.n[0], L.n[1], L.n[2]}},
+            KOKKOS_LAMBDA(int I, int J, int K) {
+              // The mean over the children that exist (an odd extent's last cell has one).
+              double s = 0.0;
+              int cnt = 0;
+              for (int a = 0; a < r[0]; ++a)
+                for (int b = 0; b < r[1]; ++b)
+                  for (int c = 0; c < r[2]; ++c) {
+                    const int i = I * r[0] + a, j = J * r[1] + b, k = K * r[2] + c;
+                    if (i < fn[0] && j < fn[1] && k < fn[2]) {
+                      s += fs(i, j, k);
+                      ++cnt;
+                    }
+                  }
+              cs(I, J, K) = cnt ? s / cnt : 0.0;
+            });
+      }
     }
     const LevelOp op = make_op(L, dirichlet_top_);
+    if (shifted_) {
+      const Field3<> sh = L.shift;
+      for3(
+          "hdz::cfd::mg_diag_shifted", Ext3{{L.n[0], L.n[1], L.n[2]}}, KOKKOS_LAMBDA(int i, int j, int k) {
+            // Every face counts, the boundary's included (Dirichlet there); inactive: shift 0.
+            double s = 0.0;
+            if (sh(i, j, k) > 0.0) {
+              const int c[3] = {i, j, k};
+              for (int d = 0; d < 3; ++d) {
+                int hi[3] = {i, j, k};
+                hi[d] += 1;
+                s += (op.beta[d](c[0], c[1], c[2]) + op.beta[d](hi[0], hi[1], hi[2])) * op.ih2[d];
+              }
+              s += sh(i, j, k);
+            }
+            op.diag(i, j, k) = s;
+          });
+      continue;
+    }
     for3(
         "hdz::cfd::mg_diag", Ext3{{L.n[0], L.n[1], L.n[2]}}, KOKKOS_LAMBDA(int i, int j, int k) {
           double s = 0.0;
@@ -269,7 +315,14 @@ void PoissonMG::vcycle(int l) {
         });
   }
   vcycle(l + 1);
-  {
+  if (shifted_) {
+    // Inactive cells stay at zero: their neighbours read them as Dirichlet values.
+    const Field3<> fx = L.x, cx = C.x, dg = L.diag;
+    for3(
+        "hdz::cfd::mg_prolong_shifted", Ext3{{L.n[0], L.n[1], L.n[2]}}, KOKKOS_LAMBDA(int i, int j, int k) {
+          if (dg(i, j, k) > 0.0) fx(i, j, k) += cx(i / r[0], j / r[1], k / r[2]);
+        });
+  } else {
     const Field3<> fx = L.x, cx = C.x;
     for3(
         "hdz::cfd::mg_prolong", Ext3{{L.n[0], L.n[1], L.n[2]}},
@@ -293,7 +346,7 @@ void PoissonMG::precondition(Field3<> r, Field3<> z) {
   vcycle(0);
   for3(
       "hdz::cfd::mg_finish", e, KOKKOS_LAMBDA(int i, int j, int k) { z(i, j, k) = x(i, j, k); });
-  if (!dirichlet_top_) remove_mean(z);
+  if (singular()) remove_mean(z);
 }
 
 PoissonStats PoissonMG::solve(Field3<> x, Field3<> b, double rtol, double atol, int max_iter) {
@@ -301,10 +354,10 @@ PoissonStats PoissonMG::solve(Field3<> x, Field3<> b, double rtol, double atol, 
   PoissonStats st;
   const PoissonLevel& L = levels_[0];
   const LevelOp op = make_op(L, dirichlet_top_);
-  if (!dirichlet_top_) remove_mean(b);
+  if (singular()) remove_mean(b);
   st.rhs_norm = std::sqrt(dot(b, b));
   residual(op, x, b, r_);
-  if (!dirichlet_top_) remove_mean(r_);
+  if (singular()) remove_mean(r_);
   double rn = std::sqrt(dot(r_, r_));
   const double target = std::fmax(rtol * st.rhs_norm, atol);
   if (rn <= target) {
@@ -340,7 +393,7 @@ PoissonStats PoissonMG::solve(Field3<> x, Field3<> b, double rtol, double atol, 
         "hdz::cfd::pcg_direction", Ext3{{n0, n1, n2}},
         KOKKOS_LAMBDA(int i, int j, int k) { p(i, j, k) = z(i, j, k) + bta * p(i, j, k); });
   }
-  if (!dirichlet_top_) remove_mean(x);
+  if (singular()) remove_mean(x);
   st.residual = rn;
   Kokkos::Profiling::popRegion();
   return st;

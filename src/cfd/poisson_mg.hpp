@@ -5,6 +5,13 @@
 // piecewise-constant prolongation and averaging restriction, so the preconditioner is symmetric).
 // Walls and solid cells are zero-flux faces (beta = 0); the open top is a Dirichlet face phi = 0.
 // Without a Dirichlet face the problem is singular and the mean over the fluid cells is removed.
+//
+// Shifted mode (allocate(..., shifted = true), the viscous step's preconditioner): the operator
+// is shift x + sum over faces of beta (x - x_nb) / h^2, where shift > 0 marks the active cells.
+// A face to an inactive cell or on a non-periodic boundary is a Dirichlet face (x = 0 beyond)
+// with the coefficient given (the caller folds a ghost's factor into it); the shift, averaged
+// over the children, is restricted with the coefficients; the problem is regular, no mean is
+// removed.
 #pragma once
 
 #include <vector>
@@ -19,6 +26,7 @@ struct PoissonLevel {
   bool periodic[3] = {false, false, false};
   Field3<> beta[3];  // face coefficients, extents n[d]+1 along d (a periodic axis duplicates face 0)
   Field3<> diag, x, b, r;
+  Field3<> shift;  // shifted mode only
 };
 
 struct PoissonStats {
@@ -30,9 +38,11 @@ struct PoissonStats {
 class PoissonMG {
  public:
   /// Allocate the hierarchy for grid g; `dirichlet_top`: the faces at z = n_z are phi = 0.
-  void allocate(const MacGrid& g, bool dirichlet_top);
+  void allocate(const MacGrid& g, bool dirichlet_top, bool shifted = false);
   /// Fine-level face coefficients to fill before update_coefficients().
   Field3<>& beta(int d) { return levels_[0].beta[d]; }
+  /// Fine-level shift (shifted mode), filled with beta before update_coefficients().
+  Field3<>& shift() { return levels_[0].shift; }
   /// Average the fine coefficients onto the coarse levels and form the diagonals.
   void update_coefficients();
   /// PCG with a V-cycle preconditioner; x holds the initial guess and returns the solution.
@@ -43,7 +53,8 @@ class PoissonMG {
   /// One V-cycle as a solver: z = M^{-1} r.
   void precondition(Field3<> r, Field3<> z);
   int n_levels() const { return int(levels_.size()); }
-  bool singular() const { return !dirichlet_top_; }
+  bool singular() const { return !dirichlet_top_ && !shifted_; }
+  bool shifted() const { return shifted_; }
   int pre_smooth = 2, post_smooth = 2, coarse_sweeps = 8;
 
   // Implementation steps. Public only because nvcc refuses a KOKKOS_LAMBDA inside a private or
@@ -54,6 +65,7 @@ class PoissonMG {
  private:
   std::vector<PoissonLevel> levels_;
   bool dirichlet_top_ = true;
+  bool shifted_ = false;
   Field3<> r_, z_, p_, q_;
 };
 

@@ -89,6 +89,7 @@ FluidSetup make_fluid_setup(const Scene& s, const SceneDerived& d, const HostGra
   f.cfl = s.real("fluid.cfl");
   f.viscous_rtol = s.real("fluid.viscous_rtol");
   f.viscous_warm_start = s.boolean("fluid.viscous_warm_start");
+  f.viscous_multigrid = s.boolean("fluid.viscous_multigrid");
   f.poisson_rtol = s.real("fluid.pressure_rtol");
   auto& c = fs.coupling;
   c.interval = static_cast<int>(s.integer("fluid.coupling_interval"));

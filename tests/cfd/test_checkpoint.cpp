@@ -138,3 +138,50 @@ TEST(CfdViscousWarmStart, SameFlowInFewerIterations) {
         rtol, iw, ic, dmax / umax);
   }
 }
+
+TEST(CfdViscousMultigrid, ConvergesToTheSameFlowInFewerIterations) {
+  // The viscous CG preconditioned by the per-component V-cycles solves the same system as the
+  // Jacobi-preconditioned one. After 20 steps of the collapsing column (nu0 dt / h^2 = 1.1 in the
+  // capped core) against a reference solved to rtol 1e-11 (Jacobi): the multigrid runs' error
+  // is the solver's, so it shrinks with the tolerance (by more than 30 from 1e-6 to 1e-8, the
+  // tolerance's factor 100 less the slack of the stopping test; measured 430) and is at most
+  // 1e-5 of the largest speed at 1e-8 (measured 1.3e-6); and they take fewer iterations than
+  // Jacobi at the same tolerance.
+  FluidParams pr = small_scene();
+  pr.viscous_rtol = 1e-11;
+  pr.viscous_multigrid = false;
+  FluidSolver ref(pr);
+  start(ref);
+  for (int n = 0; n < 20; ++n) ref.step(5e-4);
+  double err[2] = {0.0, 0.0}, umax = 0.0;
+  for (int t = 0; t < 2; ++t) {
+    const double rtol = t == 0 ? 1e-6 : 1e-8;
+    FluidParams pm = small_scene(), pj = small_scene();
+    pm.viscous_rtol = pj.viscous_rtol = rtol;
+    pm.viscous_multigrid = true;
+    pj.viscous_multigrid = false;
+    FluidSolver m(pm), j(pj);
+    start(m);
+    start(j);
+    long long im = 0, ij = 0;
+    for (int n = 0; n < 20; ++n) {
+      im += m.step(5e-4).viscous_iterations;
+      ij += j.step(5e-4).viscous_iterations;
+    }
+    for (int d = 0; d < 3; ++d) {
+      const auto a = m.host_cell_field(m.velocity(d)), b = ref.host_cell_field(ref.velocity(d));
+      for (std::size_t q = 0; q < a.size(); ++q) {
+        umax = std::max(umax, std::fabs(b[q]));
+        err[t] = std::max(err[t], std::fabs(a[q] - b[q]));
+      }
+    }
+    EXPECT_LT(im, ij) << rtol;
+    std::printf("rtol %.0e: viscous CG iterations over 20 steps: multigrid %lld, Jacobi %lld\n", rtol, im,
+                ij);
+  }
+  std::printf("multigrid against the rtol 1e-11 reference: max |du| / max |u| = %.2e (1e-6), %.2e (1e-8)\n",
+              err[0] / umax, err[1] / umax);
+  EXPECT_GT(umax, 0.03);  // the column is moving
+  EXPECT_LT(err[1], err[0] / 30.0);
+  EXPECT_LE(err[1], 1e-5 * umax);
+}

@@ -70,7 +70,88 @@ void compare(const FluidParams& p, unsigned seed) {
   }
 }
 
+// The viscous preconditioner's operator for component D is the same-component block of the
+// viscous operator: applied to a vector that is nonzero on the unknown faces of D alone, the two
+// agree on those faces to round-off (the cross terms only couple D to the other components).
+void compare_preconditioner_block(const FluidParams& p, unsigned seed) {
+  FluidSolver s(p);
+  s.fill_slurry();
+  const MacGrid& g = s.grid();
+  FaceSet<> x = make_faces(g, "x"), y = make_faces(g, "y");
+  fill_random(s, x, seed);
+  s.update_edge_viscosity();
+  const double dt = 1e-3;
+  s.build_viscous_preconditioner(dt);
+  for (int D = 0; D < 3; ++D) {
+    FaceSet<> xd = make_faces(g, "xd");
+    auto m = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), s.face_mask(D));
+    auto xh = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), x.c[D]);
+    auto xdh = Kokkos::create_mirror_view(xd.c[D]);
+    int unknowns = 0;
+    for (std::size_t i = 0; i < m.extent(0); ++i)
+      for (std::size_t j = 0; j < m.extent(1); ++j)
+        for (std::size_t k = 0; k < m.extent(2); ++k) {
+          const bool u = m(i, j, k) == face_unknown;
+          unknowns += u;
+          xdh(i, j, k) = u ? xh(i, j, k) : 0.0;
+        }
+    if (unknowns == 0) continue;  // a component that is not solved for
+    Kokkos::deep_copy(xd.c[D], xdh);
+    s.apply_viscous(xd, y, dt, 0.0);
+    Field3<> yp("yp", g.nface(D, 0), g.nface(D, 1), g.nface(D, 2));
+    s.apply_viscous_preconditioner_operator(D, xd.c[D], yp);
+    auto a = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), y.c[D]);
+    auto b = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), yp);
+    double scale = 0.0, err = 0.0;
+    for (std::size_t i = 0; i < a.extent(0); ++i)
+      for (std::size_t j = 0; j < a.extent(1); ++j)
+        for (std::size_t k = 0; k < a.extent(2); ++k) {
+          if (m(i, j, k) != face_unknown) {
+            EXPECT_EQ(b(i, j, k), 0.0);  // the preconditioner leaves the other faces at zero
+            continue;
+          }
+          scale = std::max(scale, std::fabs(a(i, j, k)));
+          err = std::max(err, std::fabs(a(i, j, k) - b(i, j, k)));
+        }
+    ASSERT_GT(scale, 0.0);
+    EXPECT_LE(err, 1e-12 * scale) << "component " << D << ", largest term " << scale;
+  }
+}
+
 }  // namespace
+
+TEST(CfdViscousOperator, PreconditionerIsTheSameComponentBlock) {
+  {  // walls, a solid block, the open top
+    FluidParams p;
+    p.n[0] = 12;
+    p.n[1] = 5;
+    p.n[2] = 7;
+    p.length[0] = 1.2;
+    p.length[1] = 0.4;
+    p.length[2] = 0.6;
+    p.solids.push_back(Box{{0.7, -1.0, -1.0}, {0.9, 1.0, 0.3}});
+    compare_preconditioner_block(p, 11);
+  }
+  {  // a lid, periodic x
+    FluidParams p;
+    p.n[0] = 8;
+    p.n[1] = 4;
+    p.n[2] = 6;
+    p.periodic_x = true;
+    p.top_open = false;
+    p.lid_velocity[0] = 1.0;
+    compare_preconditioner_block(p, 12);
+  }
+  {  // a flat axis
+    FluidParams p;
+    p.n[0] = 10;
+    p.n[1] = 1;
+    p.n[2] = 6;
+    p.periodic_y = true;
+    p.solids.push_back(Box{{0.5, -1.0, -1.0}, {0.6, 1.0, 0.5}});
+    compare_preconditioner_block(p, 13);
+  }
+}
 
 TEST(CfdViscousOperator, TwoPassEqualsFacewiseWithWallsSolidAndOpenTop) {
   FluidParams p;
