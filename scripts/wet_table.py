@@ -5,7 +5,7 @@ usage: wet_table.py RUN.h5 [--times 0.3,0.5,1,2,4,10] [--toe 0.02]
 
 Prints, from the run's output alone (RUN.h5, or RUN.h5.partial of a run still going):
   * a table over the given times: the slurry front (alpha = 1/2 on the bed row, /fluid/series),
-    E_kt of the grains (/timeseries) and, at the particle snapshots (the field times), the grains
+    the granular front and E_kt of the grains (/timeseries) and, at the particle snapshots (the field times), the grains
     beyond the gate, how many of them lie beyond the slurry's toe (front + TOE), and beyond 1 m;
   * the grains' energy budget at the last frame (potential energy released, the fluid's work on
     the grains, the contacts' dissipation, the largest relative closure);
@@ -60,14 +60,16 @@ def main():
         fs_t = get(f, "fluid/series/time")
         front = get(f, "fluid/series/front")
         ekt = get(f, "timeseries/E_kt")
+        gfront = get(f, "timeseries/x_front")
         snaps = {}
         if "particles" in f:
             for k in f["particles"]:
                 snaps[int(k) * dt] = f["particles/" + k]
         times = [float(t) for t in a.times.split(",")]
 
-        print("| t [s] | slurry front [m] | grains beyond the gate | of them beyond the toe | beyond 1 m | E_kt [J] |")
-        print("|---|---|---|---|---|---|")
+        print("| t [s] | slurry front [m] | granular front [m] | grains beyond the gate | of them beyond the toe "
+              "| beyond 1 m | E_kt [J] |")
+        print("|---|---|---|---|---|---|---|")
         for t in times:
             fr = at(fs_t, front, t)
             if fr is None and at(ts, ekt, t) is None:
@@ -79,9 +81,9 @@ def main():
                 n_gate = int(np.sum(x > gate))
                 n_toe = int(np.sum(x > fr + a.toe))
                 n_1m = int(np.sum(x > 1.0))
-            print("| %g | %s | %s | %s | %s | %s |" % (
-                t, fmt(fr, ".3f"), fmt(n_gate, "d"), fmt(n_toe, "d"), fmt(n_1m, "d"),
-                fmt(at(ts, ekt, t), ".3g")))
+            print("| %g | %s | %s | %s | %s | %s | %s |" % (
+                t, fmt(fr, ".3f"), fmt(at(ts, gfront, t), ".3f"), fmt(n_gate, "d"), fmt(n_toe, "d"),
+                fmt(n_1m, "d"), fmt(at(ts, ekt, t), ".3g")))
         if ekt is not None and len(ekt):
             i = int(np.argmax(ekt))
             print("\nE_kt peaks at %.3g J at t = %.3f s." % (ekt[i], ts[i]))
