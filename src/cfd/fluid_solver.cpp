@@ -173,15 +173,7 @@ FluidSolver::FluidSolver(const FluidParams& prm) : prm_(prm) {
   build_masks();
   void_fraction_changed();
   mg_.allocate(g_, g_.top_open);
-  if (prm_.viscous_multigrid) {
-    // Each component's faces as a cell grid of their own (extents nface(d, .)), its V-cycle in
-    // the shifted mode: rho/dt on the unknown faces makes it regular, walls are Dirichlet faces.
-    for (int d = 0; d < 3; ++d) {
-      MacGrid gd = g_;
-      for (int e = 0; e < 3; ++e) gd.n[e] = g_.nface(d, e);
-      visc_mg_[d].allocate(gd, false, true);
-    }
-  }
+  if (prm_.viscous_multigrid) allocate_viscous_preconditioner();
   update_density();
 }
 
@@ -968,7 +960,18 @@ void FluidSolver::viscous_solve(double dt) {
   Kokkos::Profiling::popRegion();
 }
 
+void FluidSolver::allocate_viscous_preconditioner() {
+  // Each component's faces as a cell grid of their own (extents nface(d, .)), its V-cycle in the
+  // shifted mode: rho/dt on the unknown faces makes it regular, walls are Dirichlet faces.
+  for (int d = 0; d < 3; ++d) {
+    MacGrid gd = g_;
+    for (int e = 0; e < 3; ++e) gd.n[e] = g_.nface(d, e);
+    visc_mg_[d].allocate(gd, false, true);
+  }
+}
+
 void FluidSolver::build_viscous_preconditioner(double dt) {
+  if (visc_mg_[0].n_levels() == 0) allocate_viscous_preconditioner();  // first use
   const MacGrid g = g_;
   const Field3<> mu = mu_, rho = rho_;
   const Flag3<> solid = solid_;

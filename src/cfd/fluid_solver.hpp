@@ -276,6 +276,7 @@ class FluidSolver {
   PoissonMG mg_;
   PoissonMG visc_mg_[3];  // the viscous CG's preconditioner, one hierarchy per component
   bool visc_mg_ready_ = false;
+  void allocate_viscous_preconditioner();
   bool use_fp_ = false;
   bool coupled_ = false;
   Field3<> eps_prev_;
