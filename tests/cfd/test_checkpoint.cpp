@@ -37,6 +37,17 @@ void start(FluidSolver& s) {
   s.set_slurry_box(col);
 }
 
+// Largest |u_a - u_b| over the cell-centred velocities, and the largest |u_b|.
+void speed_difference(const FluidSolver& a, const FluidSolver& b, double& dmax, double& umax) {
+  for (int d = 0; d < 3; ++d) {
+    const auto va = a.host_cell_field(a.velocity(d)), vb = b.host_cell_field(b.velocity(d));
+    for (std::size_t q = 0; q < va.size(); ++q) {
+      umax = std::max(umax, std::fabs(vb[q]));
+      dmax = std::max(dmax, std::fabs(va[q] - vb[q]));
+    }
+  }
+}
+
 bool same(const FluidState& a, const FluidState& b) {
   bool ok = a.time == b.time && a.step == b.step && a.alpha == b.alpha && a.p == b.p;
   for (int d = 0; d < 3; ++d) ok = ok && a.u[d] == b.u[d] && a.visc_inc[d] == b.visc_inc[d];
@@ -123,13 +134,7 @@ TEST(CfdViscousWarmStart, SameFlowInFewerIterations) {
       ic += c.step(5e-4).viscous_iterations;
     }
     double umax = 0.0, dmax = 0.0;
-    for (int d = 0; d < 3; ++d) {
-      const auto a = w.host_cell_field(w.velocity(d)), b = c.host_cell_field(c.velocity(d));
-      for (std::size_t q = 0; q < a.size(); ++q) {
-        umax = std::max(umax, std::fabs(b[q]));
-        dmax = std::max(dmax, std::fabs(a[q] - b[q]));
-      }
-    }
+    speed_difference(w, c, dmax, umax);
     EXPECT_GT(umax, 0.03);  // the column is moving
     EXPECT_LE(dmax, 100.0 * rtol * umax) << rtol;
     EXPECT_LT(iw, ic) << rtol;
@@ -168,13 +173,7 @@ TEST(CfdViscousMultigrid, ConvergesToTheSameFlowInFewerIterations) {
       im += m.step(5e-4).viscous_iterations;
       ij += j.step(5e-4).viscous_iterations;
     }
-    for (int d = 0; d < 3; ++d) {
-      const auto a = m.host_cell_field(m.velocity(d)), b = ref.host_cell_field(ref.velocity(d));
-      for (std::size_t q = 0; q < a.size(); ++q) {
-        umax = std::max(umax, std::fabs(b[q]));
-        err[t] = std::max(err[t], std::fabs(a[q] - b[q]));
-      }
-    }
+    speed_difference(m, ref, err[t], umax);
     EXPECT_LT(im, ij) << rtol;
     std::printf("rtol %.0e: viscous CG iterations over 20 steps: multigrid %lld, Jacobi %lld\n", rtol, im,
                 ij);

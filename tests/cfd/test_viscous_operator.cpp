@@ -118,42 +118,8 @@ void compare_preconditioner_block(const FluidParams& p, unsigned seed) {
   }
 }
 
-}  // namespace
-
-TEST(CfdViscousOperator, PreconditionerIsTheSameComponentBlock) {
-  {  // walls, a solid block, the open top
-    FluidParams p;
-    p.n[0] = 12;
-    p.n[1] = 5;
-    p.n[2] = 7;
-    p.length[0] = 1.2;
-    p.length[1] = 0.4;
-    p.length[2] = 0.6;
-    p.solids.push_back(Box{{0.7, -1.0, -1.0}, {0.9, 1.0, 0.3}});
-    compare_preconditioner_block(p, 11);
-  }
-  {  // a lid, periodic x
-    FluidParams p;
-    p.n[0] = 8;
-    p.n[1] = 4;
-    p.n[2] = 6;
-    p.periodic_x = true;
-    p.top_open = false;
-    p.lid_velocity[0] = 1.0;
-    compare_preconditioner_block(p, 12);
-  }
-  {  // a flat axis
-    FluidParams p;
-    p.n[0] = 10;
-    p.n[1] = 1;
-    p.n[2] = 6;
-    p.periodic_y = true;
-    p.solids.push_back(Box{{0.5, -1.0, -1.0}, {0.6, 1.0, 0.5}});
-    compare_preconditioner_block(p, 13);
-  }
-}
-
-TEST(CfdViscousOperator, TwoPassEqualsFacewiseWithWallsSolidAndOpenTop) {
+// The grids of the tests below, each exercising some of the boundary rules.
+FluidParams walls_solid_open_top() {
   FluidParams p;
   p.n[0] = 12;
   p.n[1] = 5;
@@ -161,18 +127,11 @@ TEST(CfdViscousOperator, TwoPassEqualsFacewiseWithWallsSolidAndOpenTop) {
   p.length[0] = 1.2;
   p.length[1] = 0.4;
   p.length[2] = 0.6;
-  Box b;
-  b.lo[0] = 0.7;
-  b.hi[0] = 0.9;
-  b.lo[1] = -1.0;
-  b.hi[1] = 1.0;
-  b.lo[2] = -1.0;
-  b.hi[2] = 0.3;
-  p.solids.push_back(b);
-  compare(p, 1);
+  p.solids.push_back(Box{{0.7, -1.0, -1.0}, {0.9, 1.0, 0.3}});
+  return p;
 }
 
-TEST(CfdViscousOperator, TwoPassEqualsFacewiseWithLidAndPeriodicX) {
+FluidParams lid_periodic_x() {
   FluidParams p;
   p.n[0] = 8;
   p.n[1] = 4;
@@ -181,25 +140,34 @@ TEST(CfdViscousOperator, TwoPassEqualsFacewiseWithLidAndPeriodicX) {
   p.top_open = false;
   p.lid_velocity[0] = 1.0;
   p.lid_velocity[1] = 0.5;
-  compare(p, 2);
+  return p;
 }
 
-TEST(CfdViscousOperator, TwoPassEqualsFacewiseOnAFlatAxis) {
+FluidParams flat_axis() {
   FluidParams p;  // 2-D: one periodic cell across y, gravity in the plane
   p.n[0] = 10;
   p.n[1] = 1;
   p.n[2] = 6;
   p.periodic_y = true;
-  Box b;
-  b.lo[0] = 0.5;
-  b.hi[0] = 0.6;
-  b.lo[1] = -1.0;
-  b.hi[1] = 1.0;
-  b.lo[2] = -1.0;
-  b.hi[2] = 0.5;
-  p.solids.push_back(b);
-  compare(p, 3);
+  p.solids.push_back(Box{{0.5, -1.0, -1.0}, {0.6, 1.0, 0.5}});
+  return p;
 }
+
+}  // namespace
+
+TEST(CfdViscousOperator, PreconditionerIsTheSameComponentBlock) {
+  compare_preconditioner_block(walls_solid_open_top(), 11);
+  compare_preconditioner_block(lid_periodic_x(), 12);
+  compare_preconditioner_block(flat_axis(), 13);
+}
+
+TEST(CfdViscousOperator, TwoPassEqualsFacewiseWithWallsSolidAndOpenTop) {
+  compare(walls_solid_open_top(), 1);
+}
+
+TEST(CfdViscousOperator, TwoPassEqualsFacewiseWithLidAndPeriodicX) { compare(lid_periodic_x(), 2); }
+
+TEST(CfdViscousOperator, TwoPassEqualsFacewiseOnAFlatAxis) { compare(flat_axis(), 3); }
 
 TEST(CfdViscousOperator, TwoPassEqualsFacewiseFullyPeriodicPlane) {
   FluidParams p;  // the Poiseuille set-up: periodic x and y, walls at z = 0 and a lid at rest
