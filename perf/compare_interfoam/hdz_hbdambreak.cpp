@@ -5,11 +5,13 @@
 // Prints the time per step (after one warm-up step) and the slurry front on the bed.
 //   hdz_hbdambreak [--nx 160 --ny 10 --nz 60] [--end 0.01 | --steps N] [--dt 5e-5]
 #include <Kokkos_Core.hpp>
+#include <algorithm>
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
 #include <string>
+#include <vector>
 
 #include "src/cfd/fluid_solver.hpp"
 
@@ -95,6 +97,27 @@ int main(int argc, char** argv) {
   std::printf("\n");
   std::printf("volume_rel_change %.3e max_speed %.4f column_height %.4f\n", (s.slurry_volume() - v0) / v0,
               s.max_speed(), s.column_height());
+  // How much of the slurry the regularization holds: the share of slurry cells (alpha >= 0.5) at
+  // the cap rho nu0 and below three apparent kinematic viscosities, and the median (the same
+  // figures run.sh reads from interFoam's nu1 field).
+  {
+    const hdz::cfd::FluidSolver& cs = s;
+    const auto a = cs.host_cell_field(cs.alpha());
+    const auto mu = cs.host_cell_field(cs.viscosity());
+    std::vector<double> nu;
+    for (std::size_t c = 0; c < a.size(); ++c)
+      if (a[c] >= 0.5) nu.push_back(mu[c] / p.rho_slurry);
+    std::sort(nu.begin(), nu.end());
+    auto share = [&](double below) {
+      return double(std::lower_bound(nu.begin(), nu.end(), below) - nu.begin()) / double(nu.size());
+    };
+    const double cap = p.slurry.mu_max / p.rho_slurry;
+    std::printf(
+        "regularization: slurry cells %zu, at the cap %.4f, nu < 1 %.4f, nu < 0.1 %.4f, nu < 0.01 %.4f, "
+        "median nu %.4g m2/s\n",
+        nu.size(), nu.empty() ? 0.0 : 1.0 - share(0.9999 * cap), share(1.0), share(0.1), share(0.01),
+        nu.empty() ? 0.0 : nu[nu.size() / 2]);
+  }
   std::printf("s_per_step %.6f\n", wall / timed);
   std::printf("front %.6f\n", s.front_position());
   return 0;

@@ -37,15 +37,20 @@ if [ -d "$foam_dir/processor0" ]; then
   (cd "$foam_dir" && reconstructPar -latestTime > log.reconstructPar 2>&1)
 fi
 # Slurry front on the bed: the alpha = 0.5 crossing along the first cell row (max over y),
-# cells in blockMesh order (x fastest, then y, then z), 1 cm cells.
-foam_front=$(python3 - "$foam_dir" 160 10 <<'PY'
+# cells in blockMesh order (x fastest, then y, then z), 1 cm cells. On stderr, the figures hdz
+# prints too: the column height at the back wall (sum of alpha dz over the first column, mean
+# over y), the largest speed in the slurry (alpha >= 0.5; cell centres, largest component), and
+# how much of the slurry sits at the regularization's cap (the anchor's nu0 = 10 m^2/s; interFoam's nu1).
+foam_front=$(python3 - "$foam_dir" 160 10 60 <<'PY'
 import os, re, sys
-d, nx, ny = sys.argv[1], int(sys.argv[2]), int(sys.argv[3])
+d, nx, ny, nz = sys.argv[1], int(sys.argv[2]), int(sys.argv[3]), int(sys.argv[4])
 times = [t for t in os.listdir(d) if re.fullmatch(r"[0-9.e+-]+", t) and t != "0"]
-last = max(times, key=float)
-txt = open(os.path.join(d, last, "alpha.water")).read()
-m = re.search(r"internalField\s+nonuniform\s+List<scalar>\s+(\d+)\s*\((.*?)\)\s*;", txt, re.S)
-a = [float(v) for v in m.group(2).split()]
+last = os.path.join(d, max(times, key=float))
+def scalars(name):
+    txt = open(os.path.join(last, name)).read()
+    m = re.search(r"internalField\s+nonuniform\s+List<scalar>\s+(\d+)\s*\((.*?)\)\s*;", txt, re.S)
+    return [float(v) for v in m.group(2).split()] if m else None
+a = scalars("alpha.water")
 h, best = 1.6 / nx, 0.0
 for j in range(ny):
     row = [a[i + nx * j] for i in range(nx)]  # z = 0 layer
@@ -55,6 +60,22 @@ for j in range(ny):
     if last_i + 1 < nx: x += (row[last_i] - 0.5) / (row[last_i] - row[last_i + 1]) * h
     best = max(best, x)
 print(best)
+col = sum(a[nx * (j + ny * k)] for j in range(ny) for k in range(nz)) * (0.6 / nz) / ny
+msg = "interFoam physics: column_height %.4f" % col
+try:
+    txt = open(os.path.join(last, "U")).read()
+    body = re.search(r"internalField\s+nonuniform\s+List<vector>\s+\d+\s*\((.*?)\n\)\s*;", txt, re.S).group(1)
+    u = [tuple(map(float, t.split())) for t in re.findall(r"\(([^()]*)\)", body)]
+    msg += " max_slurry_speed %.4f" % max(max(abs(c) for c in v) for v, al in zip(u, a) if al >= 0.5)
+except (OSError, AttributeError, ValueError):
+    pass
+nu1 = scalars("nu1")
+if nu1:
+    s = sorted(n for n, al in zip(nu1, a) if al >= 0.5)
+    share = lambda b: sum(1 for n in s if n < b) / len(s)
+    msg += (" regularization: slurry cells %d, at the cap %.4f, nu < 1 %.4f, nu < 0.1 %.4f, nu < 0.01 %.4f, median nu %.4g m2/s"
+            % (len(s), sum(1 for n in s if n >= 0.9999 * 10.0) / len(s), share(1), share(0.1), share(0.01), s[len(s) // 2]))
+print(msg, file=sys.stderr)
 PY
 )
 echo "interFoam: $foam_steps steps, $foam_sps s/step (ExecutionTime), wall ClockTime $foam_clock s in all, front $foam_front m" >&2
