@@ -13,21 +13,13 @@ namespace dem {
 
 enum class RollingModel : int { none = 0, cdt = 1, epsd2 = 2 };
 
-/// Material constants of one pair type (grain-grain or grain-wall), already mixed. Build it with
-/// pair_coeff(), which also sets the two damping factors the contact law reads (left at 0, they
-/// mean no damping).
+/// Material constants of one pair type (grain-grain or grain-wall), already mixed.
 struct PairCoeff {
   double E_eff = 0;  ///< E*, 1/E* = (1-nu1^2)/E1 + (1-nu2^2)/E2
   double G_eff = 0;  ///< G*, 1/G* = 2(2-nu1)(1+nu1)/E1 + 2(2-nu2)(1+nu2)/E2
   double beta = 0;   ///< ln e / sqrt(ln^2 e + pi^2)  (negative for e < 1, 0 for e = 1)
   double mu = 0;     ///< sliding friction
   double mu_r = 0;   ///< rolling friction
-  /// gamma_n = damp_n sqrt(sqrt(R* delta) m*): -2 sqrt(5/6) beta sqrt(2 E*), so that
-  /// gamma_n = -2 sqrt(5/6) beta sqrt(S_n m*) with S_n = 2 E* sqrt(R* delta).
-  double damp_n = 0;
-  /// gamma_t / gamma_n = sqrt(S_t / S_n) = sqrt(4 G* / E*), the same for every contact of the pair
-  /// type (S_t = 8 G* sqrt(R* delta)): one square root per contact fewer.
-  double damp_t_over_n = 0;
 };
 
 inline double mixed_E(double E1, double nu1, double E2, double nu2) {
@@ -41,20 +33,6 @@ inline double restitution_beta(double e) {
   if (e >= 1.0) return 0.0;
   const double le = std::log(e);
   return le / std::sqrt(le * le + M_PI * M_PI);
-}
-
-/// The pair type's constants, with the per-pair-type parts of the damping folded in.
-inline PairCoeff pair_coeff(double E_eff, double G_eff, double beta, double mu, double mu_r) {
-  constexpr double sqrt_five_sixths = 0.91287092917527685576;
-  PairCoeff c;
-  c.E_eff = E_eff;
-  c.G_eff = G_eff;
-  c.beta = beta;
-  c.mu = mu;
-  c.mu_r = mu_r;
-  c.damp_n = -2.0 * sqrt_five_sixths * beta * std::sqrt(2.0 * E_eff);
-  c.damp_t_over_n = E_eff > 0 ? std::sqrt(4.0 * G_eff / E_eff) : 0.0;
-  return c;
 }
 
 /// Energy dissipated in one step by one contact [J].
@@ -141,14 +119,15 @@ KOKKOS_FORCEINLINE_FUNCTION ContactResult hertz_mindlin(const PairCoeff& c, cons
                                                         RollingModel rolling, Vec3& shear, Vec3& roll) {
   ContactResult out;
   const Vec3 en = s.en;
-  // Stiffness and damping (SPEC §2; LIGGGHTS normal_model_hertz.h): k_n = (4/3) E* sqrt(R* d),
-  // k_t = S_t = 8 G* sqrt(R* d), gamma = -2 sqrt(5/6) beta sqrt(S m*), the per-pair-type factors
-  // from pair_coeff().
+  // Stiffness and damping (SPEC §2; LIGGGHTS normal_model_hertz.h).
   const double sqrtval = math::sqrt(s.reff * s.delta);
+  const double Sn = 2.0 * c.E_eff * sqrtval;
+  const double St = 8.0 * c.G_eff * sqrtval;
   const double kn = (4.0 / 3.0) * c.E_eff * sqrtval;
-  const double kt = 8.0 * c.G_eff * sqrtval;
-  const double gamman = c.damp_n * math::sqrt(sqrtval * s.meff);
-  const double gammat = c.damp_t_over_n * gamman;
+  const double kt = St;
+  constexpr double sqrt_five_sixths = 0.91287092917527685576;
+  const double gamman = -2.0 * sqrt_five_sixths * c.beta * math::sqrt(Sn * s.meff);
+  const double gammat = -2.0 * sqrt_five_sixths * c.beta * math::sqrt(St * s.meff);
 
   // Relative velocity of i with respect to j: at the centres, then at the contact point.
   const Vec3 vr = s.vi - s.vj;
@@ -164,22 +143,24 @@ KOKKOS_FORCEINLINE_FUNCTION ContactResult hertz_mindlin(const PairCoeff& c, cons
   out.fn_damp = -gamman * vn;
   out.diss.normal = gamman * vn * vn * dt;
 
-  // Tangential spring: integrate, then project onto the current tangent plane. The Coulomb test
-  // on squares (|F_t,spring|^2 = k_t^2 |xi|^2 against (mu |F_n|)^2): the root only in slip.
+  // Tangential spring: integrate, then project onto the current tangent plane.
   shear = shear + dt * vtr;
   shear = shear - dot(shear, en) * en;
-  const double shr2 = dot(shear, shear);
+  const double shrmag = norm(shear);
   Vec3 Ft = -kt * shear;
+  const double Ft_shear = kt * shrmag;
   const double Ft_friction = c.mu * math::fabs(Fn);
-  if (kt * kt * shr2 > Ft_friction * Ft_friction) {
-    // Coulomb slip: force on the cone, spring rescaled so that it carries that force
-    // (xi <- ratio xi is -F_t / k_t). shr2 > 0 here, as the test is strict and Ft_friction >= 0.
-    const double Ft_shear = kt * math::sqrt(shr2);
-    const double ratio = Ft_friction / Ft_shear;
-    Ft = ratio * Ft;
-    shear = ratio * shear;
-    out.diss.sliding = Ft_friction * (Ft_shear - Ft_friction) / kt;
-    out.cap.sliding = out.diss.sliding;
+  if (Ft_shear > Ft_friction) {
+    // Coulomb slip: force on the cone, spring rescaled so that it carries that force.
+    if (shrmag != 0.0) {
+      const double ratio = Ft_friction / Ft_shear;
+      Ft = ratio * Ft;
+      shear = (-1.0 / kt) * Ft;
+      out.diss.sliding = Ft_friction * (Ft_shear - Ft_friction) / kt;
+      out.cap.sliding = out.diss.sliding;
+    } else {
+      Ft = Vec3{};
+    }
   } else {
     out.ft_damp = -gammat * vtr;
     Ft = Ft + out.ft_damp;

@@ -107,9 +107,13 @@ void DemSolver::setup_tables() {
     for (int b = 0; b < nm; ++b) {
       const Material& A = params_.materials[a];
       const Material& B = params_.materials[b];
-      ch(a, b) = pair_coeff(mixed_E(A.E, A.nu, B.E, B.nu), mixed_G(A.E, A.nu, B.E, B.nu),
-                            restitution_beta(params_.restitution.at(a * nm + b)),
-                            params_.friction.at(a * nm + b), params_.rolling_friction.at(a * nm + b));
+      PairCoeff c;
+      c.E_eff = mixed_E(A.E, A.nu, B.E, B.nu);
+      c.G_eff = mixed_G(A.E, A.nu, B.E, B.nu);
+      c.beta = restitution_beta(params_.restitution.at(a * nm + b));
+      c.mu = params_.friction.at(a * nm + b);
+      c.mu_r = params_.rolling_friction.at(a * nm + b);
+      ch(a, b) = c;
     }
   Kokkos::deep_copy(coeff_, ch);
   const int nw = static_cast<int>(params_.walls.size());
@@ -622,11 +626,8 @@ void DemSolver::contact_kernel(bool update_history) {
           ContactState st;
           st.en = (1.0 / rr) * d;
           st.delta = radsum - rr;
-          // R* = ri rj / (ri + rj) and m* = mi mj / (mi + mj) from one division.
-          const double msum = mi + mj;
-          const double inv = 1.0 / (radsum * msum);
-          st.reff = ri * rj * msum * inv;
-          st.meff = mi * mj * radsum * inv;
+          st.reff = ri * rj / radsum;
+          st.meff = mi * mj / (mi + mj);
           st.ri = ri;
           st.rj = rj;
           st.vi = vi;

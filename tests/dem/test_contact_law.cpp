@@ -12,8 +12,13 @@ namespace dem {
 namespace {
 
 PairCoeff coeff(double e, double mu, double mu_r) {
-  return pair_coeff(mixed_E(70e9, 0.3, 70e9, 0.3), mixed_G(70e9, 0.3, 70e9, 0.3), restitution_beta(e), mu,
-                    mu_r);
+  PairCoeff c;
+  c.E_eff = mixed_E(70e9, 0.3, 70e9, 0.3);
+  c.G_eff = mixed_G(70e9, 0.3, 70e9, 0.3);
+  c.beta = restitution_beta(e);
+  c.mu = mu;
+  c.mu_r = mu_r;
+  return c;
 }
 
 ContactState state(double delta) {
