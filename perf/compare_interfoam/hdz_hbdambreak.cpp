@@ -109,6 +109,7 @@ int main(int argc, char** argv) {
       if (a[c] >= 0.5) nu.push_back(mu[c] / p.rho_slurry);
     std::sort(nu.begin(), nu.end());
     auto share = [&](double below) {
+      if (nu.empty()) return 0.0;
       return double(std::lower_bound(nu.begin(), nu.end(), below) - nu.begin()) / double(nu.size());
     };
     const double cap = p.slurry.mu_max / p.rho_slurry;

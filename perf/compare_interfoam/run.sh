@@ -40,7 +40,7 @@ fi
 # cells in blockMesh order (x fastest, then y, then z), 1 cm cells. On stderr, the figures hdz
 # prints too: the column height at the back wall (sum of alpha dz over the first column, mean
 # over y), the largest speed in the slurry (alpha >= 0.5; cell centres, largest component), and
-# how much of the slurry sits at the regularization's cap (the anchor's nu0 = 10 m^2/s; interFoam's nu1).
+# how much of the slurry sits at the regularization's cap nu0 (interFoam's nu1 field).
 foam_front=$(python3 - "$foam_dir" 160 10 60 <<'PY'
 import os, re, sys
 d, nx, ny, nz = sys.argv[1], int(sys.argv[2]), int(sys.argv[3]), int(sys.argv[4])
@@ -69,12 +69,15 @@ try:
     msg += " max_slurry_speed %.4f" % max(max(abs(c) for c in v) for v, al in zip(u, a) if al >= 0.5)
 except (OSError, AttributeError, ValueError):
     pass
-nu1 = scalars("nu1")
-if nu1:
-    s = sorted(n for n, al in zip(nu1, a) if al >= 0.5)
+# The cap is the case's own nu0 (constant/transportProperties), not a copy of it.
+nu0 = re.search(r"\bnu0\s+([0-9.eE+-]+)\s*;", open(os.path.join(d, "constant", "transportProperties")).read())
+nu1 = scalars("nu1") if os.path.exists(os.path.join(last, "nu1")) else None
+s = sorted(n for n, al in zip(nu1, a) if al >= 0.5) if nu1 and nu0 else []
+if s:
+    cap = float(nu0.group(1))
     share = lambda b: sum(1 for n in s if n < b) / len(s)
     msg += (" regularization: slurry cells %d, at the cap %.4f, nu < 1 %.4f, nu < 0.1 %.4f, nu < 0.01 %.4f, median nu %.4g m2/s"
-            % (len(s), sum(1 for n in s if n >= 0.9999 * 10.0) / len(s), share(1), share(0.1), share(0.01), s[len(s) // 2]))
+            % (len(s), sum(1 for n in s if n >= 0.9999 * cap) / len(s), share(1), share(0.1), share(0.01), s[len(s) // 2]))
 print(msg, file=sys.stderr)
 PY
 )
