@@ -468,80 +468,52 @@ struct Simulation::Impl {
   }
 
   void declare_stages() {
+    using R = Resource;
     auto* s = dem.get();
-    graph.add({"dem.integrate_initial",
-               {"grains.f"},
-               {"grains.x", "grains.v"},
-               nullptr,
-               [s](long long) { s->integrate_initial(); },
-               nullptr,
-               {},
-               {}});
-    graph.add({"dem.neighbour_update",
-               {"grains.x"},
-               {"neighbours", "grains.order"},
-               nullptr,
-               [s](long long) { s->neighbour_update(); },
-               nullptr,
-               {},
-               {}});
-    graph.add({"dem.forces",
-               {"grains.x", "grains.v", "neighbours"},
-               {"grains.f", "history"},
-               nullptr,
-               [s](long long) { s->compute_forces(); },
-               nullptr,
-               {},
-               {}});
-    graph.add({"dem.integrate_final",
-               {"grains.f"},
-               {"grains.v"},
-               nullptr,
-               [s](long long) { s->integrate_final(); },
-               nullptr,
-               {},
-               {}});
+    graph.add(Stage("dem.integrate_initial")
+                  .reads({R::grain_forces})
+                  .writes({R::grain_positions, R::grain_velocities})
+                  .runs([s](long long) { s->integrate_initial(); }));
+    graph.add(Stage("dem.neighbour_update")
+                  .reads({R::grain_positions})
+                  .writes({R::neighbours, R::grain_order})
+                  .runs([s](long long) { s->neighbour_update(); }));
+    graph.add(Stage("dem.forces")
+                  .reads({R::grain_positions, R::grain_velocities, R::neighbours})
+                  .writes({R::grain_forces, R::contact_history})
+                  .runs([s](long long) { s->compute_forces(); }));
+    graph.add(Stage("dem.integrate_final")
+                  .reads({R::grain_forces})
+                  .writes({R::grain_velocities})
+                  .runs([s](long long) { s->integrate_final(); }));
     if (cpl) {
-      const long long nc = coupling_interval;
-      graph.add({"coupling.exchange",
-                 {"grains.x", "grains.v", "grains.f", "fluid"},
-                 {"grains.f", "fluid", "output"},
-                 [nc](long long st) { return (st + 1) % nc == 0; },
-                 [this](long long st) { exchange(st + 1); },
-                 nullptr,
-                 {},
-                 {}});
+      graph.add(Stage("coupling.exchange")
+                    .reads({R::grain_positions, R::grain_velocities, R::grain_forces, R::fluid})
+                    .writes({R::grain_forces, R::fluid, R::coupling, R::output})
+                    .every(coupling_interval)
+                    .runs([this](long long st) { exchange(st + 1); }));
     }
     if (ana) {
       // The frame handed from the sync part to the async part is copied into the closure
       // when the async part starts (pending_* are read by run_async before the next sync part).
-      const long long na = analysis_interval;
-      graph.add({"analysis",
-                 {"grains.x", "grains.v", "neighbours"},
-                 {"analysis.frame"},
-                 [na](long long st) { return (st + 1) % na == 0; },
-                 [this](long long st) { analysis_sync(st + 1); },
-                 [this](long long st) { analysis_async(st + 1); },
-                 {"analysis.frame"},
-                 {"output", "analysis.state"}});
+      graph.add(Stage("analysis")
+                    .reads({R::grain_positions, R::grain_velocities, R::neighbours})
+                    .writes({R::analysis_frame})
+                    .every(analysis_interval)
+                    .runs([this](long long st) { analysis_sync(st + 1); })
+                    .then_async([this](long long st) { analysis_async(st + 1); }, {R::analysis_frame},
+                                {R::output, R::analysis_state}));
     }
-    const long long ti = thermo_interval;
-    graph.add({"thermo",
-               {"grains.x", "grains.v"},
-               {"output"},
-               [ti](long long st) { return (st + 1) % ti == 0; },
-               [this](long long st) { thermo(st + 1); },
-               nullptr,
-               {},
-               {}});
-    graph.add({"checkpoint",
-               {"grains.x", "grains.v", "history", "output"},
-               {"checkpoint"},
-               [this](long long) { return checkpoint_due(); },
-               [this](long long) { write_checkpoint(); },
-               nullptr,
-               {},
-               {}});
+    graph.add(Stage("thermo")
+                  .reads({R::grain_positions, R::grain_velocities})
+                  .writes({R::output})
+                  .every(thermo_interval)
+                  .runs([this](long long st) { thermo(st + 1); }));
+    graph.add(Stage("checkpoint")
+                  .reads({R::grain_positions, R::grain_velocities, R::contact_history, R::output})
+                  .writes({R::checkpoint})
+                  .when([this](long long) { return checkpoint_due(); })
+                  .runs([this](long long) { write_checkpoint(); }));
   }
 
   bool checkpoint_due() const {

@@ -11,12 +11,59 @@ using clock_type = std::chrono::steady_clock;
 double seconds_since(clock_type::time_point t0) {
   return std::chrono::duration<double>(clock_type::now() - t0).count();
 }
-bool intersects(const std::set<std::string>& a, const std::set<std::string>& b) {
-  for (auto& x : a)
-    if (b.count(x)) return true;
-  return false;
-}
 }  // namespace
+
+const char* resource_name(Resource r) {
+  switch (r) {
+    case Resource::grain_positions:
+      return "grain_positions";
+    case Resource::grain_velocities:
+      return "grain_velocities";
+    case Resource::grain_forces:
+      return "grain_forces";
+    case Resource::grain_order:
+      return "grain_order";
+    case Resource::neighbours:
+      return "neighbours";
+    case Resource::contact_history:
+      return "contact_history";
+    case Resource::fluid:
+      return "fluid";
+    case Resource::coupling:
+      return "coupling";
+    case Resource::analysis_frame:
+      return "analysis_frame";
+    case Resource::analysis_state:
+      return "analysis_state";
+    case Resource::output:
+      return "output";
+    case Resource::checkpoint:
+      return "checkpoint";
+    case Resource::scratch:
+      return "scratch";
+    case Resource::scratch2:
+      return "scratch2";
+    case Resource::count_:
+      break;
+  }
+  return "?";
+}
+
+std::vector<Resource> ResourceSet::members() const {
+  std::vector<Resource> out;
+  for (int i = 0; i < kResourceCount; ++i)
+    if (bits_.test(static_cast<std::size_t>(i))) out.push_back(static_cast<Resource>(i));
+  return out;
+}
+
+std::string ResourceSet::names() const {
+  std::string s;
+  for (auto r : members()) {
+    if (!s.empty()) s += ", ";
+    s += resource_name(r);
+  }
+  return s.empty() ? "-" : s;
+}
 
 TaskGraph::~TaskGraph() {
   try {
@@ -49,8 +96,8 @@ void TaskGraph::wait_conflicts(const Stage& s) {
   std::vector<std::string> names;
   for (auto& [name, f] : inflight_) {
     // read-after-write, write-after-write, write-after-read
-    if (name == s.name || intersects(f.writes, s.reads) || intersects(f.writes, s.writes) ||
-        intersects(f.reads, s.writes))
+    if (name == s.name || f.writes.intersects(s.read_set) || f.writes.intersects(s.write_set) ||
+        f.reads.intersects(s.write_set))
       names.push_back(name);
   }
   for (auto& n : names) wait_for(n);
@@ -76,8 +123,8 @@ void TaskGraph::execute(long long step) {
     } else if (s.run_async) {
       auto fn = s.run_async;
       InFlight f;
-      f.writes = s.async_writes;
-      f.reads = s.async_reads;
+      f.writes = s.async_write_set;
+      f.reads = s.async_read_set;
       f.done = std::async(std::launch::async, [fn, step]() {
         auto t0 = clock_type::now();
         fn(step);
@@ -94,19 +141,33 @@ void TaskGraph::drain() {
   for (auto& n : names) wait_for(n);
 }
 
-std::vector<std::tuple<std::string, std::string, std::string>> TaskGraph::edges() const {
-  std::vector<std::tuple<std::string, std::string, std::string>> out;
+std::vector<StageEdge> TaskGraph::edges() const {
+  std::vector<StageEdge> out;
   for (size_t j = 0; j < stages_.size(); ++j)
     for (size_t i = 0; i < j; ++i) {
       const auto &a = stages_[i], &b = stages_[j];
-      for (auto& r : a.writes)
-        if (b.reads.count(r) || b.writes.count(r)) out.emplace_back(a.name, b.name, r);
-      for (auto& r : a.reads)
-        if (b.writes.count(r) && !a.writes.count(r)) out.emplace_back(a.name, b.name, r);
-      for (auto& r : a.async_writes)
-        if (b.reads.count(r) || b.writes.count(r)) out.emplace_back(a.name + "(async)", b.name, r);
+      for (auto r : a.write_set.members())
+        if (b.read_set.contains(r) || b.write_set.contains(r)) out.push_back({a.name, b.name, r});
+      for (auto r : a.read_set.members())
+        if (b.write_set.contains(r) && !a.write_set.contains(r)) out.push_back({a.name, b.name, r});
+      for (auto r : a.async_write_set.members())
+        if (b.read_set.contains(r) || b.write_set.contains(r)) out.push_back({a.name + "(async)", b.name, r});
     }
   return out;
+}
+
+std::string TaskGraph::describe() const {
+  std::ostringstream os;
+  for (auto& s : stages_) {
+    os << s.name << (s.due ? " (when due)" : " (every step)") << "\n";
+    os << "    reads  " << s.read_set.names() << "\n";
+    os << "    writes " << s.write_set.names() << "\n";
+    if (s.run_async) {
+      os << "    async part reads  " << s.async_read_set.names() << "\n";
+      os << "    async part writes " << s.async_write_set.names() << "\n";
+    }
+  }
+  return os.str();
 }
 
 std::string TaskGraph::report() const {
