@@ -331,8 +331,12 @@ TEST(DemSolver, RayleighTimeCheck) {
 TEST(DemSolver, ReductionsMatchSerialSums) {
   auto p = box_params(0.4, 0.7, 0.15);
   p.gravity = Vec3{3, 0, -9};
-  DemSolver s(p, make_grains(cluster(17, 0.0)));
-  s.run(300);
+  // Touching grains (gap 0) whose lowest layer sits on the bed and first column on the back wall,
+  // 20 steps in: about half of the 144 lattice neighbours and of the 32 wall neighbours pressed.
+  auto grains = cluster(17, 0.0);
+  for (auto& g : grains) g.x = g.x - Vec3{0.046, 0, 0.046};
+  DemSolver s(p, make_grains(grains));
+  s.run(20);
   HostGrains h(s.grains().capacity());
   deep_copy_grains(h, s.grains());
   double ke = 0, kr = 0, pe = 0;
@@ -349,26 +353,68 @@ TEST(DemSolver, ReductionsMatchSerialSums) {
   EXPECT_NEAR(e.kinetic_rotational, kr, 1e-12 * kr);
   EXPECT_NEAR(e.potential, pe, 1e-12 * std::fabs(pe));
   EXPECT_NEAR(norm(s.momentum() - P), 0.0, 1e-12 * norm(P) + 1e-18);
-  // contacts: slots with overlap > 0 are exactly the pairs closer than r_i + r_j
-  const auto c = s.contacts();
-  auto off = Kokkos::create_mirror_view_and_copy(HostSpace(), c.offsets);
-  auto nb = Kokkos::create_mirror_view_and_copy(HostSpace(), c.neighbors);
-  int n = 0;
+  // Contacts, at the state after the step: integrate_final moves only v and w, so x is the x the
+  // forces (and the slots' overlaps) were computed from. The device reductions against serial
+  // loops over the same stored values: a count and a maximum do not depend on the order, so
+  // they must be equal exactly.
+  const DemCheckpoint c = s.save();
+  int n_slots = 0, n_wall = 0;
   double omax = 0;
-  for (int i = 0; i < h.n_owned; ++i)
-    for (int q = off(i); q < off(i + 1); ++q) {
-      const int j = nb(q);
-      const double d = norm(load3(h.x, i) - load3(h.x, j));
-      if (d < h.r(i) + h.r(j)) {
-        ++n;
-        omax = std::max(omax, (h.r(i) + h.r(j) - d) / std::min(h.r(i), h.r(j)));
+  for (int i = 0; i < h.n_owned; ++i) {
+    for (int q = c.offsets(i); q < c.offsets(i + 1); ++q)
+      if (c.overlap(q) > 0) {
+        ++n_slots;
+        omax = std::max(omax, c.overlap(q) / std::min(h.r(i), h.r(c.neighbors(q))));
       }
+    for (int b = c.wall_touch(i); b; b &= b - 1) ++n_wall;
+    for (const WallSpec& w : p.walls) {
+      Vec3 en;
+      const double d = wall_overlap(w.geom, load3(h.x, i), h.r(i), en);
+      if (d > 0) omax = std::max(omax, d / h.r(i));
     }
-  EXPECT_GT(n, 0);
-  // positions moved in the final half step after the forces: compare with the list's state
-  EXPECT_NEAR(s.n_contacts(), n, 2);
-  EXPECT_GT(s.max_overlap_ratio(), 0.0);
-  EXPECT_LT(s.max_overlap_ratio(), 0.05);
+  }
+  EXPECT_EQ(s.n_contacts(), n_slots);
+  EXPECT_EQ(s.n_wall_contacts(), n_wall);
+  EXPECT_EQ(s.max_overlap_ratio(), omax);
+  // And the stored contacts are the geometric ones: every pair of the 64 grains (not the list)
+  // closer than r_i + r_j, with the overlap r_i + r_j - |x_i - x_j| (the same arithmetic as the
+  // contact kernel: equal to the last bit), and every grain-wall overlap has its touch bit.
+  int n_pairs = 0;
+  double pair_max = 0;
+  std::map<std::pair<int, int>, double> stored;
+  for (int i = 0; i < h.n_owned; ++i)
+    for (int q = c.offsets(i); q < c.offsets(i + 1); ++q)
+      if (c.overlap(q) > 0) stored[{std::min(i, c.neighbors(q)), std::max(i, c.neighbors(q))}] = c.overlap(q);
+  for (int i = 0; i < h.n_owned; ++i)
+    for (int j = i + 1; j < h.n_owned; ++j) {
+      const Vec3 d = load3(h.x, i) - load3(h.x, j);
+      const double radsum = h.r(i) + h.r(j), rsq = dot(d, d);
+      if (rsq >= radsum * radsum) continue;
+      ++n_pairs;
+      const double delta = radsum - std::sqrt(rsq);
+      pair_max = std::max(pair_max, delta / std::min(h.r(i), h.r(j)));
+      auto it = stored.find({i, j});
+      ASSERT_NE(it, stored.end()) << i << " " << j;
+      EXPECT_EQ(it->second, delta) << i << " " << j;
+    }
+  int n_wall_geometric = 0;
+  for (int i = 0; i < h.n_owned; ++i)
+    for (std::size_t w = 0; w < p.walls.size(); ++w) {
+      Vec3 en;
+      const bool touch = wall_overlap(p.walls[w].geom, load3(h.x, i), h.r(i), en) > 0;
+      n_wall_geometric += touch;
+      EXPECT_EQ(touch, ((c.wall_touch(i) >> w) & 1) != 0) << i << " wall " << w;
+    }
+  EXPECT_EQ(n_pairs, n_slots);
+  EXPECT_EQ(n_wall_geometric, n_wall);
+  EXPECT_LE(pair_max, omax);
+  // the state is one that tests something: grain and wall contacts, overlaps of Hertz size
+  EXPECT_GT(n_pairs, 10);
+  EXPECT_GT(n_wall, 0);
+  EXPECT_GT(omax, 0.0);
+  EXPECT_LT(omax, 0.05);
+  std::printf("reductions: %d grain contacts, %d wall contacts, max overlap ratio %.6e\n", n_slots, n_wall,
+              omax);
 }
 
 // --- Energy: the stored elastic energy and the budget's closure ---
