@@ -769,26 +769,85 @@ TEST(DemSolver, DampedCollisionHalfStepCountIsFirstOrder) {
   EXPECT_LT(worst[0] / worst[1], 2.2);
 }
 
+// The pair's slot (two grains: one slot) and their centres after a step.
+struct PairSlot {
+  Vec3 shear, en;
+  double overlap = 0;
+};
+PairSlot pair_slot(const DemSolver& s) {
+  const auto& L = s.neighbor_list();
+  auto sh = Kokkos::create_mirror_view_and_copy(HostSpace(), L.shear);
+  auto ov = Kokkos::create_mirror_view_and_copy(HostSpace(), L.overlap);
+  auto x = Kokkos::create_mirror_view_and_copy(HostSpace(), s.grains().x);
+  PairSlot p;
+  p.shear = load3(sh, 0);
+  p.overlap = ov(0);
+  const Vec3 d = load3(x, 0) - load3(x, 1);
+  p.en = (1.0 / norm(d)) * d;
+  return p;
+}
+
+// Largest |(B(t) - B(0)) - N(t)| / E_k0 over a collision, N(t) the energy the history spring
+// creates without work (below); also the largest |N| / E_k0 and the sliding loss / E_k0.
+struct ObliqueClosure {
+  double mismatch = 0, nonconservative = 0, sliding = 0;
+};
+ObliqueClosure oblique_closure(double dt_fraction) {
+  const double tc = hertz_contact_time(7e7, 0.3, 2650, 0.004, 1.0);
+  const double dt = tc * dt_fraction;
+  DemSolver s = pair_collision(0.4, 0.5, dt, Vec3{0.5, 0.3, 0.1}, Vec3{0, 50, 200});
+  EXPECT_EQ(s.neighbor_list().n_slots, 1);
+  const double Gs = mixed_G(7e7, 0.3, 7e7, 0.3), Rs = 0.002;
+  const auto kt = [&](double delta) { return delta > 0 ? 8 * Gs * std::sqrt(Rs * delta) : 0.0; };
+  const double scale = budget(s).kinetic, b0 = budget(s).total();
+  ObliqueClosure out;
+  PairSlot prev = pair_slot(s);
+  double created = 0;
+  const int steps = static_cast<int>(2 * tc / dt);
+  for (int k = 0; k < steps; ++k) {
+    s.step();
+    const PairSlot now = pair_slot(s);
+    if (now.overlap > 0) {
+      const Vec3 proj = prev.shear - dot(prev.shear, now.en) * now.en;
+      const double k1 = kt(now.overlap), k0 = kt(prev.overlap);
+      created += k1 * dot(now.shear, proj) - 0.5 * k1 * dot(now.shear, now.shear) -
+                 0.5 * k0 * dot(prev.shear, prev.shear);
+    }
+    prev = now;
+    out.mismatch = std::max(out.mismatch, std::fabs(budget(s).total() - b0 - created) / scale);
+    out.nonconservative = std::max(out.nonconservative, std::fabs(created) / scale);
+  }
+  out.sliding = s.dissipated().sliding / scale;
+  return out;
+}
+
 TEST(DemSolver, ObliqueFrictionalCollisionBudget) {
   // Oblique, spinning, e = 0.4, mu = 0.5: sliding, tangential damping and the tangential spring
   // enter. LIGGGHTS' history model is not conservative: its spring force k_t(delta) xi changes
-  // with the overlap at a fixed xi, so k_t |xi|^2 / 2 changes by (1/2) dk_t |xi|^2 without work
-  // being done (and the projection of xi on the rotating tangent plane drops its normal part).
-  // That residual does not depend on dt (measured 4.9e-2 of E_k0 at dt = t_c/600 and 4.8e-2 at
-  // t_c/1200 for this collision). Bound 0.1; without the elastic energy (0.29 of E_k0 stored
-  // mid-contact) the closure would fail it.
-  const double tc = hertz_contact_time(7e7, 0.3, 2650, 0.004, 1.0);
-  const double dt = tc / 600;
-  DemSolver s = pair_collision(0.4, 0.5, dt, Vec3{0.5, 0.3, 0.1}, Vec3{0, 50, 200});
-  const double scale = budget(s).kinetic;
-  const ClosureRun c = closure_run(s, static_cast<int>(2 * tc / dt), scale);
-  const Dissipation d = s.dissipated();
+  // with the overlap at a fixed xi, and the projection of xi on the rotating tangent plane drops its
+  // normal part, so the budget does not close (4.7e-2 of E_k0 mid-contact, the same at half the
+  // step). That part is computed here per step from the slot's springs: with k = k_t(delta_{n+1}),
+  // k' = k_t(delta_n), P the projection on the new tangent plane, the step's spring energy change
+  // k|xi_{n+1}|^2/2 - k'|xi_n|^2/2, minus the work k xi_{n+1}.(xi_{n+1} - P xi_n) the spring force
+  // takes from the grains, plus the slip-cone loss counted as sliding (k|xi_trial| - k|xi_{n+1}|)
+  // |xi_{n+1}|, sums (in stick and in slip alike) to N_n = k xi_{n+1}.P xi_n - k|xi_{n+1}|^2/2 -
+  // k'|xi_n|^2/2 (4.6e-2 of E_k0 at most, at either step). What is left of B - B0 - N is the error
+  // of taking the spring's work with the half-step contact velocity that loaded it: 1.50e-3 of E_k0
+  // at dt = t_c/600, 7.5e-4 at t_c/1200 (ratio 2.00, first order). Bounds 2e-3 and 1e-3, halving dt
+  // must halve it ([1.8, 2.2]); the sliding loss (0.34 of E_k0) counted 15 % wrong moves the
+  // closure by 0.05.
+  const ObliqueClosure c1 = oblique_closure(1.0 / 600), c2 = oblique_closure(1.0 / 1200);
   std::printf(
-      "oblique collision: closure max %.3e of E_k0, elastic max %.3e, dissipated normal %.4f sliding %.4f\n",
-      c.worst, c.elastic_max / scale, d.normal / scale, d.sliding / scale);
-  EXPECT_GT(d.sliding, 0.1 * scale);
-  EXPECT_GT(c.elastic_max, 0.15 * scale);
-  EXPECT_LT(c.worst, 0.1);
+      "oblique collision: spring energy created without work max %.3e of E_k0 (dt = t_c/600), %.3e "
+      "(t_c/1200); what the budget leaves beside it %.3e, %.3e (ratio %.3f); sliding %.4f\n",
+      c1.nonconservative, c2.nonconservative, c1.mismatch, c2.mismatch, c1.mismatch / c2.mismatch,
+      c1.sliding);
+  EXPECT_GT(c1.sliding, 0.1);
+  EXPECT_GT(c1.nonconservative, 0.02);  // the effect the test accounts for is there
+  EXPECT_LT(c1.mismatch, 2e-3);
+  EXPECT_LT(c2.mismatch, 1e-3);
+  EXPECT_GT(c1.mismatch / c2.mismatch, 1.8);
+  EXPECT_LT(c1.mismatch / c2.mismatch, 2.2);
 }
 
 TEST(DemSolver, SlidingDissipationIsTheWorkOfFriction) {
