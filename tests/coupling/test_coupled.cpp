@@ -371,7 +371,9 @@ TEST(CouplingStep, LockedSuspensionCreepsAtTheMixtureViscosityWhateverTheInterva
       // Grains and fluid creep together at the closed form. 1e-3 covers the grains' slip: their
       // net force less the drag, V (rho_s - rho_f - rho_mix) g, over beta, is 2.4e-4 of U (the grains'
       // mean exceeds the fluid's by 2e-4, slip and the kernel's reading of the profile together).
-      if (mixture) EXPECT_NEAR(c.grains / U, 1.0, 1e-3);
+      if (mixture) {
+        EXPECT_NEAR(c.grains / U, 1.0, 1e-3);
+      }
     }
   // With the mixture inertia the interval does not matter; without it the grains run ahead of the
   // fluid in proportion to T (5 % at N_c = 10, 33 % at 100 when this test was written), so the test
