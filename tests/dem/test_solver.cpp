@@ -355,8 +355,9 @@ TEST(DemSolver, ReductionsMatchSerialSums) {
   EXPECT_NEAR(norm(s.momentum() - P), 0.0, 1e-12 * norm(P) + 1e-18);
   // Contacts, at the state after the step: integrate_final moves only v and w, so x is the x the
   // forces (and the slots' overlaps) were computed from. The device reductions against serial
-  // loops over the same stored values: a count and a maximum do not depend on the order, so
-  // they must be equal exactly.
+  // loops over the same stored values: a count and a maximum do not depend on the order, so they
+  // must be equal exactly (the maximum is; the wall overlaps are recomputed here from x, which a
+  // backend that fuses multiply-adds, CUDA, may round differently in the last bit: 4 ulps).
   const DemCheckpoint c = s.save();
   int n_slots = 0, n_wall = 0;
   double omax = 0;
@@ -375,12 +376,14 @@ TEST(DemSolver, ReductionsMatchSerialSums) {
   }
   EXPECT_EQ(s.n_contacts(), n_slots);
   EXPECT_EQ(s.n_wall_contacts(), n_wall);
-  EXPECT_EQ(s.max_overlap_ratio(), omax);
+  EXPECT_DOUBLE_EQ(s.max_overlap_ratio(), omax);
   // And the stored contacts are the geometric ones: every pair of the 64 grains (not the list)
-  // closer than r_i + r_j, with the overlap r_i + r_j - |x_i - x_j| (the same arithmetic as the
-  // contact kernel: equal to the last bit), and every grain-wall overlap has its touch bit.
+  // closer than r_i + r_j, with the overlap r_i + r_j - |x_i - x_j| (the contact kernel's
+  // arithmetic: equal to the last bit on the host backend, a few ulps of r_i + r_j where the
+  // device fuses multiply-adds), and every grain-wall overlap has its touch bit.
   int n_pairs = 0;
   double pair_max = 0;
+  bool exact_bits = true;
   std::map<std::pair<int, int>, double> stored;
   for (int i = 0; i < h.n_owned; ++i)
     for (int q = c.offsets(i); q < c.offsets(i + 1); ++q)
@@ -395,7 +398,8 @@ TEST(DemSolver, ReductionsMatchSerialSums) {
       pair_max = std::max(pair_max, delta / std::min(h.r(i), h.r(j)));
       auto it = stored.find({i, j});
       ASSERT_NE(it, stored.end()) << i << " " << j;
-      EXPECT_EQ(it->second, delta) << i << " " << j;
+      EXPECT_NEAR(it->second, delta, 4e-16 * radsum) << i << " " << j;
+      exact_bits = exact_bits && it->second == delta;
     }
   int n_wall_geometric = 0;
   for (int i = 0; i < h.n_owned; ++i)
@@ -413,8 +417,9 @@ TEST(DemSolver, ReductionsMatchSerialSums) {
   EXPECT_GT(n_wall, 0);
   EXPECT_GT(omax, 0.0);
   EXPECT_LT(omax, 0.05);
-  std::printf("reductions: %d grain contacts, %d wall contacts, max overlap ratio %.6e\n", n_slots, n_wall,
-              omax);
+  std::printf("reductions: %d grain contacts, %d wall contacts, max overlap ratio %.6e (%s); overlaps %s\n",
+              n_slots, n_wall, omax, s.max_overlap_ratio() == omax ? "equal" : "within 4 ulps",
+              exact_bits ? "equal to the last bit" : "within 4 ulps");
 }
 
 // --- Energy: the stored elastic energy and the budget's closure ---
