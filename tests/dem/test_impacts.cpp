@@ -150,8 +150,9 @@ TEST(ObliqueImpact, Test4FullSliding) {
 // off in spin (half a per cent of the plotted 700 rad/s) and within 0.34° in rebound angle: bounds
 // 0.005, 5 rad/s and 0.5°. Below 30° (microslip, where the curves bend) hdz differs by up to
 // 0.0115 in e_t, 8.9 rad/s and 1.17° (the published rebound angles are given once for both
-// materials; only the alumina ones are used): bounds 0.015, 10 rad/s and 1.5°. A missing
-// tangential spring, damping or a Coulomb limit off by 15 % moves these curves by more.
+// materials; only the alumina ones are used): bounds 0.015, 10 rad/s and 1.5°. A tangential
+// stiffness 12.5 % low moves e_t by 0.083 at 5° and the spin by 25 rad/s (tried); a friction
+// coefficient 15 % off moves e_t by 0.023 at 50° (the sliding formula).
 TEST(ObliqueImpact, Test4AgainstPublishedCurves) {
   struct Point {
     double theta, value;
