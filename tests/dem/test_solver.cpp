@@ -331,8 +331,12 @@ TEST(DemSolver, RayleighTimeCheck) {
 TEST(DemSolver, ReductionsMatchSerialSums) {
   auto p = box_params(0.4, 0.7, 0.15);
   p.gravity = Vec3{3, 0, -9};
-  DemSolver s(p, make_grains(cluster(17, 0.0)));
-  s.run(300);
+  // Touching grains (gap 0) whose lowest layer sits on the bed and first column on the back wall,
+  // 20 steps in: about half of the 144 lattice neighbours and of the 32 wall neighbours pressed.
+  auto grains = cluster(17, 0.0);
+  for (auto& g : grains) g.x = g.x - Vec3{0.046, 0, 0.046};
+  DemSolver s(p, make_grains(grains));
+  s.run(20);
   HostGrains h(s.grains().capacity());
   deep_copy_grains(h, s.grains());
   double ke = 0, kr = 0, pe = 0;
@@ -349,26 +353,73 @@ TEST(DemSolver, ReductionsMatchSerialSums) {
   EXPECT_NEAR(e.kinetic_rotational, kr, 1e-12 * kr);
   EXPECT_NEAR(e.potential, pe, 1e-12 * std::fabs(pe));
   EXPECT_NEAR(norm(s.momentum() - P), 0.0, 1e-12 * norm(P) + 1e-18);
-  // contacts: slots with overlap > 0 are exactly the pairs closer than r_i + r_j
-  const auto c = s.contacts();
-  auto off = Kokkos::create_mirror_view_and_copy(HostSpace(), c.offsets);
-  auto nb = Kokkos::create_mirror_view_and_copy(HostSpace(), c.neighbors);
-  int n = 0;
+  // Contacts, at the state after the step: integrate_final moves only v and w, so x is the x the
+  // forces (and the slots' overlaps) were computed from. The device reductions against serial
+  // loops over the same stored values: a count and a maximum do not depend on the order, so they
+  // must be equal exactly (the maximum is; the wall overlaps are recomputed here from x, which a
+  // backend that fuses multiply-adds, CUDA, may round differently in the last bit: 4 ulps).
+  const DemCheckpoint c = s.save();
+  int n_slots = 0, n_wall = 0;
   double omax = 0;
-  for (int i = 0; i < h.n_owned; ++i)
-    for (int q = off(i); q < off(i + 1); ++q) {
-      const int j = nb(q);
-      const double d = norm(load3(h.x, i) - load3(h.x, j));
-      if (d < h.r(i) + h.r(j)) {
-        ++n;
-        omax = std::max(omax, (h.r(i) + h.r(j) - d) / std::min(h.r(i), h.r(j)));
+  for (int i = 0; i < h.n_owned; ++i) {
+    for (int q = c.offsets(i); q < c.offsets(i + 1); ++q)
+      if (c.overlap(q) > 0) {
+        ++n_slots;
+        omax = std::max(omax, c.overlap(q) / std::min(h.r(i), h.r(c.neighbors(q))));
       }
+    for (int b = c.wall_touch(i); b; b &= b - 1) ++n_wall;
+    for (const WallSpec& w : p.walls) {
+      Vec3 en;
+      const double d = wall_overlap(w.geom, load3(h.x, i), h.r(i), en);
+      if (d > 0) omax = std::max(omax, d / h.r(i));
     }
-  EXPECT_GT(n, 0);
-  // positions moved in the final half step after the forces: compare with the list's state
-  EXPECT_NEAR(s.n_contacts(), n, 2);
-  EXPECT_GT(s.max_overlap_ratio(), 0.0);
-  EXPECT_LT(s.max_overlap_ratio(), 0.05);
+  }
+  EXPECT_EQ(s.n_contacts(), n_slots);
+  EXPECT_EQ(s.n_wall_contacts(), n_wall);
+  EXPECT_DOUBLE_EQ(s.max_overlap_ratio(), omax);
+  // And the stored contacts are the geometric ones: every pair of the 64 grains (not the list)
+  // closer than r_i + r_j, with the overlap r_i + r_j - |x_i - x_j| (the contact kernel's
+  // arithmetic: equal to the last bit on the host backend, a few ulps of r_i + r_j where the
+  // device fuses multiply-adds), and every grain-wall overlap has its touch bit.
+  int n_pairs = 0;
+  double pair_max = 0;
+  bool exact_bits = true;
+  std::map<std::pair<int, int>, double> stored;
+  for (int i = 0; i < h.n_owned; ++i)
+    for (int q = c.offsets(i); q < c.offsets(i + 1); ++q)
+      if (c.overlap(q) > 0) stored[{std::min(i, c.neighbors(q)), std::max(i, c.neighbors(q))}] = c.overlap(q);
+  for (int i = 0; i < h.n_owned; ++i)
+    for (int j = i + 1; j < h.n_owned; ++j) {
+      const Vec3 d = load3(h.x, i) - load3(h.x, j);
+      const double radsum = h.r(i) + h.r(j), rsq = dot(d, d);
+      if (rsq >= radsum * radsum) continue;
+      ++n_pairs;
+      const double delta = radsum - std::sqrt(rsq);
+      pair_max = std::max(pair_max, delta / std::min(h.r(i), h.r(j)));
+      auto it = stored.find({i, j});
+      ASSERT_NE(it, stored.end()) << i << " " << j;
+      EXPECT_NEAR(it->second, delta, 4e-16 * radsum) << i << " " << j;
+      exact_bits = exact_bits && it->second == delta;
+    }
+  int n_wall_geometric = 0;
+  for (int i = 0; i < h.n_owned; ++i)
+    for (std::size_t w = 0; w < p.walls.size(); ++w) {
+      Vec3 en;
+      const bool touch = wall_overlap(p.walls[w].geom, load3(h.x, i), h.r(i), en) > 0;
+      n_wall_geometric += touch;
+      EXPECT_EQ(touch, ((c.wall_touch(i) >> w) & 1) != 0) << i << " wall " << w;
+    }
+  EXPECT_EQ(n_pairs, n_slots);
+  EXPECT_EQ(n_wall_geometric, n_wall);
+  EXPECT_LE(pair_max, omax);
+  // the state is one that tests something: grain and wall contacts, overlaps of Hertz size
+  EXPECT_GT(n_pairs, 10);
+  EXPECT_GT(n_wall, 0);
+  EXPECT_GT(omax, 0.0);
+  EXPECT_LT(omax, 0.05);
+  std::printf("reductions: %d grain contacts, %d wall contacts, max overlap ratio %.6e (%s); overlaps %s\n",
+              n_slots, n_wall, omax, s.max_overlap_ratio() == omax ? "equal" : "within 4 ulps",
+              exact_bits ? "equal to the last bit" : "within 4 ulps");
 }
 
 // --- Energy: the stored elastic energy and the budget's closure ---
@@ -723,26 +774,85 @@ TEST(DemSolver, DampedCollisionHalfStepCountIsFirstOrder) {
   EXPECT_LT(worst[0] / worst[1], 2.2);
 }
 
+// The pair's slot (two grains: one slot) and their centres after a step.
+struct PairSlot {
+  Vec3 shear, en;
+  double overlap = 0;
+};
+PairSlot pair_slot(const DemSolver& s) {
+  const auto& L = s.neighbor_list();
+  auto sh = Kokkos::create_mirror_view_and_copy(HostSpace(), L.shear);
+  auto ov = Kokkos::create_mirror_view_and_copy(HostSpace(), L.overlap);
+  auto x = Kokkos::create_mirror_view_and_copy(HostSpace(), s.grains().x);
+  PairSlot p;
+  p.shear = load3(sh, 0);
+  p.overlap = ov(0);
+  const Vec3 d = load3(x, 0) - load3(x, 1);
+  p.en = (1.0 / norm(d)) * d;
+  return p;
+}
+
+// Largest |(B(t) - B(0)) - N(t)| / E_k0 over a collision, N(t) the energy the history spring
+// creates without work (below); also the largest |N| / E_k0 and the sliding loss / E_k0.
+struct ObliqueClosure {
+  double mismatch = 0, nonconservative = 0, sliding = 0;
+};
+ObliqueClosure oblique_closure(double dt_fraction) {
+  const double tc = hertz_contact_time(7e7, 0.3, 2650, 0.004, 1.0);
+  const double dt = tc * dt_fraction;
+  DemSolver s = pair_collision(0.4, 0.5, dt, Vec3{0.5, 0.3, 0.1}, Vec3{0, 50, 200});
+  EXPECT_EQ(s.neighbor_list().n_slots, 1);
+  const double Gs = mixed_G(7e7, 0.3, 7e7, 0.3), Rs = 0.002;
+  const auto kt = [&](double delta) { return delta > 0 ? 8 * Gs * std::sqrt(Rs * delta) : 0.0; };
+  const double scale = budget(s).kinetic, b0 = budget(s).total();
+  ObliqueClosure out;
+  PairSlot prev = pair_slot(s);
+  double created = 0;
+  const int steps = static_cast<int>(2 * tc / dt);
+  for (int k = 0; k < steps; ++k) {
+    s.step();
+    const PairSlot now = pair_slot(s);
+    if (now.overlap > 0) {
+      const Vec3 proj = prev.shear - dot(prev.shear, now.en) * now.en;
+      const double k1 = kt(now.overlap), k0 = kt(prev.overlap);
+      created += k1 * dot(now.shear, proj) - 0.5 * k1 * dot(now.shear, now.shear) -
+                 0.5 * k0 * dot(prev.shear, prev.shear);
+    }
+    prev = now;
+    out.mismatch = std::max(out.mismatch, std::fabs(budget(s).total() - b0 - created) / scale);
+    out.nonconservative = std::max(out.nonconservative, std::fabs(created) / scale);
+  }
+  out.sliding = s.dissipated().sliding / scale;
+  return out;
+}
+
 TEST(DemSolver, ObliqueFrictionalCollisionBudget) {
   // Oblique, spinning, e = 0.4, mu = 0.5: sliding, tangential damping and the tangential spring
   // enter. LIGGGHTS' history model is not conservative: its spring force k_t(delta) xi changes
-  // with the overlap at a fixed xi, so k_t |xi|^2 / 2 changes by (1/2) dk_t |xi|^2 without work
-  // being done (and the projection of xi on the rotating tangent plane drops its normal part).
-  // That residual does not depend on dt (measured 4.9e-2 of E_k0 at dt = t_c/600 and 4.8e-2 at
-  // t_c/1200 for this collision). Bound 0.1; without the elastic energy (0.29 of E_k0 stored
-  // mid-contact) the closure would fail it.
-  const double tc = hertz_contact_time(7e7, 0.3, 2650, 0.004, 1.0);
-  const double dt = tc / 600;
-  DemSolver s = pair_collision(0.4, 0.5, dt, Vec3{0.5, 0.3, 0.1}, Vec3{0, 50, 200});
-  const double scale = budget(s).kinetic;
-  const ClosureRun c = closure_run(s, static_cast<int>(2 * tc / dt), scale);
-  const Dissipation d = s.dissipated();
+  // with the overlap at a fixed xi, and the projection of xi on the rotating tangent plane drops its
+  // normal part, so the budget does not close (4.7e-2 of E_k0 mid-contact, the same at half the
+  // step). That part is computed here per step from the slot's springs: with k = k_t(delta_{n+1}),
+  // k' = k_t(delta_n), P the projection on the new tangent plane, the step's spring energy change
+  // k|xi_{n+1}|^2/2 - k'|xi_n|^2/2, minus the work k xi_{n+1}.(xi_{n+1} - P xi_n) the spring force
+  // takes from the grains, plus the slip-cone loss counted as sliding (k|xi_trial| - k|xi_{n+1}|)
+  // |xi_{n+1}|, sums (in stick and in slip alike) to N_n = k xi_{n+1}.P xi_n - k|xi_{n+1}|^2/2 -
+  // k'|xi_n|^2/2 (4.6e-2 of E_k0 at most, at either step). What is left of B - B0 - N is the error
+  // of taking the spring's work with the half-step contact velocity that loaded it: 1.50e-3 of E_k0
+  // at dt = t_c/600, 7.5e-4 at t_c/1200 (ratio 2.00, first order). Bounds 2e-3 and 1e-3, halving dt
+  // must halve it ([1.8, 2.2]); the sliding loss (0.34 of E_k0) counted 15 % wrong moves the
+  // closure by 0.05.
+  const ObliqueClosure c1 = oblique_closure(1.0 / 600), c2 = oblique_closure(1.0 / 1200);
   std::printf(
-      "oblique collision: closure max %.3e of E_k0, elastic max %.3e, dissipated normal %.4f sliding %.4f\n",
-      c.worst, c.elastic_max / scale, d.normal / scale, d.sliding / scale);
-  EXPECT_GT(d.sliding, 0.1 * scale);
-  EXPECT_GT(c.elastic_max, 0.15 * scale);
-  EXPECT_LT(c.worst, 0.1);
+      "oblique collision: spring energy created without work max %.3e of E_k0 (dt = t_c/600), %.3e "
+      "(t_c/1200); what the budget leaves beside it %.3e, %.3e (ratio %.3f); sliding %.4f\n",
+      c1.nonconservative, c2.nonconservative, c1.mismatch, c2.mismatch, c1.mismatch / c2.mismatch,
+      c1.sliding);
+  EXPECT_GT(c1.sliding, 0.1);
+  EXPECT_GT(c1.nonconservative, 0.02);  // the effect the test accounts for is there
+  EXPECT_LT(c1.mismatch, 2e-3);
+  EXPECT_LT(c2.mismatch, 1e-3);
+  EXPECT_GT(c1.mismatch / c2.mismatch, 1.8);
+  EXPECT_LT(c1.mismatch / c2.mismatch, 2.2);
 }
 
 TEST(DemSolver, SlidingDissipationIsTheWorkOfFriction) {
