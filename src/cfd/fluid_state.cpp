@@ -1,14 +1,19 @@
-// FluidSolver: stages of the two-phase VOF step (see header for the algorithm).
+// FluidSolver state: allocation of the fields, the solid cells and face masks (the boundary
+// conditions), the set-up of the slurry fraction, the coupling's fields (void fraction, mixture
+// inertia), the outflow sink, host copies and the checkpoint's save and restore. The stages of a step
+// not yet in a file of their own follow.
 #include "src/cfd/fluid_solver.hpp"
 
 #include <algorithm>
 #include <cmath>
 #include <stdexcept>
+#include <string>
+#include <vector>
 
 #include "kernels/cfd/thinc.hpp"
 #include "kernels/cfd/upwind_tvd.hpp"
 #include "kernels/cfd/viscous_stress.hpp"
-#include "src/cfd/launch.hpp"
+#include "src/cfd/fluid_solver_detail.hpp"
 
 namespace hdz::cfd {
 namespace detail {
@@ -39,32 +44,9 @@ struct reduction_identity<hdz::cfd::detail::Sum2> {
 namespace hdz::cfd {
 
 using detail::Sum2;
+using namespace detail;
 
 namespace {
-
-Ext3 face_policy(const MacGrid& g, int d) { return Ext3{{g.nface(d, 0), g.nface(d, 1), g.nface(d, 2)}}; }
-Ext3 cell_policy(const MacGrid& g) { return Ext3{{g.n[0], g.n[1], g.n[2]}}; }
-// Edges of family f (edge_family): nodes along its two axes, cells along the third.
-Ext3 edge_policy(const MacGrid& g, int f) {
-  int d, e, t;
-  edge_axes(f, d, e, t);
-  Ext3 x;
-  x.n[d] = g.nface(d, d);
-  x.n[e] = g.nface(e, e);
-  x.n[t] = g.n[t];
-  return x;
-}
-
-// Density of the face (D; I): mean of the two cells (the open top face: the cell below).
-KOKKOS_INLINE_FUNCTION double face_density(const MacGrid& g, const Field3<>& rho, int D, const int* I) {
-  int L[3] = {I[0], I[1], I[2]};
-  L[D] -= 1;
-  const double rl = cell_value(g, rho, L[0], L[1], L[2], -1.0);
-  const double rr = cell_value(g, rho, I[0], I[1], I[2], -1.0);
-  if (rr < 0.0) return rl;
-  if (rl < 0.0) return rr;
-  return 0.5 * (rl + rr);
-}
 
 // Component D of a cell-centred vector field on the face (D; I) between cells L and I: the mean
 // over those of the two that are fluid cells (0 if neither is).
@@ -1223,80 +1205,6 @@ double FluidSolver::stable_dt() const {
   return std::min(dt, prm_.dt_max);
 }
 
-double FluidSolver::slurry_volume() const {
-  const Field3<> a = alpha_, eps = eps_;
-  const Flag3<> solid = solid_;
-  const double vol = g_.cell_volume();
-  double s = 0.0;
-  reduce3(
-      "hdz::cfd::slurry_volume", cell_policy(g_),
-      KOKKOS_LAMBDA(int i, int j, int k, double& acc) {
-        if (!solid(i, j, k)) acc += eps(i, j, k) * a(i, j, k) * vol;
-      },
-      s);
-  return s;
-}
-
-double FluidSolver::alpha_min() const {
-  const Field3<> a = alpha_;
-  double m = 0.0;
-  reduce3(
-      "hdz::cfd::alpha_min", cell_policy(g_),
-      KOKKOS_LAMBDA(int i, int j, int k, double& acc) { acc = math::fmin(acc, a(i, j, k)); },
-      Kokkos::Min<double>(m));
-  return m;
-}
-
-double FluidSolver::alpha_max() const {
-  const Field3<> a = alpha_;
-  double m = 0.0;
-  reduce3(
-      "hdz::cfd::alpha_max", cell_policy(g_),
-      KOKKOS_LAMBDA(int i, int j, int k, double& acc) { acc = math::fmax(acc, a(i, j, k)); },
-      Kokkos::Max<double>(m));
-  return m;
-}
-
-double FluidSolver::max_speed() const {
-  double best = 0.0;
-  for (int d = 0; d < 3; ++d) {
-    const Field3<> u = u_.c[d];
-    double m = 0.0;
-    reduce3(
-        "hdz::cfd::max_speed", face_policy(g_, d),
-        KOKKOS_LAMBDA(int i, int j, int k, double& acc) { acc = math::fmax(acc, math::fabs(u(i, j, k))); },
-        Kokkos::Max<double>(m));
-    best = std::max(best, m);
-  }
-  return best;
-}
-
-double FluidSolver::max_divergence() const {
-  const MacGrid g = g_;
-  const MaskSet M{{mask_[0], mask_[1], mask_[2]}};
-  const FaceSet<> U = u_, EF = eps_face_;
-  const Flag3<> solid = solid_;
-  double m = 0.0;
-  reduce3(
-      "hdz::cfd::max_divergence", cell_policy(g),
-      KOKKOS_LAMBDA(int i, int j, int k, double& acc) {
-        if (solid(i, j, k)) return;
-        double s = 0.0;
-        for (int d = 0; d < 3; ++d) {
-          if (g.flat(d)) continue;
-          int P[3] = {i, j, k};
-          P[d] += 1;
-          s += (face_value(g, U.c[d], M.c[d], d, P[0], P[1], P[2]) *
-                    face_value(g, EF.c[d], M.c[d], d, P[0], P[1], P[2]) -
-                face_value(g, U.c[d], M.c[d], d, i, j, k) * face_value(g, EF.c[d], M.c[d], d, i, j, k)) /
-               g.h[d];
-        }
-        acc = math::fmax(acc, math::fabs(s));
-      },
-      Kokkos::Max<double>(m));
-  return m;
-}
-
 std::vector<double> FluidSolver::host_cell_field(const Field3<>& f) const {
   auto h = Kokkos::create_mirror_view(f);
   Kokkos::deep_copy(h, f);
@@ -1329,37 +1237,6 @@ std::vector<double> FluidSolver::host_cell_velocity(int d) const {
         out.push_back(0.5 * (at(i, j, k) + at(P[0], P[1], P[2])));
       }
   return out;
-}
-
-double FluidSolver::front_position() const {
-  const auto a = host_cell_field(alpha_);
-  const int nx = g_.n[0], ny = g_.n[1], nz = g_.n[2];
-  double best = 0.0;
-  for (int j = 0; j < ny; ++j) {
-    auto A = [&](int i) { return a[(std::size_t(i) * ny + j) * nz + 0]; };
-    int last = -1;
-    for (int i = 0; i < nx; ++i)
-      if (A(i) >= 0.5) last = i;
-    if (last < 0) continue;
-    double x = (last + 0.5) * g_.h[0];
-    if (last + 1 < nx) {
-      const double a0 = A(last), a1 = A(last + 1);
-      x += (a0 - 0.5) / (a0 - a1) * g_.h[0];
-    } else {
-      x = nx * g_.h[0];
-    }
-    best = std::max(best, x);
-  }
-  return best;
-}
-
-double FluidSolver::column_height() const {
-  const auto a = host_cell_field(alpha_);
-  const int ny = g_.n[1], nz = g_.n[2];
-  double s = 0.0;
-  for (int j = 0; j < ny; ++j)
-    for (int k = 0; k < nz; ++k) s += a[(std::size_t(0) * ny + j) * nz + k] * g_.h[2];
-  return s / ny;
 }
 
 FluidState FluidSolver::save_state() const {

@@ -1,0 +1,38 @@
+// Private pieces shared by the fluid solver's source files (src/cfd/*.cpp): the launch extents of the
+// MAC grid's cell, face and edge fields and the face density every stage reads. Not part of the
+// interface (src/cfd/fluid_solver.hpp is).
+#pragma once
+
+#include "kernels/cfd/mac_grid.hpp"
+#include "kernels/cfd/viscous_stress.hpp"
+#include "src/cfd/launch.hpp"
+
+namespace hdz::cfd::detail {
+
+inline Ext3 face_policy(const MacGrid& g, int d) {
+  return Ext3{{g.nface(d, 0), g.nface(d, 1), g.nface(d, 2)}};
+}
+inline Ext3 cell_policy(const MacGrid& g) { return Ext3{{g.n[0], g.n[1], g.n[2]}}; }
+// Edges of family f (edge_family): nodes along its two axes, cells along the third.
+inline Ext3 edge_policy(const MacGrid& g, int f) {
+  int d, e, t;
+  edge_axes(f, d, e, t);
+  Ext3 x;
+  x.n[d] = g.nface(d, d);
+  x.n[e] = g.nface(e, e);
+  x.n[t] = g.n[t];
+  return x;
+}
+
+// Density of the face (D; I): mean of the two cells (the open top face: the cell below).
+KOKKOS_INLINE_FUNCTION double face_density(const MacGrid& g, const Field3<>& rho, int D, const int* I) {
+  int L[3] = {I[0], I[1], I[2]};
+  L[D] -= 1;
+  const double rl = cell_value(g, rho, L[0], L[1], L[2], -1.0);
+  const double rr = cell_value(g, rho, I[0], I[1], I[2], -1.0);
+  if (rr < 0.0) return rl;
+  if (rl < 0.0) return rr;
+  return 0.5 * (rl + rr);
+}
+
+}  // namespace hdz::cfd::detail
