@@ -3,14 +3,19 @@
 // coupling can set a void fraction eps_f and a particle force density f_p per cell.
 //
 // One step(dt) runs the stages in this order (each a public method, so a task graph can call
-// them one by one):
+// them one by one; the file in src/cfd/ that holds each in brackets):
 //   update_viscosity()     mu from the shear rate of u^n and alpha^n (reads u, alpha; writes mu)
+//                          [rheology.cpp]
 //   advect_vof(dt)         alpha^n -> alpha^{n+1} (split THINC + Weymouth–Yue; reads u, eps_f)
+//                          [vof_advection.cpp]
 //   momentum_predictor(dt) u* = u^n - dt (u.grad)u + dt (g - grad p^n/(eps rho) - f_p/(eps rho))
-//                          (limited second-order upwind advection; writes u*)
+//                          (limited second-order upwind advection; writes u*) [momentum_predictor.cpp]
 //   viscous_solve(dt)      (rho/dt - div 2 mu D) u** = rho/dt u*  (implicit, CG; writes u*)
-//   pressure_projection(dt) solve -div(dt/rho grad dp) = -div(eps u**) (MG-PCG)
-//   correct(dt)            u^{n+1} = u** - dt grad dp/(eps rho), p^{n+1} = p^n + dp
+//                          [viscous_solve.cpp; the operator in viscous_operator.cpp]
+//   pressure_projection(dt) solve -div(dt/rho grad dp) = -div(eps u**) (MG-PCG) [projection.cpp]
+//   correct(dt)            u^{n+1} = u** - dt grad dp/(eps rho), p^{n+1} = p^n + dp [projection.cpp]
+// step() and stable_dt() are in fluid_step.cpp; allocation, boundary masks, set-up, coupling
+// fields and the checkpoint in fluid_state.cpp; the diagnostics in fluid_diagnostics.cpp.
 #pragma once
 
 #include <cstdint>
