@@ -1,6 +1,8 @@
-// Multigrid-preconditioned conjugate gradients for the pressure Poisson equation (see header).
+// Multigrid-preconditioned conjugate gradients for the pressure Poisson equation (see header): the
+// hierarchy, its coefficients, the V-cycle, and the fine level's vectors for the CG of pcg.hpp.
 #include "src/cfd/poisson_mg.hpp"
 #include "src/cfd/launch.hpp"
+#include "src/cfd/pcg.hpp"
 
 #include <cmath>
 #include <stdexcept>
@@ -82,6 +84,44 @@ double dot(Field3<> a, Field3<> b) {
       KOKKOS_LAMBDA(int i, int j, int k, double& acc) { acc += a(i, j, k) * b(i, j, k); }, s);
   return s;
 }
+
+// The fine level's vectors as pcg() works on them; the V-cycle preconditions.
+struct PoissonCgSystem {
+  PoissonMG* mg;
+  Field3<> x, r, z, p, q;
+  Ext3 e;
+  double first_direction() {
+    mg->precondition(r, z);
+    const Field3<> zz = z, pp = p;
+    for3(
+        "hdz::cfd::pcg_first_direction", e,
+        KOKKOS_LAMBDA(int i, int j, int k) { pp(i, j, k) = zz(i, j, k); });
+    return dot(r, z);
+  }
+  double apply() {
+    mg->apply(p, q);
+    return dot(p, q);
+  }
+  double update(double a) {
+    const Field3<> xx = x, rr = r, pp = p, qq = q;
+    for3(
+        "hdz::cfd::pcg_update", e, KOKKOS_LAMBDA(int i, int j, int k) {
+          xx(i, j, k) += a * pp(i, j, k);
+          rr(i, j, k) -= a * qq(i, j, k);
+        });
+    return dot(r, r);
+  }
+  double precondition() {
+    mg->precondition(r, z);
+    return dot(r, z);
+  }
+  void direction(double bta) {
+    const Field3<> zz = z, pp = p;
+    for3(
+        "hdz::cfd::pcg_direction", e,
+        KOKKOS_LAMBDA(int i, int j, int k) { pp(i, j, k) = zz(i, j, k) + bta * pp(i, j, k); });
+  }
+};
 
 }  // namespace
 
@@ -358,43 +398,14 @@ PoissonStats PoissonMG::solve(Field3<> x, Field3<> b, double rtol, double atol, 
   st.rhs_norm = std::sqrt(dot(b, b));
   residual(op, x, b, r_);
   if (singular()) remove_mean(r_);
-  double rn = std::sqrt(dot(r_, r_));
+  const double rn = std::sqrt(dot(r_, r_));
   const double target = std::fmax(rtol * st.rhs_norm, atol);
-  if (rn <= target) {
-    st.residual = rn;
-    Kokkos::Profiling::popRegion();
-    return st;
-  }
-  precondition(r_, z_);
-  const Field3<> r = r_, z = z_, p = p_, q = q_;
-  const int n0 = L.n[0], n1 = L.n[1], n2 = L.n[2];
-  for3(
-      "hdz::cfd::pcg_first_direction", Ext3{{n0, n1, n2}},
-      KOKKOS_LAMBDA(int i, int j, int k) { p(i, j, k) = z(i, j, k); });
-  double rz = dot(r_, z_);
-  for (int it = 1; it <= max_iter; ++it) {
-    apply(p, q);
-    const double pq = dot(p, q);
-    if (!(pq > 0.0)) break;
-    const double a = rz / pq;
-    for3(
-        "hdz::cfd::pcg_update", Ext3{{n0, n1, n2}}, KOKKOS_LAMBDA(int i, int j, int k) {
-          x(i, j, k) += a * p(i, j, k);
-          r(i, j, k) -= a * q(i, j, k);
-        });
-    rn = std::sqrt(dot(r, r));
-    st.iterations = it;
-    if (rn <= target) break;
-    precondition(r, z);
-    const double rz_new = dot(r, z);
-    const double bta = rz_new / rz;
-    rz = rz_new;
-    for3(
-        "hdz::cfd::pcg_direction", Ext3{{n0, n1, n2}},
-        KOKKOS_LAMBDA(int i, int j, int k) { p(i, j, k) = z(i, j, k) + bta * p(i, j, k); });
-  }
-  if (singular()) remove_mean(x);
-  st.residual = rn;
+  PoissonCgSystem sys{this, x, r_, z_, p_, q_, Ext3{{L.n[0], L.n[1], L.n[2]}}};
+  const PcgResult res = pcg(sys, rn, target, max_iter);
+  // A guess that meets the target already is returned as it came.
+  if (rn > target && singular()) remove_mean(x);
+  st.iterations = res.iterations;
+  st.residual = res.residual;
   Kokkos::Profiling::popRegion();
   return st;
 }

@@ -1,12 +1,13 @@
-// FluidSolver::viscous_solve: conjugate gradients on the implicit viscous step, preconditioned by
-// the operator's diagonal or by one multigrid V-cycle per velocity component (built here), with
-// the warm start from the last step's increment.
+// FluidSolver::viscous_solve: conjugate gradients (pcg.hpp) on the implicit viscous step,
+// preconditioned by the operator's diagonal or by one multigrid V-cycle per velocity component
+// (built here), with the warm start from the last step's increment.
 #include <algorithm>
 #include <cmath>
 #include <stdexcept>
 
 #include "src/cfd/fluid_solver.hpp"
 #include "src/cfd/fluid_solver_detail.hpp"
+#include "src/cfd/pcg.hpp"
 
 namespace hdz::cfd {
 namespace detail {
@@ -37,6 +38,80 @@ struct reduction_identity<hdz::cfd::detail::Sum2> {
 namespace hdz::cfd {
 
 using namespace detail;
+
+namespace {
+
+// The viscous step's vectors on the faces of the three components as pcg() works on them: x is
+// u (us_), faces that are not unknowns hold r = z = p = 0 and add nothing. mgp: the V-cycles
+// precondition; else the diagonal, z = r / diag formed in the update's pass with r.z.
+struct ViscousCgSystem {
+  FluidSolver* fs;
+  MacGrid g;
+  FaceSet<> xs, rs, zs, ps, qs, dgs;
+  double dt;
+  bool mgp;
+  double rz_update = 0.0;  // r.z of the last update (diagonal preconditioner)
+
+  double first_direction() {  // the diagonal's z and p = z come with the initial residual
+    if (mgp) {
+      fs->precondition_viscous(rs, zs);
+      for (int d = 0; d < 3; ++d) Kokkos::deep_copy(ps.c[d], zs.c[d]);
+    }
+    return fs->face_dot(rs, zs);
+  }
+  // q = A p and p.q in one pass.
+  double apply() { return fs->apply_viscous(ps, qs, dt, 0.0); }
+  double update(double al) {
+    double rr = 0.0, rz_new = 0.0;
+    for (int d = 0; d < 3; ++d) {
+      const Field3<> x = xs.c[d], q = qs.c[d], r = rs.c[d], z = zs.c[d], p = ps.c[d], dg = dgs.c[d];
+      Sum2 part;
+      if (mgp) {  // z comes from the V-cycles (precondition)
+        reduce3(
+            "hdz::cfd::viscous_cg_update_mg", face_policy(g, d),
+            KOKKOS_LAMBDA(int i, int j, int k, double& acc) {
+              x(i, j, k) += al * p(i, j, k);
+              const double rv = r(i, j, k) - al * q(i, j, k);
+              r(i, j, k) = rv;
+              acc += rv * rv;
+            },
+            part.v[0]);
+      } else {
+        reduce3(
+            "hdz::cfd::viscous_cg_update", face_policy(g, d),
+            KOKKOS_LAMBDA(int i, int j, int k, Sum2& acc) {
+              x(i, j, k) += al * p(i, j, k);
+              const double rv = r(i, j, k) - al * q(i, j, k);
+              const double zv = rv / dg(i, j, k);
+              r(i, j, k) = rv;
+              z(i, j, k) = zv;
+              acc.v[0] += rv * rv;
+              acc.v[1] += rv * zv;
+            },
+            Kokkos::Sum<Sum2>(part));
+      }
+      rr += part.v[0];
+      rz_new += part.v[1];
+    }
+    rz_update = rz_new;
+    return rr;
+  }
+  double precondition() {
+    if (!mgp) return rz_update;
+    fs->precondition_viscous(rs, zs);
+    return fs->face_dot(rs, zs);
+  }
+  void direction(double bt) {
+    for (int d = 0; d < 3; ++d) {
+      const Field3<> z = zs.c[d], p = ps.c[d];
+      for3(
+          "hdz::cfd::viscous_cg_direction", face_policy(g, d),
+          KOKKOS_LAMBDA(int i, int j, int k) { p(i, j, k) = z(i, j, k) + bt * p(i, j, k); });
+    }
+  }
+};
+
+}  // namespace
 
 void FluidSolver::viscous_solve(double dt) {
   Kokkos::Profiling::pushRegion("hdz::cfd::viscous_solve");
@@ -92,72 +167,14 @@ void FluidSolver::viscous_solve(double dt) {
     bnorm2 += s;
   }
   const bool mgp = prm_.viscous_multigrid;
-  if (mgp) {
-    build_viscous_preconditioner(dt);
-    precondition_viscous(cg_r_, cg_z_);
-    for (int d = 0; d < 3; ++d) Kokkos::deep_copy(cg_p_.c[d], cg_z_.c[d]);
-  }
-  double rz = face_dot(cg_r_, cg_z_);
-  double rn = std::sqrt(face_dot(cg_r_, cg_r_));
+  if (mgp) build_viscous_preconditioner(dt);
+  const double rn = std::sqrt(face_dot(cg_r_, cg_r_));
   // Relative to the larger of |b| and |r0|: a fluid at rest set in motion by a lid has b = 0.
   const double target = prm_.viscous_rtol * std::max(std::sqrt(bnorm2), rn);
-  int it = 0;
-  while (rn > target && it < prm_.viscous_max_iter) {
-    ++it;
-    // q = A p and p.q in one pass; the update returns r.r and r.z (faces that are not unknowns
-    // hold r = z = p = 0 and add nothing).
-    const double pq = apply_viscous(cg_p_, cg_q_, dt, 0.0);
-    if (!(pq > 0.0)) break;
-    const double al = rz / pq;
-    double rr = 0.0, rz_new = 0.0;
-    for (int d = 0; d < 3; ++d) {
-      const Field3<> x = us_.c[d], q = cg_q_.c[d], r = cg_r_.c[d], z = cg_z_.c[d], p = cg_p_.c[d],
-                     dg = diag_.c[d];
-      Sum2 part;
-      if (mgp) {  // z comes from the V-cycles below
-        reduce3(
-            "hdz::cfd::viscous_cg_update_mg", face_policy(g, d),
-            KOKKOS_LAMBDA(int i, int j, int k, double& acc) {
-              x(i, j, k) += al * p(i, j, k);
-              const double rv = r(i, j, k) - al * q(i, j, k);
-              r(i, j, k) = rv;
-              acc += rv * rv;
-            },
-            part.v[0]);
-      } else {
-        reduce3(
-            "hdz::cfd::viscous_cg_update", face_policy(g, d),
-            KOKKOS_LAMBDA(int i, int j, int k, Sum2& acc) {
-              x(i, j, k) += al * p(i, j, k);
-              const double rv = r(i, j, k) - al * q(i, j, k);
-              const double zv = rv / dg(i, j, k);
-              r(i, j, k) = rv;
-              z(i, j, k) = zv;
-              acc.v[0] += rv * rv;
-              acc.v[1] += rv * zv;
-            },
-            Kokkos::Sum<Sum2>(part));
-      }
-      rr += part.v[0];
-      rz_new += part.v[1];
-    }
-    rn = std::sqrt(rr);
-    if (mgp) {
-      if (rn <= target) break;  // converged: no new direction needed
-      precondition_viscous(cg_r_, cg_z_);
-      rz_new = face_dot(cg_r_, cg_z_);
-    }
-    const double bt = rz_new / rz;
-    rz = rz_new;
-    for (int d = 0; d < 3; ++d) {
-      const Field3<> z = cg_z_.c[d], p = cg_p_.c[d];
-      for3(
-          "hdz::cfd::viscous_cg_direction", face_policy(g, d),
-          KOKKOS_LAMBDA(int i, int j, int k) { p(i, j, k) = z(i, j, k) + bt * p(i, j, k); });
-    }
-  }
-  stats_.viscous_iterations = it;
-  stats_.viscous_residual = rn;
+  ViscousCgSystem sys{this, g, us_, cg_r_, cg_z_, cg_p_, cg_q_, diag_, dt, mgp};
+  const PcgResult res = pcg(sys, rn, target, prm_.viscous_max_iter);
+  stats_.viscous_iterations = res.iterations;
+  stats_.viscous_residual = res.residual;
   if (warm) {
     for (int d = 0; d < 3; ++d) {
       const Field3<> x = us_.c[d], V = visc_inc_.c[d];
