@@ -20,6 +20,7 @@
 #include "kernels/cfd/herschel_bulkley.hpp"
 #include "kernels/cfd/mac_grid.hpp"
 #include "src/cfd/poisson_mg.hpp"
+#include "src/core_base/slope.hpp"
 
 namespace hdz::cfd {
 
@@ -36,7 +37,7 @@ struct FluidParams {
   bool periodic_x = false, periodic_y = false;
   bool top_open = true;                      // atmospheric top; else a wall moving with lid_velocity
   double lid_velocity[3] = {0.0, 0.0, 0.0};  // tangential (x, y) velocity of a top wall
-  double gravity[3] = {9.81 * 0.30901699437494745, 0.0, -9.81 * 0.9510565162951535};  // 18°
+  double gravity[3] = {kReferenceGravity[0], kReferenceGravity[1], kReferenceGravity[2]};  // 18°
   std::vector<Box> solids;  // rigid blocks (the barrier)
 
   double rho_slurry = 1600.0, rho_air = 1.0;

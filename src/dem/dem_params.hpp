@@ -8,6 +8,7 @@
 
 #include "kernels/dem/hertz_mindlin.hpp"
 #include "kernels/dem/wall_geometry.hpp"
+#include "src/core_base/slope.hpp"
 
 namespace hdz {
 namespace dem {
@@ -47,13 +48,18 @@ struct WallSpec {
   }
 };
 
+/// Fractions of the Rayleigh time (of the smallest grain) above which a step is refused (unless
+/// forced: its Hertzian contacts are resolved by < ~10 steps; see docs/dem.md) or warned about.
+constexpr double kRayleighRefuse = 0.5;
+constexpr double kRayleighWarn = 0.2;
+
 struct DemParams {
   std::vector<Material> materials;       ///< grain and wall materials
   std::vector<double> restitution;       ///< n_mat x n_mat, row-major
   std::vector<double> friction;          ///< n_mat x n_mat
   std::vector<double> rolling_friction;  ///< n_mat x n_mat
   double dt = 5e-7;
-  Vec3 gravity{9.81 * 0.30901699437494745, 0.0, -9.81 * 0.95105651629515353};  ///< 18° slope
+  Vec3 gravity{kReferenceGravity[0], kReferenceGravity[1], kReferenceGravity[2]};  ///< 18° slope
   RollingModel rolling = RollingModel::cdt;
   double skin = 0.002;       ///< Verlet skin [m]; rebuild when a grain moved more than skin/2
   int sort_interval = 2000;  ///< re-sort grains in cell order at the first rebuild after this
@@ -67,10 +73,9 @@ struct DemParams {
   /// the kinetic energy they remove), at the cost of a per-grain sum of 12 force and torque
   /// components in the contact kernel (measured: about as much again as the DEM step; docs/dem.md).
   bool exact_dissipation = false;
-  bool force_dt = false;   ///< accept dt above dt_refuse * Rayleigh time
-  double dt_warn = 0.2;    ///< warn above this fraction of the Rayleigh time
-  double dt_refuse = 0.5;  ///< refuse above this fraction (Hertzian contacts of the
-                           ///< smallest grain resolved by < ~10 steps; see docs/dem.md)
+  bool force_dt = false;               ///< accept dt above dt_refuse * Rayleigh time
+  double dt_warn = kRayleighWarn;      ///< warn above this fraction of the Rayleigh time
+  double dt_refuse = kRayleighRefuse;  ///< refuse above this fraction
 
   int n_materials() const { return static_cast<int>(materials.size()); }
   void set_pair(int a, int b, double e, double mu, double mu_r) {
@@ -99,6 +104,17 @@ struct DemParams {
 inline double rayleigh_time(double r, double rho, double E, double nu) {
   const double G = E / (2 * (1 + nu));
   return M_PI * r * std::sqrt(rho / G) / (0.1631 * nu + 0.8766);
+}
+
+enum class TimeStepVerdict { ok, warn, refuse };
+
+/// The step's verdict from its fraction of the Rayleigh time: refused above `refuse` unless forced,
+/// else warned about above `warn` (a forced step above `refuse` is warned about).
+inline TimeStepVerdict time_step_verdict(double fraction, bool force, double warn = kRayleighWarn,
+                                         double refuse = kRayleighRefuse) {
+  if (fraction > refuse && !force) return TimeStepVerdict::refuse;
+  if (fraction > warn) return TimeStepVerdict::warn;
+  return TimeStepVerdict::ok;
 }
 
 }  // namespace dem

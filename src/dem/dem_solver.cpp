@@ -184,7 +184,8 @@ void DemSolver::check_time_step() {
   }
   if (dt_rayleigh_ == 0) return;
   const double ratio = params_.dt / dt_rayleigh_;
-  if (ratio > params_.dt_refuse && !params_.force_dt) {
+  const auto verdict = time_step_verdict(ratio, params_.force_dt, params_.dt_warn, params_.dt_refuse);
+  if (verdict == TimeStepVerdict::refuse) {
     char msg[256];
     std::snprintf(msg, sizeof msg,
                   "hdz::dem: dt = %.3e s is %.3f of the Rayleigh time %.3e s (limit %.2f); "
@@ -192,7 +193,7 @@ void DemSolver::check_time_step() {
                   params_.dt, ratio, dt_rayleigh_, params_.dt_refuse);
     throw std::runtime_error(msg);
   }
-  if (ratio > params_.dt_warn)
+  if (verdict == TimeStepVerdict::warn)
     std::fprintf(stderr, "hdz::dem: warning: dt = %.3e s is %.3f of the Rayleigh time %.3e s (> %.2f)\n",
                  params_.dt, ratio, dt_rayleigh_, params_.dt_warn);
 }
