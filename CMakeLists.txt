@@ -116,7 +116,7 @@ if(Kokkos_ENABLE_CUDA)
   # --host-only): toml++ does not compile under nvcc 11.8 (the scene parser has no kernels), and
   # through nvcc each of the others cost 6-17 s of CPU for device passes that find nothing.
   # Should one of them come to include Kokkos, Kokkos stops its compilation with an #error.
-  set(HDZ_HOST_ONLY_SOURCES src/io/scene.cpp src/io/scene_schema.cpp src/io/h5file.cpp src/run/derived.cpp
+  set(HDZ_HOST_ONLY_SOURCES src/io/scene.cpp src/io/scene_schema.cpp src/io/h5file.cpp
                             src/run/task_graph.cpp)
   list(TRANSFORM HDZ_HOST_ONLY_SOURCES PREPEND ${CMAKE_SOURCE_DIR}/)
   set_source_files_properties(${HDZ_HOST_ONLY_SOURCES} ${CMAKE_BINARY_DIR}/generated/default_scene.cpp

@@ -7,7 +7,7 @@
 #include "hdz/config.hpp"
 #include "src/dem/deposition.hpp"
 #include "src/io/scene.hpp"
-#include "src/run/derived.hpp"
+#include "src/run/params.hpp"
 #include "src/run/simulation.hpp"
 #if HDZ_ENABLE_MPI
 #include <mpi.h>
@@ -65,9 +65,10 @@ int run_main(int argc, char** argv) {
 #endif
   try {
     hdz::Scene scene = load(scene_path, sets);
-    auto derived = hdz::derive(scene);  // rejects before any work starts
+    // The one resolution of the scene into typed parameters; rejects before any work starts.
+    hdz::RunParams params = hdz::resolve(scene);
     if (*check) {
-      if (rank == 0) std::fputs(hdz::describe(scene, derived).c_str(), stdout);
+      if (rank == 0) std::fputs(hdz::describe(scene, params).c_str(), stdout);
       return 0;
     }
     if (size > 1) {
@@ -87,7 +88,7 @@ int run_main(int argc, char** argv) {
     if (!opt.output_dir.empty()) opt.resume_command += " --out " + opt.output_dir;
     opt.resume_command += " --resume";
     hdz::install_signal_handlers();
-    hdz::Simulation sim(std::move(scene), opt);
+    hdz::Simulation sim(std::move(params), std::move(scene), opt);
     auto res = sim.run();
     return res.exit_code;
   } catch (const hdz::SceneError& e) {

@@ -19,22 +19,23 @@
 
 namespace hdz {
 
-HostGrains make_lattice_sample(const Scene& s, const SceneDerived& d) {
+HostGrains make_lattice_sample(const RunParams& p) {
+  const GrainParams& d = p.grains;
   const double a = 2 * d.r_max;
-  const double Lp = s.real("geometry.sample_length"), W = s.real("geometry.width");
+  const double Lp = p.geometry.sample_length, W = p.geometry.width;
   const int nx = static_cast<int>(std::floor(Lp / a + 1e-9)), ny = static_cast<int>(std::floor(W / a + 1e-9));
   const int per_layer = nx * ny;
   const long long n = d.n_grains;
   const int nz = static_cast<int>((n + per_layer - 1) / per_layer);
-  if (nz * a > s.real("geometry.sample_height") + 1e-9)
-    throw SceneError(s.name() + ": the lattice of " + std::to_string(n) +
+  if (nz * a > p.geometry.sample_height + 1e-9)
+    throw SceneError(p.run.scene_file + ": the lattice of " + std::to_string(n) +
                      " grains is taller than geometry.sample_height");
   std::vector<double> radii;
   for (size_t k = 0; k < d.radii.size(); ++k) radii.insert(radii.end(), d.counts[k], d.radii[k]);
-  std::mt19937_64 rng(static_cast<std::uint64_t>(s.integer("scene.seed")));
+  std::mt19937_64 rng(static_cast<std::uint64_t>(p.sample.seed));
   std::shuffle(radii.begin(), radii.end(), rng);
   HostGrains g(static_cast<int>(n), "hdz::sample");
-  const double rho = s.real("grains.density");
+  const double rho = d.density;
   for (long long i = 0; i < n; ++i) {
     const long long ix = i % nx, iy = (i / nx) % ny, iz = i / per_layer;
     g.x(i, 0) = (ix + 0.5) * a;
@@ -49,29 +50,26 @@ HostGrains make_lattice_sample(const Scene& s, const SceneDerived& d) {
   return g;
 }
 
-HostGrains make_sample(const Scene& s, const SceneDerived& d, std::string& log) {
-  const auto& method = s.string("sample.method");
-  if (method == "lattice") {
-    log = "hdz: sample: simple cubic lattice of " + std::to_string(d.n_grains) + " grains";
-    return make_lattice_sample(s, d);
+HostGrains make_sample(const RunParams& p, std::string& log) {
+  if (p.sample.method == SampleMethod::lattice) {
+    log = "hdz: sample: simple cubic lattice of " + std::to_string(p.grains.n_grains) + " grains";
+    return make_lattice_sample(p);
   }
-  if (method == "import") {
+  if (p.sample.method == SampleMethod::import) {
     io::GrainImportOptions o;
-    o.format = io::grain_file_format_from_string(s.string("sample.format"));
-    o.type_to_material = io::type_materials_from_array(s.reals("sample.type_materials"));
-    const double W = s.real("geometry.width");
-    o.domain = io::AxisBox{{0, 0, 0}, {d.x_end, W, d.top}};
+    o.format = io::grain_file_format_from_string(p.sample.format);
+    o.type_to_material = io::type_materials_from_array(p.sample.type_materials);
+    const double W = p.geometry.width;
+    o.domain = io::AxisBox{{0, 0, 0}, {p.geometry.x_end, W, p.geometry.top}};
     o.walls = {{"bed", {0, 0, 0}, {0, 0, 1}},
                {"side y=0", {0, 0, 0}, {0, 1, 0}},
                {"side y=W", {0, W, 0}, {0, -1, 0}},
                {"back", {0, 0, 0}, {1, 0, 0}}};
-    std::filesystem::path file = s.string("sample.file");
-    if (file.is_relative()) file = std::filesystem::path(s.name()).parent_path() / file;
-    auto imported = io::import_grains(file.string(), o);
+    auto imported = io::import_grains(p.sample.file, o);
     log = "hdz: sample: " + imported.log;
     return io::to_host_grains(imported);
   }
-  return make_deposited_sample(s, d, log);
+  return make_deposited_sample(p, log);
 }
 
 namespace {
@@ -162,28 +160,14 @@ void write_settled(const std::string& path, const HostGrains& g) {
 }
 }  // namespace
 
-HostGrains make_deposited_sample(const Scene& s, const SceneDerived& d, std::string& log) {
-  dem::DepositionParams p;
-  p.lo = {0, 0, 0};
-  p.hi = {s.real("geometry.sample_length"), s.real("geometry.width"), s.real("geometry.sample_height")};
-  p.radii = d.radii;
-  p.mass_fractions = s.reals("grains.mass_fractions");
-  p.n_grains = static_cast<int>(d.n_grains);
-  p.density = s.real("grains.density");
-  p.seed = static_cast<std::uint64_t>(s.integer("scene.seed"));
-  p.E_settle = s.is_set("sample.settle_youngs_modulus")
-                   ? s.real("sample.settle_youngs_modulus")
-                   : std::min(s.real("grains.youngs_modulus"), p.E_settle);
-  p.phi_insert = s.real("sample.insert_solid_fraction");
-  if (s.is_set("sample.settle_time")) p.max_time = s.real("sample.settle_time");
-  p.gravity = {0, 0, -s.real("geometry.gravity")};
-  const double E = s.real("grains.youngs_modulus");
-  if (s.boolean("sample.relax")) p.E_final = E;
+HostGrains make_deposited_sample(const RunParams& rp, std::string& log) {
+  dem::DepositionParams p = rp.sample.deposition;
+  const double E = rp.dem.params.materials[0].E;
   p.progress = [](const std::string& line) { std::fprintf(stderr, "hdz: %s\n", line.c_str()); };
   p.cancelled = [] { return stop_requested(); };
   std::string cache_file;
-  if (s.boolean("sample.cache")) {
-    cache_file = settled_cache_path(s.string("run.output_dir"), p);
+  if (rp.sample.cache) {
+    cache_file = settled_cache_path(rp.sample.cache_dir, p);
     p.load_settled = [cache_file](HostGrains& g) { return read_settled(cache_file, g); };
     p.save_settled = [cache_file](const HostGrains& g) { write_settled(cache_file, g); };
   }

@@ -27,9 +27,9 @@
 #include "src/io/h5file.hpp"
 #include "src/run/checkpoint.hpp"
 #include "src/run/contact_snapshot.hpp"
+#include "src/run/params.hpp"
 #include "src/run/particle_output.hpp"
 #include "src/run/sample.hpp"
-#include "src/run/scene_setup.hpp"
 #include "src/run/task_graph.hpp"
 
 namespace hdz {
@@ -89,9 +89,9 @@ void clear_stop_request() {
 }
 
 struct Simulation::Impl {
-  Scene scene;
+  Scene scene;  // its text only: the output's echo, the hashes a checkpoint is matched by
+  RunParams prm;
   RunOptions opt;
-  SceneDerived d;
   std::string dir, name, out_path, chk_path, summary_path;
   std::unique_ptr<dem::DemSolver> dem;
   // the fluid of a wet scene and its exchange with the grains (every N_c steps)
@@ -139,27 +139,18 @@ struct Simulation::Impl {
   }
 
   void setup() {
-    d = derive(scene);
-    name = scene.string("scene.name");
-    dir = opt.output_dir.empty() ? scene.string("run.output_dir") + "/" + name : opt.output_dir;
+    name = prm.run.name;
+    dir = opt.output_dir.empty() ? prm.run.output_dir + "/" + name : opt.output_dir;
     std::filesystem::create_directories(dir);
     out_path = dir + "/" + name + ".h5";
     chk_path = dir + "/checkpoint.h5";
     summary_path = dir + "/summary.json";
-    n_steps = d.n_steps;
-    const double dt = scene.real("dem.timestep");
-    thermo_interval = scene.is_set("run.thermo_interval") ? scene.integer("run.thermo_interval")
-                                                          : std::max<long long>(1, std::llround(0.02 / dt));
+    n_steps = prm.run.n_steps;
+    thermo_interval = prm.run.thermo_interval;
     progress = opt.progress == 1 || (opt.progress == -1 && isatty(fileno(stderr)));
-    for (auto& w : d.warnings) say("hdz: warning: " + w);
+    for (auto& w : prm.warnings) say("hdz: warning: " + w);
 
-    auto params = make_dem_params(scene, d);
-    // Only the analysis's energy budget reads the dissipation counters, and counting them costs a
-    // per-grain force sum in the contact kernel: the DEM alone does without.
-    params.track_dissipation = scene.boolean("analysis.enabled");
-    const std::string dcount = scene.string("analysis.dissipation_count");
-    params.exact_dissipation =
-        dcount == "end_of_step" || (dcount == "auto" && scene.boolean("fluid.enabled"));
+    const dem::DemParams& params = prm.dem.params;
     if (opt.resume) {
       if (!std::filesystem::exists(chk_path))
         throw std::runtime_error("--resume: no checkpoint at " + chk_path);
@@ -169,7 +160,7 @@ struct Simulation::Impl {
                                  c.scene_hash + ", this scene " + scene.physics_hash() + ")");
       dem = std::make_unique<dem::DemSolver>(params, c.dem.grains);
       dem->restore(c.dem);
-      if (scene.boolean("fluid.enabled")) {
+      if (prm.fluid.enabled) {
         if (!c.fluid) throw std::runtime_error("--resume: the checkpoint holds no fluid state");
         setup_fluid(c.dem.grains);
         cpl->restore(*c.fluid);
@@ -186,16 +177,16 @@ struct Simulation::Impl {
       say("hdz: resumed from " + chk_path + " at step " + std::to_string(start_step));
     } else {
       std::string sample_log;
-      HostGrains g = make_sample(scene, d, sample_log);
+      HostGrains g = make_sample(prm, sample_log);
       if (!sample_log.empty()) say(sample_log);
       dem = std::make_unique<dem::DemSolver>(params, g);
       out = io::H5File(out_path, io::H5File::Mode::create);
       write_header();
-      if (scene.boolean("fluid.enabled")) {
+      if (prm.fluid.enabled) {
         const double fill = setup_fluid(g);
         cfd::Box box;
-        box.hi[0] = scene.real("geometry.sample_length");
-        box.hi[1] = scene.real("geometry.width");
+        box.hi[0] = prm.geometry.sample_length;
+        box.hi[1] = prm.geometry.width;
         box.hi[2] = fill;
         cpl->fluid().set_slurry_box(box);
         cpl->start(*dem);
@@ -223,9 +214,10 @@ struct Simulation::Impl {
 
   // The fluid grid and the exchange; returns the slurry fill height of a fresh start.
   double setup_fluid(const HostGrains& g) {
-    FluidSetup fs = make_fluid_setup(scene, d, g);
-    cpl = std::make_unique<coupling::CoupledFluid>(fs.fluid, fs.coupling);
-    coupling_interval = fs.coupling.interval;
+    const cfd::FluidParams& fp = prm.fluid.params;
+    const coupling::CouplingParams& cp = prm.coupling.params;
+    cpl = std::make_unique<coupling::CoupledFluid>(fp, cp);
+    coupling_interval = cp.interval;
     const auto& gr = cpl->fluid().grid();
     char buf[400];
     std::snprintf(
@@ -233,13 +225,11 @@ struct Simulation::Impl {
         "hdz: fluid: %d x %d x %d cells of %.4g m (%.3f x %.3f x %.3f m), slurry %s tau0 = %g Pa, "
         "kappa = %g Pa s^n, n = %g; exchange every %lld DEM steps (%.3g s), smoothing bandwidth %.4g m",
         gr.n[0], gr.n[1], gr.n[2], gr.h[0], gr.n[0] * gr.h[0], gr.n[1] * gr.h[1], gr.n[2] * gr.h[2],
-        scene.string("fluid.regularization").c_str(), fs.fluid.slurry.tau0, fs.fluid.slurry.kappa,
-        fs.fluid.slurry.n, coupling_interval, coupling_interval * scene.real("dem.timestep"),
-        fs.coupling.smoothing.bandwidth);
+        prm.fluid.regularization.c_str(), fp.slurry.tau0, fp.slurry.kappa, fp.slurry.n, coupling_interval,
+        prm.coupling.exchange_duration, cp.smoothing.bandwidth);
     say(buf);
-    fluid_field_times = scene.reals("analysis.field_times");
-    std::sort(fluid_field_times.begin(), fluid_field_times.end());
-    return fs.fill_height;
+    fluid_field_times = prm.fluid.field_times;
+    return fill_height_of(prm, g);
   }
 
   /// Where the exchanges' time goes (the log's breakdown of coupling.exchange).
@@ -271,8 +261,7 @@ struct Simulation::Impl {
   } exch_prof;
 
   void exchange(long long step) {
-    const double T = coupling_interval * scene.real("dem.timestep");
-    const auto st = cpl->exchange(*dem, T);
+    const auto st = cpl->exchange(*dem, prm.coupling.exchange_duration);
     exch_prof.add(st);
     auto& fl = cpl->fluid();
     const double t = dem->time();
@@ -324,7 +313,7 @@ struct Simulation::Impl {
   /// from the fluid of the last exchange.
   void write_final_fluid_fields(long long step) {
     if (!cpl) return;
-    const double t_end = scene.real("run.end_time");
+    const double t_end = prm.run.end_time;
     bool due = false;
     while (next_fluid_field < fluid_field_times.size() &&
            fluid_field_times[next_fluid_field] <= t_end + 1e-12) {
@@ -339,44 +328,16 @@ struct Simulation::Impl {
   }
 
   void setup_analysis() {
-    if (!scene.boolean("analysis.enabled")) return;
-    analysis::AnalysisGeometry geom;
-    geom.x_B = scene.real("geometry.barrier_x");
-    geom.H_B = scene.real("geometry.barrier_height");
-    geom.W_B = scene.real("geometry.barrier_thickness");
-    geom.W = scene.real("geometry.width");
-    geom.theta_deg = scene.real("geometry.slope_deg");
-    geom.g = scene.real("geometry.gravity");
-    geom.x_gauge = d.gauge_x;
-    analysis::AnalysisParams ap;
-    ap.window = d.window;
-    ap.cells_per_window = std::max(1, static_cast<int>(std::lround(d.window / d.stride)));
-    ap.normalization = scene.string("analysis.normalization") == "per_mass"
-                           ? analysis::Normalization::per_mass
-                           : analysis::Normalization::spec;
-    ap.hdz_threshold = scene.real("analysis.hdz_threshold");
-    ap.min_grains = static_cast<int>(scene.integer("analysis.min_grains"));
-    if (scene.is_set("analysis.map_upstream")) ap.map_upstream = scene.real("analysis.map_upstream");
-    ap.arrest_fraction = scene.real("analysis.arrest_fraction");
-    ana = std::make_unique<analysis::InSituAnalysis>(geom, ap, d.window);
+    const AnalysisSetup& a = prm.analysis;
+    if (!a.enabled) return;
+    ana = std::make_unique<analysis::InSituAnalysis>(a.geometry, a.params, a.window);
     post = std::make_unique<analysis::AnalysisPost>(ana->geometry(), ana->params());
-    analysis_interval = scene.integer("analysis.interval");
-    const double dt = scene.real("dem.timestep");
-    // The analysis frame nearest each field time; a field time at (or rounding past) the end
-    // time takes the run's last frame (the end time is rarely a multiple of the interval).
-    const long long last_frame =
-        std::max(analysis_interval, (n_steps / analysis_interval) * analysis_interval);
-    for (double t : scene.reals("analysis.field_times")) {
-      long long st = std::llround(t / dt / analysis_interval) * analysis_interval;
-      if (t <= scene.real("run.end_time") + 1e-12) st = std::min(st, last_frame);
-      field_steps.insert(std::max(analysis_interval, st));
-    }
-    const auto& box = scene.reals("analysis.tracer_box");
-    if (!box.empty()) {
+    analysis_interval = a.interval;
+    field_steps = a.field_steps;
+    if (a.tracer()) {
       tracer_enabled = true;
-      const double t_sel = scene.real("analysis.tracer_time");
-      tracer_ssel = std::max<long long>(1, std::llround(t_sel / dt));
-      tracer_s0 = std::max<long long>(0, std::llround((t_sel - scene.real("analysis.tracer_history")) / dt));
+      tracer_ssel = a.tracer_select_step;
+      tracer_s0 = a.tracer_snapshot_step;
       replay_path = dir + "/replay.h5";
       post->set_tracer_names({"group"});
       if (tracer_selected) ana->set_tracer_groups({{"group", tracer_gids}});
@@ -462,8 +423,8 @@ struct Simulation::Impl {
     out.write_attr("/build", "backend", std::string(HDZ_BACKEND));
     out.write_attr("/build", "compiler", std::string(HDZ_CXX_COMPILER));
     out.write_attr("/build", "threads", static_cast<std::int64_t>(ExecSpace().concurrency()));
-    out.write_attr("/run", "timestep", scene.real("dem.timestep"));
-    out.write_attr("/run", "n_grains", static_cast<std::int64_t>(d.n_grains));
+    out.write_attr("/run", "timestep", prm.dem.params.dt);
+    out.write_attr("/run", "n_grains", static_cast<std::int64_t>(prm.grains.n_grains));
     out.flush();
   }
 
@@ -545,7 +506,7 @@ struct Simulation::Impl {
   }
 
   bool checkpoint_due() const {
-    const double every = scene.real("run.checkpoint_interval");
+    const double every = prm.run.checkpoint_interval;
     return every > 0 && since(t_last_chk) > every;
   }
 
@@ -608,11 +569,11 @@ struct Simulation::Impl {
   // the same trajectory, now with the group's equivalent-grain history recorded).
   long long select_and_replay() {
     graph.drain();
-    const auto& b = scene.reals("analysis.tracer_box");
-    const auto& rr = scene.reals("analysis.tracer_radius");
+    const auto& b = prm.analysis.tracer_box;
+    const auto& rr = prm.analysis.tracer_radius;
     tracer_gids = analysis::select_in_box(dem->grains(), {b[0], b[1], b[2]}, {b[3], b[4], b[5]},
                                           rr.empty() ? 0.0 : rr[0], rr.empty() ? 1e30 : rr[1],
-                                          static_cast<int>(scene.integer("analysis.tracer_count")));
+                                          static_cast<int>(prm.analysis.tracer_count));
     tracer_selected = true;
     const double t_sel = dem->time();
     RunCheckpoint c = read_checkpoint(replay_path);
@@ -669,10 +630,9 @@ struct Simulation::Impl {
     say("hdz: deterministic: the same scene, seed, build and thread count give the same answer (state hash "
         "at the end)");
     char buf[256];
-    std::snprintf(buf, sizeof buf,
-                  "hdz: %d grains, dt = %.3g s (%.3f of the Rayleigh time), %lld steps to t = %.4g s",
-                  dem->n_grains(), scene.real("dem.timestep"), d.dt_fraction, n_steps,
-                  n_steps * scene.real("dem.timestep"));
+    std::snprintf(
+        buf, sizeof buf, "hdz: %d grains, dt = %.3g s (%.3f of the Rayleigh time), %lld steps to t = %.4g s",
+        dem->n_grains(), prm.dem.params.dt, prm.dem.dt_fraction, n_steps, n_steps * prm.dem.params.dt);
     say(buf);
     if (!opt.quiet)
       say("      step       time   grains         E_kt         E_kr  ovl/r_max   wall/step  grain-st/s   "
@@ -698,7 +658,7 @@ struct Simulation::Impl {
     res.state_hash = state_hash();
     if (post) {
       std::lock_guard<std::mutex> lock(out_mutex);
-      post->write_run_end(out, tracer_selected ? scene.real("analysis.tracer_time") : analysis::nan);
+      post->write_run_end(out, tracer_selected ? prm.analysis.tracer_time : analysis::nan);
       std::lock_guard<std::mutex> lock2(head_mutex);
       for (auto& [k, v] : post->summary()) headline[k] = v;
     }
@@ -745,7 +705,7 @@ struct Simulation::Impl {
     out.flush();
     if (!out.exists("/fluid/fields")) return;
     for (auto& c : out.children("/fluid/fields"))
-      snaps.push_back({"/fluid/fields/" + c, std::stoll(c) * scene.real("dem.timestep")});
+      snaps.push_back({"/fluid/fields/" + c, std::stoll(c) * prm.dem.params.dt});
     cfd::write_xdmf(dir + "/" + name + "_fluid.xmf", name + ".h5", cpl->fluid().grid(), snaps);
   }
 
@@ -849,6 +809,13 @@ struct Simulation::Impl {
 };
 
 Simulation::Simulation(Scene scene, RunOptions options) : impl_(std::make_unique<Impl>()) {
+  impl_->prm = resolve(scene);
+  impl_->scene = std::move(scene);
+  impl_->opt = std::move(options);
+  impl_->setup();
+}
+Simulation::Simulation(RunParams params, Scene scene, RunOptions options) : impl_(std::make_unique<Impl>()) {
+  impl_->prm = std::move(params);
   impl_->scene = std::move(scene);
   impl_->opt = std::move(options);
   impl_->setup();

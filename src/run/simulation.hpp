@@ -7,7 +7,7 @@
 #include <vector>
 
 #include "src/io/scene.hpp"
-#include "src/run/derived.hpp"
+#include "src/run/params.hpp"
 
 namespace hdz {
 
@@ -33,7 +33,10 @@ struct RunResult {
 
 class Simulation {
  public:
+  /// Resolves the scene (resolve()), then as below.
   Simulation(Scene scene, RunOptions options);
+  /// A run of the resolved parameters; the scene gives its text (the output's echo, the hashes).
+  Simulation(RunParams params, Scene scene, RunOptions options);
   ~Simulation();
   RunResult run();
 

@@ -5,7 +5,7 @@
 #include <string>
 
 #include "src/io/scene.hpp"
-#include "src/run/derived.hpp"
+#include "src/run/params.hpp"
 
 using hdz::Scene;
 using hdz::SceneError;
@@ -107,7 +107,7 @@ TEST(Scene, EveryDefaultSceneInInputsIsValid) {
 // the splitting error large there); SPEC's reference, 100 x 5e-7 s = 5e-5 s, does not.
 TEST(Scene, LongFluidExchangeIntervalWarns) {
   auto has_warning = [](const std::string& text) {
-    const auto d = hdz::derive(Scene::from_string(text, "wet.toml"));
+    const auto d = hdz::resolve(Scene::from_string(text, "wet.toml"));
     for (const auto& w : d.warnings)
       if (w.find("exchange interval") != std::string::npos) return true;
     return false;
