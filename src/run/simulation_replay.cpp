@@ -1,0 +1,94 @@
+// Checkpoints of a run, see simulation_impl.hpp: writing one, resuming from one (--resume), and the
+// tracked group's replay from the snapshot at t_sel - Δ (a checkpoint in all but name).
+#include "src/run/simulation_impl.hpp"
+
+#include <cstdio>
+#include <filesystem>
+
+namespace hdz {
+
+// From the run's checkpoint: the scene's physics must be the checkpoint's (its run control may
+// differ: a later end time, another output interval).
+void Simulation::Impl::resume(const dem::DemParams& params) {
+  if (!std::filesystem::exists(chk_path)) throw std::runtime_error("--resume: no checkpoint at " + chk_path);
+  RunCheckpoint c = read_checkpoint(chk_path);
+  if (c.scene_hash != scene.physics_hash())
+    throw std::runtime_error("--resume: the checkpoint was written by a different scene (hash " +
+                             c.scene_hash + ", this scene " + scene.physics_hash() + ")");
+  dem = std::make_unique<dem::DemSolver>(params, c.dem.grains);
+  dem->restore(c.dem);
+  if (prm.fluid.enabled) {
+    if (!c.fluid) throw std::runtime_error("--resume: the checkpoint holds no fluid state");
+    setup_fluid(c.dem.grains);
+    cpl->restore(*c.fluid);
+    slurry_volume0 = c.slurry_volume0;
+  }
+  resume_analysis_state = c.analysis_state;
+  tracer_selected = c.tracer_selected;
+  tracer_gids = c.tracer_gids;
+  start_step = c.dem.step;
+  wall_before = c.wall_s;
+  out = io::H5File(out_path, io::H5File::Mode::append);
+  truncate_series(out, c.series_rows);
+  skip_past_fluid_fields();
+  say("hdz: resumed from " + chk_path + " at step " + std::to_string(start_step));
+}
+
+void Simulation::Impl::write_checkpoint() {
+  write_checkpoint_file(chk_path, make_checkpoint());
+  t_last_chk = run_clock::now();
+}
+
+RunCheckpoint Simulation::Impl::make_checkpoint() {
+  graph.drain();
+  RunCheckpoint c;
+  c.tracer_selected = tracer_selected;
+  c.tracer_gids = tracer_gids;
+  c.dem = dem->save();
+  c.scene_hash = scene.physics_hash();
+  if (post) c.analysis_state = post->save_state();
+  if (cpl) {
+    c.fluid = std::make_shared<coupling::CoupledState>(cpl->save());
+    c.slurry_volume0 = slurry_volume0;
+  }
+  c.wall_s = wall_before + elapsed_since(t_start);
+  {
+    std::lock_guard<std::mutex> lock(out_mutex);
+    out.flush();
+    c.series_rows = series_rows(out);
+  }
+  return c;
+}
+
+// At t_sel: choose the group, go back to the snapshot at t_sel - Δ and replay (deterministic:
+// the same trajectory, now with the group's equivalent-grain history recorded).
+long long Simulation::Impl::select_and_replay() {
+  graph.drain();
+  const auto& b = prm.analysis.tracer_box;
+  const auto& rr = prm.analysis.tracer_radius;
+  tracer_gids =
+      analysis::select_in_box(dem->grains(), {b[0], b[1], b[2]}, {b[3], b[4], b[5]}, rr.empty() ? 0.0 : rr[0],
+                              rr.empty() ? 1e30 : rr[1], static_cast<int>(prm.analysis.tracer_count));
+  tracer_selected = true;
+  const double t_sel = dem->time();
+  RunCheckpoint c = read_checkpoint(replay_path);
+  dem->restore(c.dem);
+  if (cpl && c.fluid) cpl->restore(*c.fluid);
+  skip_past_fluid_fields();
+  post->load_state(c.analysis_state);
+  {
+    std::lock_guard<std::mutex> lock(out_mutex);
+    truncate_series(out, c.series_rows);
+  }
+  ana->set_tracer_groups({{"group", tracer_gids}});
+  char buf[256];
+  std::snprintf(
+      buf, sizeof buf,
+      "hdz: tracked group: %zu grains in the box at t_sel = %.4g s; replaying from t = %.4g s to record "
+      "their past",
+      tracer_gids.size(), t_sel, dem->time());
+  say(buf);
+  return c.dem.step;
+}
+
+}  // namespace hdz

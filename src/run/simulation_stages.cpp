@@ -1,0 +1,140 @@
+// The run's stages beyond the DEM's own, see simulation_impl.hpp: the fluid exchange (and its
+// series), the analysis frame (device part, then host post-processing and output on the worker),
+// the thermo line.
+#include "src/run/simulation_impl.hpp"
+
+#include <cmath>
+#include <cstdio>
+
+#include "src/cfd/fluid_output.hpp"
+#include "src/run/particle_output.hpp"
+
+namespace hdz {
+
+void Simulation::Impl::exchange(long long step) {
+  const auto st = cpl->exchange(*dem, prm.coupling.exchange_duration);
+  exch_prof.add(st);
+  auto& fl = cpl->fluid();
+  const double t = dem->time();
+  const double vol = fl.slurry_volume();
+  std::lock_guard<std::mutex> lock(out_mutex);
+  out.append("/fluid/series/time", t);
+  out.append("/fluid/series/slurry_volume", vol);
+  out.append("/fluid/series/drained", cpl->drained_volume());
+  out.append("/fluid/series/substeps", st.substeps);
+  out.append("/fluid/series/dt", st.dt_fluid);
+  out.append("/fluid/series/viscous_iterations", st.last.viscous_iterations);
+  out.append("/fluid/series/poisson_iterations", st.last.poisson_iterations);
+  out.append("/fluid/series/clipped_cells", st.clipped_cells);
+  out.append("/fluid/series/vof_clipped", st.last.vof_clipped);
+  out.append("/fluid/series/front", fl.front_position());
+  out.append("/fluid/series/seconds_fluid", st.seconds_fluid);
+  out.append("/fluid/series/seconds_transfer", st.seconds_transfer);
+  out.append("/fluid/series/vm_limited", st.vm_limited);
+  out.append("/fluid/series/held_mass", st.held_mass);
+  if (!std::isfinite(vol)) {
+    char buf[300];
+    std::snprintf(
+        buf, sizeof buf,
+        "the fluid diverged at t = %.6g s (exchange at step %lld): the slurry volume is not finite; "
+        "/fluid/series of the .partial output shows the sub-steps growing before it",
+        t, step);
+    throw std::runtime_error(buf);
+  }
+  while (next_fluid_field < fluid_field_times.size() && t + 1e-12 >= fluid_field_times[next_fluid_field]) {
+    char grp[64];
+    std::snprintf(grp, sizeof grp, "/fluid/fields/%012lld", step);
+    if (!out.exists(grp)) cfd::write_fields(out, fl, grp);
+    ++next_fluid_field;
+  }
+}
+
+// Device phase: contacts and window sums of the current state; host phase on the worker.
+void Simulation::Impl::analysis_sync(long long step) {
+  // The fabric reads the DEM's neighbour rows in place: no contact snapshot is gathered.
+  if (dem->drag_enabled()) {  // the tracked grains' F^f: held forces plus the drag
+    dem->total_fluid_force(fluid_force);
+    ana->set_fluid_force(fluid_force);
+  }
+  auto frame = std::make_shared<analysis::AnalysisFrame>(
+      ana->compute(dem->grains(), dem->contacts(), dem->time(), step));
+  auto diss = dem->dissipated();
+  frame->energy_in.dissipated_normal = diss.normal;
+  frame->energy_in.dissipated_sliding = diss.sliding;
+  frame->energy_in.dissipated_rolling = diss.rolling;
+  frame->energy_in.elastic = dem->elastic_energy().total();
+  frame->energy_in.work_fluid = dem->fluid_work();
+  const bool fields = field_steps.count(step) > 0;
+  std::shared_ptr<HostGrains> particles;
+  if (fields) {
+    particles = std::make_shared<HostGrains>();
+    deep_copy_grains(*particles, dem->grains());
+  }
+  pending_frame = frame;
+  pending_particles = particles;
+  pending_fields = fields;
+}
+
+void Simulation::Impl::analysis_async(long long step) {
+  auto frame = pending_frame;
+  auto particles = pending_particles;
+  const bool fields = pending_fields;
+  const bool edge_before = post->L_d_at_map_edge();
+  post->finalize(*frame);
+  if (!edge_before && post->L_d_at_map_edge()) {
+    char w[320];
+    std::snprintf(w, sizeof w,
+                  "hdz: warning: at t = %.3f s the dead zone reaches the upstream edge of the analysis maps "
+                  "(%.3f m upstream of the barrier): from now on L_d is a lower bound and alpha the edge's; "
+                  "set analysis.map_upstream larger to follow it",
+                  frame->time, post->map_upstream());
+    say(w);
+  }
+  {
+    std::lock_guard<std::mutex> lock(out_mutex);
+    post->write(*frame, out, fields);
+    if (particles) write_particles(out, *particles, step, frame->time, out_path);
+    // A reader of the growing file (hdz plot, a live view) sees it as of the last flush: once a
+    // second is often enough, and a flush per frame (every 10 steps) was a measurable part of
+    // the analysis's cost. Checkpoints and the end of the run flush too.
+    if (fields || particles || elapsed_since(t_last_flush) >= 1.0) {
+      out.flush();
+      t_last_flush = run_clock::now();
+    }
+  }
+  std::lock_guard<std::mutex> lock(head_mutex);
+  headline["L_d"] = frame->zone_s.L_d;
+  headline["alpha"] = frame->zone_s.alpha_deg;
+  headline["N_Fr"] = frame->N_Fr;
+}
+
+void Simulation::Impl::thermo(long long step) {
+  auto e = dem->energies();
+  const double ov = dem->max_overlap_ratio();
+  const double wall = elapsed_since(t_start);
+  const double per_step = steps_this_segment > 0 ? wall / steps_this_segment : 0;
+  const double gs = per_step > 0 ? dem->n_grains() / per_step : 0;
+  const double t = dem->time();
+  {
+    std::lock_guard<std::mutex> lock(out_mutex);
+    out.append("/thermo/step", static_cast<double>(step));
+    out.append("/thermo/time", t);
+    out.append("/thermo/grains", dem->n_grains());
+    out.append("/thermo/E_kt", e.kinetic_translational);
+    out.append("/thermo/E_kr", e.kinetic_rotational);
+    out.append("/thermo/max_overlap_ratio", ov);
+    out.append("/thermo/wall_per_step", per_step);
+    out.append("/thermo/grain_steps_per_s", gs);
+    out.append("/thermo/grains_removed", static_cast<double>(dem->outflow().grains_removed));
+    out.flush();
+  }
+  if (!opt.quiet) {
+    char buf[256];
+    std::snprintf(buf, sizeof buf, "%10lld %10.5f %8d %12.5e %12.5e %9.2e %10.3e %9.3e %6lld", step, t,
+                  dem->n_grains(), e.kinetic_translational, e.kinetic_rotational, ov, per_step, gs,
+                  static_cast<long long>(dem->outflow().grains_removed));
+    say(buf);
+  }
+}
+
+}  // namespace hdz
