@@ -1,6 +1,8 @@
-// Scene parsing: defaults, overrides, and the error for each kind of bad input.
+// Scene parsing: defaults, overrides, the error for each kind of bad input, and the resolution into
+// typed parameters.
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <fstream>
 #include <string>
 
@@ -119,4 +121,44 @@ TEST(Scene, LongFluidExchangeIntervalWarns) {
   EXPECT_FALSE(
       has_warning("[grains]\nradii = [0.008]\nyoungs_modulus = 7e7\n[dem]\ntimestep = 3e-5\n"
                   "[fluid]\nenabled = true\ncell_size = 0.02\ncoupling_interval = 2\n"));
+}
+
+// The scene is resolved once: the slope's gravity is built once and both the grains and the fluid
+// fall under it, the exchange interval's duration is N_c x dt, the Rayleigh time is the DEM's
+// formula, and "hdz check" prints every group.
+TEST(Scene, ResolvedOnceIntoTypedParameters) {
+  const auto scene = Scene::from_string(
+      "[geometry]\nslope_deg = 25.0\n[fluid]\nenabled = true\ncoupling_interval = 40\n", "wet.toml");
+  const auto p = hdz::resolve(scene);
+  const double th = 25.0 * M_PI / 180.0;
+  EXPECT_EQ(p.geometry.gravity.x, 9.81 * std::sin(th));
+  EXPECT_EQ(p.geometry.gravity.z, -9.81 * std::cos(th));
+  EXPECT_EQ(p.dem.params.gravity.x, p.geometry.gravity.x);
+  EXPECT_EQ(p.dem.params.gravity.z, p.geometry.gravity.z);
+  EXPECT_EQ(p.fluid.params.gravity[0], p.geometry.gravity.x);
+  EXPECT_EQ(p.fluid.params.gravity[2], p.geometry.gravity.z);
+  EXPECT_EQ(p.coupling.params.interval, 40);
+  EXPECT_EQ(p.coupling.exchange_duration, 40 * p.dem.params.dt);
+  EXPECT_EQ(p.dem.t_rayleigh, hdz::dem::rayleigh_time(0.004, 2650, 70e9, 0.3));
+  EXPECT_EQ(p.dem.params.walls.size(), 6u);  // bed, two sides, back, gate, barrier
+  EXPECT_EQ(p.coupling.params.drain_x, p.geometry.x_end);
+  const std::string text = hdz::describe(scene, p);
+  for (const char* group :
+       {"[geometry]", "[grains]", "[dem]", "[sample]", "[fluid]", "[coupling]", "[analysis]", "[run]"})
+    EXPECT_NE(text.find(std::string("\n") + group + "\n"), std::string::npos) << group;
+}
+
+// Above half the Rayleigh time the scene is refused, naming the key; dem.force_timestep runs it
+// with a warning.
+TEST(Scene, TimestepAboveTheRefusalBoundIsRefused) {
+  const std::string text = "[dem]\ntimestep = 3e-6\n";  // 0.70 of 4.26e-6 s
+  try {
+    hdz::resolve(Scene::from_string(text, "fast.toml"));
+    ADD_FAILURE() << "not refused";
+  } catch (const SceneError& e) {
+    EXPECT_NE(std::string(e.what()).find("fast.toml: key 'dem.timestep'"), std::string::npos) << e.what();
+  }
+  const auto p = hdz::resolve(Scene::from_string(text + "force_timestep = true\n", "fast.toml"));
+  ASSERT_EQ(p.warnings.size(), 1u);
+  EXPECT_NE(p.warnings[0].find("Rayleigh time"), std::string::npos);
 }
