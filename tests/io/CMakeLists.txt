@@ -1,4 +1,6 @@
 # Tests of the io component: grain import from LIGGGHTS/LAMMPS data and dump files and CSV.
 hdz_add_test_suite(test_io LIBS hdz::io SOURCES test_grain_import.cpp)
-# Small reference files with known content live next to the tests.
+# Small reference files with known content live next to the tests: data/known.data, .dump and .csv
+# were written by hand in the layouts of LIGGGHTS 3.8 write_data, a LIGGGHTS custom dump and hdz's
+# CSV (not written by LIGGGHTS itself), all holding the same four grains.
 target_compile_definitions(test_io PRIVATE HDZ_IO_TEST_DATA="${CMAKE_CURRENT_SOURCE_DIR}/data")

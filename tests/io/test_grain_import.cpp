@@ -1,6 +1,7 @@
-// Grain import: the same four polydisperse, moving, spinning grains written as a LIGGGHTS data
-// file, a two-snapshot dump with shuffled columns, and a CSV must import to the same state; each
-// malformed or implausible input must be refused with its file, line and column.
+// Grain import: the same four polydisperse, moving, spinning grains written (by hand, in the
+// layouts LIGGGHTS 3.8 writes; data/ holds no file written by LIGGGHTS itself) as a data file of
+// write_data, a two-snapshot custom dump with shuffled columns, and a CSV must import to the same
+// state; each malformed or implausible input must be refused with its file, line and column.
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -34,7 +35,7 @@ GrainImportOptions channel_options() {
   return o;
 }
 
-/// The known content of data/known.*, sorted by id.
+/// The known content of data/known.* (hand-written fixtures), sorted by id.
 struct Known {
   std::int64_t id;
   int material;
