@@ -1,8 +1,12 @@
-// Scene parsing: defaults, overrides, and the error for each kind of bad input.
+// Scene parsing: defaults, overrides, the error for each kind of bad input, and every scene
+// shipped in inputs/ parsed, derived and round-tripped.
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <filesystem>
 #include <fstream>
 #include <string>
+#include <vector>
 
 #include "src/io/scene.hpp"
 #include "src/run/derived.hpp"
@@ -99,8 +103,38 @@ TEST(Scene, ResolvedTextParsesBackToTheSameScene) {
   EXPECT_EQ(again.hash(), Scene::from_string(again.resolved_toml(), "r2").hash());
 }
 
+// Every scene under inputs/ (recursively) and the embedded default: parsed, with the derived
+// values a run starts from (derive() refuses what cannot run), and the resolved text parses back
+// to the same scene. A scene that goes stale as keys are renamed or ranges tightened fails here.
 TEST(Scene, EveryDefaultSceneInInputsIsValid) {
-  EXPECT_NO_THROW(Scene::from_string(hdz::default_scene_text(), "default"));
+  namespace fs = std::filesystem;
+  std::vector<std::string> paths;
+  for (const auto& e : fs::recursive_directory_iterator(HDZ_SOURCE_DIR "/inputs"))
+    if (e.is_regular_file() && e.path().extension() == ".toml") paths.push_back(e.path().string());
+  std::sort(paths.begin(), paths.end());
+  // The reference cases (B1, B2, DM, M, T and their reduced forms) and the demos.
+  ASSERT_GE(paths.size(), 10u) << "inputs/ not found under " HDZ_SOURCE_DIR;
+  auto check = [](const Scene& s, const std::string& what) {
+    hdz::SceneDerived d;
+    ASSERT_NO_THROW(d = hdz::derive(s)) << what;
+    EXPECT_GT(d.n_grains, 0) << what;
+    EXPECT_GT(d.n_steps, 0) << what;
+    EXPECT_GT(d.dt_fraction, 0.0) << what;
+    if (!s.boolean("dem.force_timestep")) {
+      EXPECT_LT(d.dt_fraction, hdz::kRayleighRefuse) << what;
+    }
+    EXPECT_GT(d.window, 0.0) << what;
+    const auto again = Scene::from_string(s.resolved_toml(), what + " (resolved)");
+    EXPECT_EQ(again.physics_hash(), s.physics_hash()) << what;  // the notes of "given" keys aside
+    EXPECT_EQ(again.real("run.end_time"), s.real("run.end_time")) << what;
+  };
+  for (const auto& p : paths) {
+    SCOPED_TRACE(p);
+    Scene s = Scene::from_string("", "unparsed");
+    ASSERT_NO_THROW(s = Scene::from_file(p)) << p;
+    check(s, p);
+  }
+  check(Scene::from_string(hdz::default_scene_text(), "default"), "default scene");
 }
 
 // The fluid exchange interval is a time: N_c x dt above 1e-4 s warns (docs/coupling_study.md finds

@@ -29,10 +29,16 @@ TEST(TaskGraph, RunsDueStagesInOrder) {
   EXPECT_THROW(g.add({"a", {}, {}, nullptr, [](long long) {}, nullptr, {}, {}}), std::logic_error);
 }
 
+// The overlap is shown by ordering, not by wall-clock amounts (which a loaded machine stretches):
+// the asynchronous "output" of step 0 waits until the unrelated "work" of step 1 has run, which
+// can only happen if the graph went on with the next step while "output" was in flight; the
+// conflicting "reader" of step 2 still sees the finished write. The wait is bounded (10 s) so that
+// a graph that runs the async part inline fails the test instead of hanging.
 TEST(TaskGraph, AsyncPartOverlapsUnrelatedStagesAndBlocksConflictingOnes) {
   TaskGraph g;
-  std::atomic<int> written{0};
-  int seen_by_reader = -1;
+  std::atomic<int> written{0}, work_runs{0};
+  std::atomic<bool> work_seen_in_flight{false};
+  int seen_by_reader = -1, written_at_work1 = -1;
   // "output" writes file asynchronously; "work" is unrelated; "reader" reads file.
   g.add({"output",
          {"snapshot"},
@@ -40,7 +46,9 @@ TEST(TaskGraph, AsyncPartOverlapsUnrelatedStagesAndBlocksConflictingOnes) {
          [](long long s) { return s == 0; },
          nullptr,
          [&](long long) {
-           std::this_thread::sleep_for(std::chrono::milliseconds(50));
+           for (int i = 0; i < 10000 && work_runs.load() < 2; ++i)
+             std::this_thread::sleep_for(std::chrono::milliseconds(1));
+           work_seen_in_flight = work_runs.load() >= 2;
            written = 1;
          },
          {"snapshot"},
@@ -49,7 +57,10 @@ TEST(TaskGraph, AsyncPartOverlapsUnrelatedStagesAndBlocksConflictingOnes) {
          {},
          {"state"},
          nullptr,
-         [](long long) { std::this_thread::sleep_for(std::chrono::milliseconds(20)); },
+         [&](long long s) {
+           if (s == 1) written_at_work1 = written.load();
+           ++work_runs;
+         },
          nullptr,
          {},
          {}});
@@ -63,11 +74,15 @@ TEST(TaskGraph, AsyncPartOverlapsUnrelatedStagesAndBlocksConflictingOnes) {
          {}});
   for (long long s = 0; s < 3; ++s) g.execute(s);
   g.drain();
-  EXPECT_EQ(seen_by_reader, 1);  // the reader waited for the asynchronous writer
+  EXPECT_TRUE(work_seen_in_flight) << "the async part finished before the next step's work ran";
+  EXPECT_EQ(written_at_work1, 0);  // step 1's work ran while the write was still in flight
+  EXPECT_EQ(seen_by_reader, 1);    // the reader waited for the asynchronous writer
+  EXPECT_EQ(work_runs.load(), 3);
   const auto& st = g.stats("output");
-  EXPECT_GE(st.async_s, 0.045);
-  // the 20 ms of "work" at steps 0 and 1 ran while "output" was in flight
-  EXPECT_GT(st.overlapped_s(), 0.015);
+  EXPECT_EQ(st.calls, 1);
+  EXPECT_EQ(g.stats("work").calls, 3);
+  EXPECT_EQ(g.stats("reader").calls, 1);
+  EXPECT_GT(st.async_s, 0.0);  // the worker's time was recorded (the amount is the machine's)
 }
 
 TEST(TaskGraph, ExceptionInAsyncPartSurfaces) {
