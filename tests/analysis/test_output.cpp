@@ -1,10 +1,13 @@
-// Output: the fixed dataset names of /timeseries, /fields/<step>, /fits and /tracers, and
-// scripts/hdz_plot.py on the file both while it is still being written and once complete.
+// Output: the fixed dataset names of /timeseries, /fields/<step>, /fits and /tracers, each series
+// and map holding the values of the frames it was written from, and scripts/hdz_plot.py on the
+// file both while it is still being written and once complete (skipped, with the reason, where
+// no python3 with h5py, matplotlib and numpy is installed).
 #include <gtest/gtest.h>
 
 #include <cmath>
 #include <cstdlib>
 #include <filesystem>
+#include <functional>
 
 #include <unistd.h>
 
@@ -67,6 +70,7 @@ TEST(AnalysisOutput, FixedNamesAndPlotScript) {
   post.set_tracer_names({"crest"});
   const int n_frames = 6;
   std::int64_t last_step = 0;
+  std::vector<AnalysisFrame> frames;
   {
     io::H5File file(path, io::H5File::Mode::create);
     post.write_header(file);
@@ -78,6 +82,7 @@ TEST(AnalysisOutput, FixedNamesAndPlotScript) {
       post.finalize(frame);
       post.write(frame, file, f == 0 || f == n_frames - 1);
       last_step = frame.step;
+      frames.push_back(frame);
     }
     file.flush();
     // The run is still writing: the plot script must read the .partial file.
@@ -99,12 +104,66 @@ TEST(AnalysisOutput, FixedNamesAndPlotScript) {
     EXPECT_EQ(in.rows(ds), static_cast<std::uint64_t>(n_frames)) << ds;
   }
   EXPECT_EQ(in.dims("/timeseries/xi_c"), (std::vector<std::uint64_t>{n_frames, 36}));
+  // Each series holds the frames' values, in frame order, bit for bit (NaN where the frame has
+  // NaN: alpha and the fits of frames without a dead zone).
+  using Get = std::function<double(const AnalysisFrame&)>;
+  const std::vector<std::pair<const char*, Get>> series = {
+      {"time", [](const AnalysisFrame& f) { return f.time; }},
+      {"step", [](const AnalysisFrame& f) { return double(f.step); }},
+      {"L_d", [](const AnalysisFrame& f) { return f.zone_s.L_d; }},
+      {"alpha", [](const AnalysisFrame& f) { return f.zone_s.alpha_deg; }},
+      {"h", [](const AnalysisFrame& f) { return f.h; }},
+      {"v", [](const AnalysisFrame& f) { return f.v; }},
+      {"N_Fr", [](const AnalysisFrame& f) { return f.N_Fr; }},
+      {"Ts_max", [](const AnalysisFrame& f) { return f.Ts_max; }},
+      {"Tt_mean", [](const AnalysisFrame& f) { return f.Tt_mean; }},
+      {"Tr_mean", [](const AnalysisFrame& f) { return f.Tr_mean; }},
+      {"Tr_share", [](const AnalysisFrame& f) { return f.Tr_share; }},
+      {"E_kt", [](const AnalysisFrame& f) { return f.E_kt; }},
+      {"E_kr", [](const AnalysisFrame& f) { return f.E_kr; }},
+      {"E_p", [](const AnalysisFrame& f) { return f.E_p; }},
+      {"E_dissipated", [](const AnalysisFrame& f) { return f.energy_in.total_dissipated(); }},
+      {"energy_closure", [](const AnalysisFrame& f) { return f.energy_closure; }},
+  };
+  auto same = [](double a, double b) { return a == b || (std::isnan(a) && std::isnan(b)); };
+  int nonzero = 0;
+  for (const auto& [name, get] : series) {
+    const auto v = in.read_doubles(std::string("/timeseries/") + name);
+    ASSERT_EQ(v.size(), frames.size()) << name;
+    for (std::size_t k = 0; k < v.size(); ++k) {
+      EXPECT_TRUE(same(v[k], get(frames[k])))
+          << name << "[" << k << "] = " << v[k] << ", frame " << get(frames[k]);
+      nonzero += std::isfinite(v[k]) && v[k] != 0.0;
+    }
+  }
+  EXPECT_GT(nonzero, 40) << "the frames' series are mostly nonzero, so equality says something";
+  {
+    const auto xi = in.read_doubles("/timeseries/xi_c");
+    ASSERT_EQ(xi.size(), frames.size() * 36);
+    for (std::size_t k = 0; k < frames.size(); ++k)
+      for (int b = 0; b < 36; ++b)
+        EXPECT_TRUE(same(xi[36 * k + b], frames[k].fabric.xi_c[b])) << k << "," << b;
+  }
   const WindowGrid& g = an.grid();
   const std::string fd = "/fields/" + std::to_string(last_step) + "/";
   for (const char* name : {"T_s", "T_t", "T_r", "T_sN", "T_tN", "T_rN", "count", "phi", "vx", "vz", "hdz_s"})
     EXPECT_EQ(in.dims(fd + name), (std::vector<std::uint64_t>{static_cast<std::uint64_t>(g.nwz()),
                                                               static_cast<std::uint64_t>(g.nwx())}))
         << name;
+  // The maps of the first and last frames, row-major (z rows, x fastest) as the frames hold them.
+  for (const AnalysisFrame* f : {&frames.front(), &frames.back()}) {
+    const std::string d = "/fields/" + std::to_string(f->step) + "/";
+    const std::vector<std::pair<const char*, const std::vector<double>*>> maps = {
+        {"T_s", &f->T_s},   {"T_t", &f->T_t},     {"T_r", &f->T_r}, {"T_sN", &f->T_sN}, {"T_tN", &f->T_tN},
+        {"T_rN", &f->T_rN}, {"count", &f->count}, {"phi", &f->phi}, {"vx", &f->vx},     {"vz", &f->vz}};
+    for (const auto& [name, ref] : maps) {
+      const auto v = in.read_doubles(d + name);
+      ASSERT_EQ(v.size(), ref->size()) << d << name;
+      int diff = 0;
+      for (std::size_t q = 0; q < v.size(); ++q) diff += !same(v[q], (*ref)[q]);
+      EXPECT_EQ(diff, 0) << d << name;
+    }
+  }
   EXPECT_FALSE(in.exists("/fields/10/T_s"));  // maps only where asked
   EXPECT_EQ(in.read_attr_string("/fields/0", "normalization"), "spec");
   EXPECT_EQ(in.dims("/fits/space/params"), (std::vector<std::uint64_t>{n_frames, 4}));
@@ -117,7 +176,12 @@ TEST(AnalysisOutput, FixedNamesAndPlotScript) {
   EXPECT_NEAR(Ed.back(), 0.05, 1e-15);
   EXPECT_EQ(in.read_attr_string("/analysis", "temperature_normalization"), "spec: 1/(D N_r sum m)");
 
-  if (!python.empty()) {
+  if (python.empty()) {
+    fs::remove_all(dir);
+    GTEST_SKIP() << "the file's names and values were checked; scripts/hdz_plot.py was not run: no "
+                    "python3 with h5py, matplotlib and numpy (python3-h5py python3-matplotlib)";
+  }
+  {
     const std::string cmd = python + " " HDZ_SOURCE_DIR "/scripts/hdz_plot.py " + path + " --out " +
                             (dir / "final").string() + " >/dev/null 2>&1";
     EXPECT_EQ(std::system(cmd.c_str()), 0) << cmd;
@@ -126,8 +190,6 @@ TEST(AnalysisOutput, FixedNamesAndPlotScript) {
       EXPECT_TRUE(fs::exists(dir / "final" / png)) << png;
     EXPECT_TRUE(fs::exists(dir / "final" / ("maps_" + std::to_string(last_step) + ".png")));
     EXPECT_TRUE(fs::exists(dir / "final" / ("profile_" + std::to_string(last_step) + ".png")));
-  } else {
-    std::printf("python3 with h5py/matplotlib not available: plot script not exercised\n");
   }
   if (std::getenv("HDZ_TEST_KEEP_OUTPUT"))
     std::printf("kept %s\n", dir.string().c_str());  // to look at the figures
