@@ -211,8 +211,14 @@ std::map<std::string, std::uint64_t> series_rows(const io::H5File& out) {
 }
 
 void truncate_series(io::H5File& out, const std::map<std::string, std::uint64_t>& rows) {
-  for (auto& [p, n] : rows)
-    if (out.exists(p)) out.truncate(p, n);
+  // A series the checkpoint does not list was begun after it (the first thermo row, analysis
+  // frame or fluid exchange after an older, periodic checkpoint): it is cut back to no rows, or the
+  // resumed run would write its first rows a second time.
+  for (auto& [p, n] : series_rows(out)) {
+    auto it = rows.find(p);
+    const std::uint64_t keep = it == rows.end() ? 0 : it->second;
+    if (n != keep) out.truncate(p, keep);
+  }
 }
 
 }  // namespace hdz

@@ -31,7 +31,8 @@ RunCheckpoint read_checkpoint(const std::string& path);
 
 /// Rows of every extendible dataset under /thermo and /timeseries (and /tracers) of `out`.
 std::map<std::string, std::uint64_t> series_rows(const io::H5File& out);
-/// Cut every listed dataset back to its recorded rows (a resumed run rewrites what follows).
+/// Cut every listed dataset back to its recorded rows, and every series of `out` the list does
+/// not hold back to none (a resumed run rewrites what follows).
 void truncate_series(io::H5File& out, const std::map<std::string, std::uint64_t>& rows);
 
 }  // namespace hdz
