@@ -1,6 +1,7 @@
 // Whole runs: checkpoint/resume ends bit for bit where an uninterrupted run ends; a signal
-// leaves a checkpoint, a .partial output and an "interrupted" summary; bad scenes stop the driver
-// before any work with one clear line.
+// leaves a checkpoint, a .partial output and an "interrupted" summary, and the run resumed from
+// them ends where the uninterrupted one ends; so does a run resumed from one of its periodic
+// (wall-clock) checkpoints; bad scenes stop the driver before any work with one clear line.
 #include <gtest/gtest.h>
 #include <signal.h>
 #include <sys/wait.h>
@@ -10,8 +11,11 @@
 #include <filesystem>
 #include <fstream>
 #include <sstream>
+#include <string>
+#include <vector>
 
 #include "src/io/h5file.hpp"
+#include "src/run/checkpoint.hpp"
 #include "src/run/simulation.hpp"
 
 namespace fs = std::filesystem;
@@ -221,24 +225,75 @@ TEST(Simulation, ResumeRefusesOtherPhysics) {
   EXPECT_NO_THROW(Simulation(longer, o));
 }
 
-TEST(Driver, SignalWritesCheckpointAndLeavesPartialOutput) {
-  const std::string dir = tmpdir("signal");
+namespace {
+// Start the driver on the tiny scene in `dir` for a run far longer than any test waits, with
+// `sets` as extra --set overrides; returns its pid.
+pid_t start_driver(const std::string& dir, std::vector<std::string> sets) {
   const std::string scene = dir + "/tiny.toml";
   {
     std::ofstream f(scene);
     f << kScene;
   }
+  sets.insert(sets.begin(), "run.end_time=100");
+  std::vector<std::string> args = {HDZ_DRIVER_PATH, "run", scene};
+  for (const auto& kv : sets) {
+    args.push_back("--set");
+    args.push_back(kv);
+  }
+  for (const char* a : {"--out", dir.c_str(), "--no-progress", "--quiet"}) args.push_back(a);
   pid_t pid = fork();
-  ASSERT_GE(pid, 0);
   if (pid == 0) {
-    // A run far longer than the test waits.
-    execl(HDZ_DRIVER_PATH, HDZ_DRIVER_PATH, "run", scene.c_str(), "--set", "run.end_time=100", "--out",
-          dir.c_str(), "--no-progress", "--quiet", static_cast<char*>(nullptr));
+    std::vector<char*> argv;
+    for (auto& a : args) argv.push_back(a.data());
+    argv.push_back(nullptr);
+    execv(HDZ_DRIVER_PATH, argv.data());
     _exit(127);
   }
+  return pid;
+}
+
+// Resume the run left in `dir` (its checkpoint at step `from`) up to step from + 250, run the same
+// scene uninterrupted to that step, and compare: the end state hash and the thermo series.
+void resume_matches_uninterrupted(const std::string& dir, std::int64_t from,
+                                  const std::string& chk_interval) {
+  const long long end = from + 250;  // 250: not a multiple of the thermo or sort interval
+  auto scene = [&] {
+    auto s = Scene::from_string(kScene, "tiny.toml");
+    s.set("run.end_time", "100");
+    s.set("run.max_steps", std::to_string(end));
+    s.set("run.checkpoint_interval", chk_interval);
+    return s;
+  };
+  RunOptions o;
+  o.progress = 0;
+  o.quiet = true;
+  o.output_dir = dir;
+  o.resume = true;
+  auto resumed = Simulation(scene(), o).run();
+  ASSERT_TRUE(resumed.completed);
+  EXPECT_EQ(resumed.steps, end);
+  o.resume = false;
+  o.output_dir = tmpdir("uninterrupted");
+  auto full = Simulation(scene(), o).run();
+  ASSERT_TRUE(full.completed);
+  EXPECT_EQ(resumed.state_hash, full.state_hash)
+      << "the run resumed at step " << from << " differs from the uninterrupted one at step " << end;
+  hdz::io::H5File a(full.output_file, hdz::io::H5File::Mode::read);
+  hdz::io::H5File b(resumed.output_file, hdz::io::H5File::Mode::read);
+  EXPECT_EQ(a.read_doubles("/thermo/step"), b.read_doubles("/thermo/step"));
+  EXPECT_EQ(a.read_doubles("/thermo/E_kt"), b.read_doubles("/thermo/E_kt"));
+}
+}  // namespace
+
+// SIGTERM: a checkpoint, a .partial output, an "interrupted" summary; the run resumed from what it
+// left ends where the uninterrupted run ends (state hash and thermo series).
+TEST(Driver, SignalWritesCheckpointAndLeavesPartialOutput) {
+  const std::string dir = tmpdir("signal");
+  const pid_t pid = start_driver(dir, {});
+  ASSERT_GT(pid, 0);
   // Wait until the run has started writing, then interrupt it.
   for (int i = 0; i < 600 && !fs::exists(dir + "/tiny.h5.partial"); ++i) usleep(50000);
-  usleep(500000);
+  usleep(300000);
   kill(pid, SIGTERM);
   int status = 0;
   waitpid(pid, &status, 0);
@@ -249,9 +304,48 @@ TEST(Driver, SignalWritesCheckpointAndLeavesPartialOutput) {
   EXPECT_TRUE(fs::exists(dir + "/tiny.h5.partial"));
   EXPECT_FALSE(fs::exists(dir + "/tiny.h5"));
   EXPECT_NE(slurp(dir + "/summary.json").find("\"status\": \"interrupted\""), std::string::npos);
-  // The interrupted file is readable and closed cleanly.
-  hdz::io::H5File f(dir + "/tiny.h5", hdz::io::H5File::Mode::read);
-  EXPECT_EQ(f.read_attr_string("/scene", "hash").size(), 16u);
+  const std::int64_t at = hdz::read_checkpoint(dir + "/checkpoint.h5").dem.step;
+  EXPECT_EQ(json_value(dir + "/summary.json", "steps"), std::to_string(at));
+  ASSERT_GT(at, 0);
+  {
+    // The interrupted file is readable and closed cleanly.
+    hdz::io::H5File f(dir + "/tiny.h5", hdz::io::H5File::Mode::read);
+    EXPECT_EQ(f.read_attr_string("/scene", "hash").size(), 16u);
+  }
+  resume_matches_uninterrupted(dir, at, "0");
+}
+
+// run.checkpoint_interval is wall time: with 0.05 s the checkpoint of a running driver is seen to
+// advance (so it is rewritten periodically, not once); a copy of one such periodic checkpoint,
+// put back in place of the one the SIGTERM left, resumes to where the uninterrupted run ends (the
+// output rows written after it are cut back on resume). The driver is stopped by SIGTERM, not
+// SIGKILL: a run killed outright leaves its HDF5 output unclosed, and resuming then fails to
+// reopen it ("HDF5: cannot reopen 'tiny.h5.partial'"), although the checkpoint itself is whole.
+TEST(Driver, PeriodicWallClockCheckpointIsWrittenAndResumes) {
+  const std::string dir = tmpdir("periodic");
+  const std::string chk = dir + "/checkpoint.h5", kept = dir + "/periodic.h5";
+  const pid_t pid = start_driver(dir, {"run.checkpoint_interval=0.05"});
+  ASSERT_GT(pid, 0);
+  std::int64_t first = -1, last = -1;
+  for (int i = 0; i < 3000 && (first < 0 || last <= first); ++i) {
+    usleep(10000);
+    if (!fs::exists(chk)) continue;
+    // checkpoint.h5 is only ever replaced by a rename, so what is opened is a whole file.
+    fs::copy_file(chk, kept, fs::copy_options::overwrite_existing);
+    const std::int64_t s = hdz::read_checkpoint(kept).dem.step;
+    (first < 0 ? first : last) = s;
+  }
+  kill(pid, SIGTERM);
+  int status = 0;
+  waitpid(pid, &status, 0);
+  ASSERT_TRUE(WIFEXITED(status));
+  EXPECT_EQ(WEXITSTATUS(status), 130);
+  ASSERT_GT(first, 0) << "no periodic checkpoint appeared";
+  ASSERT_GT(last, first) << "the checkpoint was not rewritten";
+  const std::int64_t stopped = hdz::read_checkpoint(chk).dem.step;
+  EXPECT_GE(stopped, last);  // the signal's checkpoint is the later one
+  fs::rename(kept, chk);
+  resume_matches_uninterrupted(dir, last, "0.05");
 }
 
 TEST(Driver, BadSceneFailsBeforeAnyWorkWithOneLine) {
