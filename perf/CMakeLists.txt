@@ -1,4 +1,6 @@
 # Google Benchmark programs; each is also registered with ctest at a tiny size so it never rots.
+# With HDZ_BENCH_SMOKE set each first runs its smoke checks (finite energies, counts conserved,
+# a closed form or a stored reference within a stated band) and exits non-zero if one fails.
 function(hdz_add_benchmark name)
   add_executable(${name} ${ARGN})
   target_link_libraries(${name} PRIVATE hdz::core benchmark::benchmark hdz_warnings)

@@ -1,9 +1,11 @@
 // Cost of the in-situ HDZ analysis per call on an M-sized synthetic bed (44,088 grains of
 // r = 4 mm, ~3 contacts per grain): the device phase (compute) and the host phase (finalize),
-// to set against the DEM's wall time for 10 steps. HDZ_BENCH_SMOKE=1 uses 2,000 grains.
+// to set against the DEM's wall time for 10 steps. HDZ_BENCH_SMOKE=1 uses 2,000 grains and first
+// runs the smoke checks (smoke_checks(); their failure fails the program and so its ctest).
 #include <benchmark/benchmark.h>
 
 #include <cmath>
+#include <cstdio>
 #include <cstdlib>
 #include <random>
 
@@ -166,13 +168,52 @@ BENCHMARK(BM_AnalysisComputeRows)->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK(BM_AnalysisStage)->DenseRange(0, 3)->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK(BM_AnalysisFinalize)->Unit(benchmark::kMillisecond)->UseRealTime();
 
+// The smoke bed through compute() and finalize(): every grain counted once, the kinetic
+// energies equal to the host sums over the bed (sum m v^2 / 2, sum I w^2 / 2 with I = 2/5 m r^2:
+// the reductions' round-off only, 1e-12), the maps' largest temperature finite and at its stored
+// reference within 1e-9 relative (the bed is made from a fixed seed; the window sums' order is
+// the only thing the thread count changes: the same digits measured at 1 and 2 threads).
+int smoke_checks() {
+  int failed = 0;
+  auto check = [&](bool ok, const char* what, double got, double want) {
+    std::printf("smoke check %-48s %s (%.12g, expected %.12g)\n", what, ok ? "ok" : "FAILED", got, want);
+    failed += !ok;
+  };
+  const int n = bed_size();
+  Bed b = make_bed(n);
+  InSituAnalysis an(b.geom, AnalysisParams{}, max_grain_diameter(b.grains));
+  AnalysisFrame f = an.compute(b.grains, b.contacts, 0.0, 0);
+  AnalysisPost post(an.geometry(), an.params());
+  post.finalize(f);
+  auto v = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), b.grains.v);
+  auto w = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), b.grains.w);
+  auto m = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), b.grains.m);
+  auto r = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), b.grains.r);
+  double ekt = 0, ekr = 0;
+  for (int p = 0; p < n; ++p) {
+    const double I = 0.4 * m(p) * r(p) * r(p);
+    for (int d = 0; d < 3; ++d) {
+      ekt += 0.5 * m(p) * v(p, d) * v(p, d);
+      ekr += 0.5 * I * w(p, d) * w(p, d);
+    }
+  }
+  check(f.n_grains == n, "grains counted", f.n_grains, n);
+  check(std::fabs(f.E_kt - ekt) <= 1e-12 * ekt, "translational kinetic energy (host sum)", f.E_kt, ekt);
+  check(std::fabs(f.E_kr - ekr) <= 1e-12 * ekr, "rotational kinetic energy (host sum)", f.E_kr, ekr);
+  check(std::isfinite(f.Ts_max), "largest T_s finite", f.Ts_max, f.Ts_max);
+  const double ref = 0.107264978583;  // measured at 1 and 2 threads (OpenMP), the same 12 digits
+  check(std::fabs(f.Ts_max - ref) <= 1e-9 * ref, "largest T_s (stored)", f.Ts_max, ref);
+  return failed;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
   Kokkos::ScopeGuard kokkos(argc, argv);
+  const int failed = std::getenv("HDZ_BENCH_SMOKE") ? smoke_checks() : 0;
   benchmark::Initialize(&argc, argv);
   if (benchmark::ReportUnrecognizedArguments(argc, argv)) return 1;
   benchmark::RunSpecifiedBenchmarks();
   benchmark::Shutdown();
-  return 0;
+  return failed > 0 ? 1 : 0;
 }

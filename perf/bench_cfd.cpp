@@ -1,9 +1,12 @@
 // Google Benchmark of the fluid solver's stages on the hbDamBreak3D scene (slurry column in air,
 // 18° slope): the MG-preconditioned pressure solve, the VOF + momentum advection, the implicit
-// viscous solve, and a whole step; rates in cells/s. HDZ_BENCH_SMOKE=1: the smallest grid only.
+// viscous solve, and a whole step; rates in cells/s. HDZ_BENCH_SMOKE=1: the smallest grid only,
+// after the smoke checks (smoke_checks(); their failure fails the program and so its ctest).
 #include <benchmark/benchmark.h>
 
 #include <Kokkos_Core.hpp>
+#include <cmath>
+#include <cstdio>
 #include <cstdlib>
 #include <memory>
 
@@ -105,12 +108,38 @@ BENCHMARK(BM_advection)->Apply(sizes);
 BENCHMARK(BM_viscous)->Apply(sizes);
 BENCHMARK(BM_step)->Apply(sizes);
 
+// The smoke grid's scene 20 steps on (23 in all, t = 1.15 ms): the slurry volume is conserved to
+// SPEC's 1e-6, the fraction stays in [0, 1], every speed is finite, and the largest speed is at
+// its stored reference within 1e-6 relative. The run is deterministic (fixed step, solver
+// tolerances 1e-7 whose residuals the thread count changes only at round-off: the same digits
+// measured at 1 and 2 threads); the band leaves room for another backend's round-off carried
+// through the solvers' tolerances, while any change of the scheme moves the speed of the
+// collapsing column by far more.
+int smoke_checks() {
+  int failed = 0;
+  auto check = [&](bool ok, const char* what, double got, double want) {
+    std::printf("smoke check %-48s %s (%.12g, expected %.12g)\n", what, ok ? "ok" : "FAILED", got, want);
+    failed += !ok;
+  };
+  auto s = make_scene(16, 2, 6);
+  const double v0 = s->slurry_volume();
+  for (int n = 0; n < 20; ++n) s->step(5e-5);
+  const double v1 = s->slurry_volume(), umax = s->max_speed();
+  check(std::fabs(v1 - v0) <= 1e-6 * v0, "slurry volume conserved", v1, v0);
+  check(s->alpha_min() >= 0.0 && s->alpha_max() <= 1.0, "fraction in [0, 1] (min)", s->alpha_min(), 0.0);
+  check(std::isfinite(umax), "speeds finite", umax, umax);
+  const double ref = 0.00907602256774;  // measured at 1 and 2 threads (OpenMP), the same 12 digits
+  check(std::fabs(umax - ref) <= 1e-6 * ref, "largest speed after 23 steps (stored)", umax, ref);
+  return failed;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
   Kokkos::ScopeGuard guard(argc, argv);
+  const int failed = smoke() ? smoke_checks() : 0;
   benchmark::Initialize(&argc, argv);
   benchmark::RunSpecifiedBenchmarks();
   benchmark::Shutdown();
-  return 0;
+  return failed > 0 ? 1 : 0;
 }
