@@ -3,8 +3,8 @@
 // periodic cell across y), the lid is the top wall moving with u = 1; Ghia's y is our z, their v
 // our w. The error is the largest difference over Ghia's 17 centreline points (u on x = 0.5,
 // v on z = 0.5, linear interpolation between the face samples and the wall values).
-// Re = 100 at 32 x 32 (t = 10, steady to plotting accuracy) and Re = 1000 at 48 x 48 (t = 40)
-// run in CI.
+// Re = 100 at 32 x 32 and 16 x 16 (t = 10; the error against Ghia and its order between the two
+// grids) and Re = 1000 at 48 x 48 (t = 40) run in CI.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -46,7 +46,11 @@ double interp(const std::vector<double>& f, double x, double lo, double hi) {
   return f[q] + (f[q + 1] - f[q]) * (s - q);
 }
 
-void cavity(double re, int n, double t_end, const double* gu, const double* gv, double tol) {
+struct CavityError {
+  double u = 0, v = 0;  // max |u - u_Ghia| on x = 0.5, max |v - v_Ghia| on z = 0.5
+};
+
+CavityError cavity(double re, int n, double t_end, const double* gu, const double* gv) {
   FluidParams p;
   p.n[0] = n;
   p.n[1] = 1;
@@ -87,16 +91,31 @@ void cavity(double re, int n, double t_end, const double* gu, const double* gv, 
   }
   std::printf("[cavity Re=%g %dx%d t=%g] max |u - Ghia| = %.4f, max |v - Ghia| = %.4f (lid speed 1)\n", re, n,
               n, s.time(), eu, ev);
-  EXPECT_LT(eu, tol);
-  EXPECT_LT(ev, tol);
+  return {eu, ev};
 }
 
 }  // namespace
 
-// 32 x 32 against a 129 x 129 reference: the limited upwind advection and the second-order
-// diffusion leave an O(h^2) error of a few per cent of the lid speed near the extrema
-// (the u minimum -0.2058 and the v extrema); 0.03 is that resolution error, not a fudge.
-TEST(CfdCavity, Re100) { cavity(100.0, 32, 10.0, ghia_u100, ghia_v100, 0.03); }
+// Re = 100 at 32 x 32 and 16 x 16, t = 10, against the 129 x 129 reference. Measured
+// (max |u - u_G| / max |v - v_G|): 16^2 0.0275 / 0.0361, 32^2 0.0037 / 0.0034 (at t = 20:
+// 0.0272 / 0.0353 and 0.0029 / 0.0044, so t = 10 leaves about 1e-3 of the spin-up; 64^2 at t = 10
+// gives 0.0033 / 0.0070: below 32^2 the comparison sits at the level of that transient and of the
+// reference's own accuracy, so the order is taken between 16^2 and 32^2).
+// - 32^2: within 0.0045, about 1e-3 above the measured errors (the transient left at t = 10).
+// - 16^2 -> 32^2: the error falls at least as fast as second order (log2 of the ratio > 1.8;
+//   measured 2.9 / 3.4, the coarse grid still pre-asymptotic near the lid corners). A first-order
+//   step anywhere (the advection limiter, a wall closure) halves the error per refinement and
+//   fails here.
+TEST(CfdCavity, Re100) {
+  const CavityError f = cavity(100.0, 32, 10.0, ghia_u100, ghia_v100);
+  const CavityError c = cavity(100.0, 16, 10.0, ghia_u100, ghia_v100);
+  std::printf("[cavity Re=100] observed order 16 -> 32 against Ghia: u %.2f, v %.2f\n", std::log2(c.u / f.u),
+              std::log2(c.v / f.v));
+  EXPECT_LT(f.u, 0.0045);
+  EXPECT_LT(f.v, 0.0045);
+  EXPECT_GT(std::log2(c.u / f.u), 1.8);
+  EXPECT_GT(std::log2(c.v / f.v), 1.8);
+}
 
 // Re = 1000, measured near the steady state (max |u - u_G| / max |v - v_G|; t = 60 at 32^2 and
 // 48^2, t = 50 at 64^2, where the centreline changes by < 3e-3 per 10 time units):
@@ -107,4 +126,8 @@ TEST(CfdCavity, Re100) { cavity(100.0, 32, 10.0, ghia_u100, ghia_v100, 0.03); }
 // 0.08 is that measured resolution error of 48^2 with a fifth for margin. (Before the wall
 // ghosts of the second MUSCL neighbour were fixed the same case gave 0.133 / 0.172 steady and
 // 0.159 / 0.179 at t = 40: a first-order upwind step in the first cell off every wall.)
-TEST(CfdCavity, Re1000Reduced) { cavity(1000.0, 48, 40.0, ghia_u1000, ghia_v1000, 0.08); }
+TEST(CfdCavity, Re1000Reduced) {
+  const CavityError e = cavity(1000.0, 48, 40.0, ghia_u1000, ghia_v1000);
+  EXPECT_LT(e.u, 0.08);
+  EXPECT_LT(e.v, 0.08);
+}

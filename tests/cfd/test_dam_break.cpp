@@ -2,12 +2,13 @@
 // A 244:312–324 (surge front Z = x/a against T = t sqrt(2g/a), column width a, height 2a);
 // slurry volume conservation and boundedness of the VOF fraction through a Herschel–Bulkley dam
 // break on the 18° channel; a hydrostatic column that must stay at rest.
-// CI sizes: 10 cells per column width for the water dam break (2-D, one periodic cell across),
+// CI sizes: 20 cells per column width for the water dam break (2-D, one periodic cell across),
 // 2 cm cells for the slurry case (the interFoam comparison uses 1 cm in 3-D).
 #include <gtest/gtest.h>
 
 #include <cmath>
 #include <cstdio>
+#include <vector>
 
 #include "src/cfd/fluid_solver.hpp"
 
@@ -40,9 +41,11 @@ const double mm_Z[] = {1.11, 1.22, 1.44, 1.67, 1.89, 2.11, 2.33, 2.56, 2.78, 3.0
 
 }  // namespace
 
-TEST(CfdDamBreak, WaterFrontAgainstMartinMoyce) {
+namespace {
+// The water dam break at `cells_per_a` cells per column width; returns the signed relative error
+// (Z - Z_MM) / Z_MM of the surge front at each of Martin & Moyce's 14 times.
+std::vector<double> water_front_errors(int cells_per_a) {
   const double a = 0.1;
-  const int cells_per_a = 10;
   FluidParams p = water_tank(5.0 * a, 2.5 * a, 5 * cells_per_a, int(2.5 * cells_per_a));
   p.cfl = 0.4;
   FluidSolver s(p);
@@ -54,28 +57,48 @@ TEST(CfdDamBreak, WaterFrontAgainstMartinMoyce) {
   s.set_slurry_box(col);
   const double v0 = s.slurry_volume();
   const double tscale = std::sqrt(a / (2.0 * 9.81));
-  int next = 2;  // compare from T = 1.19 on: before, the front is within the first cells of the toe
-  double worst = 0.0;
-  while (next < 14) {
-    const double t_next = mm_T[next] * tscale;
+  std::vector<double> err;
+  while (err.size() < 14) {
+    const double t_next = mm_T[err.size()] * tscale;
     const double dt = std::min(s.stable_dt(), t_next - s.time());
     s.step(dt);
     if (s.time() >= t_next - 1e-12) {
+      const std::size_t q = err.size();
       const double Z = s.front_position() / a;
-      const double H = s.column_height() / (2.0 * a);
-      std::printf(
-          "[dam break] T = %.2f  Z = %.3f (Martin & Moyce %.2f)  column h/2a = %.3f  (T' = t sqrt(g/a) = "
-          "%.2f)\n",
-          mm_T[next], Z, mm_Z[next], H, s.time() * std::sqrt(9.81 / a));
-      worst = std::max(worst, std::fabs(Z - mm_Z[next]) / mm_Z[next]);
-      ++next;
+      err.push_back((Z - mm_Z[q]) / mm_Z[q]);
+      std::printf("[dam break %d/a] T = %.2f  Z = %.3f (Martin & Moyce %.2f, %+.1f%%)  column h/2a = %.3f\n",
+                  cells_per_a, mm_T[q], Z, mm_Z[q], 100.0 * err.back(), s.column_height() / (2.0 * a));
     }
   }
-  // Computed fronts lead the experiment (the gate of Martin & Moyce took time to lift; no-slip
-  // at 10 cells per a under-resolves the toe): published VOF results sit 5–15% ahead of the
-  // measured Z at T ~ 1.5–3. 15% is the experimental spread, not a tuned value.
-  EXPECT_LT(worst, 0.15);
   EXPECT_NEAR(s.slurry_volume(), v0, 1e-6 * v0);
+  return err;
+}
+}  // namespace
+
+// 20 cells per column width. Signed errors measured (Z - Z_MM) / Z_MM at the 14 times:
+//   T = 0.41: -2.0 %; T = 0.84 .. 1.83: +9.9 +11.3 +9.3 +7.9 +7.3 %; T = 1.98 .. 3.12: +5.0 +5.4
+//   +2.2 +2.7 +1.9 +2.5 +2.6 +2.3 %
+// (10 cells: -3.6 %, +6.9 .. +1.9 %, -1.1 .. -3.4 %; 30 cells: -1.2 %, +10.2 .. +8.7 %, +5.9 ..
+// +5.8 %: the late front still moves ahead with refinement, by 0.22 a from 10 to 20 cells and
+// 0.14 a from 20 to 30 at T = 3.12, the thin toe on a no-slip bed converging slowly).
+// The early surge is treated apart for a physical reason: Martin & Moyce's column was held by a
+// membrane that took a finite time to clear, so the measured surge starts late and accelerates
+// less at first, while here the column is released whole at t = 0; the lead this gives is largest
+// around T ~ 1.2 and has decayed by T ~ 2 (computed fronts in the literature lead the measured
+// ones there by 5-15 %). So:
+// - T = 0.41 (the front has barely left the gate): within one cell (0.05 a) of the measurement;
+// - T = 0.84 .. 1.83 (the release transient): ahead of the measurement by at most 12 %;
+// - T >= 1.98: the signed error within +-6 % (measured +1.9 .. +5.4 %).
+TEST(CfdDamBreak, WaterFrontAgainstMartinMoyce) {
+  const int cells_per_a = 20;
+  const std::vector<double> err = water_front_errors(cells_per_a);
+  ASSERT_EQ(err.size(), 14u);
+  EXPECT_LT(std::fabs(err[0] * mm_Z[0]), 1.0 / cells_per_a) << "T = 0.41";
+  for (int q = 1; q < 6; ++q) {
+    EXPECT_GT(err[q], 0.0) << "T = " << mm_T[q];
+    EXPECT_LT(err[q], 0.12) << "T = " << mm_T[q];
+  }
+  for (int q = 6; q < 14; ++q) EXPECT_LT(std::fabs(err[q]), 0.06) << "T = " << mm_T[q];
 }
 
 TEST(CfdDamBreak, SlurryVolumeConservedAndBounded) {

@@ -1,7 +1,10 @@
 // The multigrid-preconditioned CG pressure solver: a manufactured discrete solution is recovered
-// (Dirichlet top and the singular all-Neumann case), with a large density jump, in few iterations.
+// (Dirichlet top and the singular all-Neumann case), with a large density jump, in few iterations;
+// and the operator and the solve against an analytic solution of -div(beta grad phi) = f with a
+// smoothly varying beta, converging at second order between two grids.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 
@@ -69,7 +72,139 @@ double run_case(bool dirichlet, int* iters, int nx = 32, int ny = 8, int nz = 24
   return err / ref;
 }
 
+// The analytic case on [0,1] x [0,0.5] x [0,0.75]: phi = cos(a x) cos(b y) cos(c z) with
+// a = pi, b = 2 pi (zero normal derivative on every wall) and c = 4 pi / 3 (zero-flux bed and top)
+// or c = 2 pi / 3 (phi = 0 on an open top z = 0.75); beta = 1 + 0.5 sin(2 pi x) cos(pi y) + 0.3 z,
+// so grad beta . grad phi brings every first derivative in. f = -div(beta grad phi) =
+// -(beta lap phi + grad beta . grad phi), evaluated at the cell centres.
+struct Analytic {
+  double a = M_PI, b = 2.0 * M_PI, c = 4.0 * M_PI / 3.0;
+  double beta(double x, double y, double z) const {
+    return 1.0 + 0.5 * std::sin(2 * M_PI * x) * std::cos(M_PI * y) + 0.3 * z;
+  }
+  double phi(double x, double y, double z) const {
+    return std::cos(a * x) * std::cos(b * y) * std::cos(c * z);
+  }
+  double f(double x, double y, double z) const {
+    const double cx = std::cos(a * x), cy = std::cos(b * y), cz = std::cos(c * z);
+    const double px = -a * std::sin(a * x) * cy * cz, py = -b * cx * std::sin(b * y) * cz,
+                 pz = -c * cx * cy * std::sin(c * z);
+    const double lap = -(a * a + b * b + c * c) * cx * cy * cz;
+    const double bx = M_PI * std::cos(2 * M_PI * x) * std::cos(M_PI * y),
+                 by = -0.5 * M_PI * std::sin(2 * M_PI * x) * std::sin(M_PI * y), bz = 0.3;
+    return -(beta(x, y, z) * lap + bx * px + by * py + bz * pz);
+  }
+};
+
+struct AnalyticErrors {
+  double op = 0;   // max |A phi_h - f| / max |f| over the cells
+  double sol = 0;  // max |x - phi| / max |phi| after solving A x = f (up to the constant if singular)
+  int iterations = 0;
+};
+
+// Grid of m x m/2 x 3m/4 cells of size 1/m. The operator is checked on the Neumann (singular)
+// configuration only: at a Dirichlet face the mirror ghost is first order in the operator (an
+// O(h) truncation error in the top row that the solution error does not show); the solution is
+// checked on both.
+AnalyticErrors analytic_case(int m, bool dirichlet) {
+  Analytic an;
+  if (dirichlet) an.c = 2.0 * M_PI / 3.0;
+  MacGrid g;
+  g.n[0] = m;
+  g.n[1] = m / 2;
+  g.n[2] = 3 * m / 4;
+  for (int d = 0; d < 3; ++d) g.h[d] = 1.0 / m;
+  g.top_open = dirichlet;
+  PoissonMG mg;
+  mg.allocate(g, dirichlet);
+  for (int d = 0; d < 3; ++d) {  // beta on the face centres (the boundary faces are the solver's)
+    auto bh = Kokkos::create_mirror_view(mg.beta(d));
+    for (std::size_t i = 0; i < bh.extent(0); ++i)
+      for (std::size_t j = 0; j < bh.extent(1); ++j)
+        for (std::size_t k = 0; k < bh.extent(2); ++k) {
+          const double x = (i + (d == 0 ? 0.0 : 0.5)) * g.h[0], y = (j + (d == 1 ? 0.0 : 0.5)) * g.h[1],
+                       z = (k + (d == 2 ? 0.0 : 0.5)) * g.h[2];
+          bh(i, j, k) = an.beta(x, y, z);
+        }
+    Kokkos::deep_copy(mg.beta(d), bh);
+  }
+  mg.update_coefficients();
+  const int nx = g.n[0], ny = g.n[1], nz = g.n[2];
+  Field3<> ph("phi", nx, ny, nz), ap("Aphi", nx, ny, nz), x("x", nx, ny, nz), b("f", nx, ny, nz);
+  auto hp = Kokkos::create_mirror_view(ph), hb = Kokkos::create_mirror_view(b);
+  double fmean = 0.0;
+  for (int i = 0; i < nx; ++i)
+    for (int j = 0; j < ny; ++j)
+      for (int k = 0; k < nz; ++k) {
+        const double cx = (i + 0.5) * g.h[0], cy = (j + 0.5) * g.h[1], cz = (k + 0.5) * g.h[2];
+        hp(i, j, k) = an.phi(cx, cy, cz);
+        hb(i, j, k) = an.f(cx, cy, cz);
+        fmean += hb(i, j, k) / (double(nx) * ny * nz);
+      }
+  Kokkos::deep_copy(ph, hp);
+  AnalyticErrors e;
+  if (!dirichlet) {
+    mg.apply(ph, ap);
+    auto ha = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), ap);
+    double fmax = 0.0;
+    for (int i = 0; i < nx; ++i)
+      for (int j = 0; j < ny; ++j)
+        for (int k = 0; k < nz; ++k) {
+          e.op = std::max(e.op, std::fabs(ha(i, j, k) - hb(i, j, k)));
+          fmax = std::max(fmax, std::fabs(hb(i, j, k)));
+        }
+    e.op /= fmax;
+    // The sampled f integrates to zero only up to the quadrature error: the singular system is
+    // solvable for f minus its mean (what the projection's divergence always satisfies).
+    for (int i = 0; i < nx; ++i)
+      for (int j = 0; j < ny; ++j)
+        for (int k = 0; k < nz; ++k) hb(i, j, k) -= fmean;
+  }
+  Kokkos::deep_copy(b, hb);
+  const PoissonStats st = mg.solve(x, b, 1e-12, 0.0, 200);
+  e.iterations = st.iterations;
+  auto hx = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), x);
+  double mean_d = 0.0;
+  if (!dirichlet)
+    for (int i = 0; i < nx; ++i)
+      for (int j = 0; j < ny; ++j)
+        for (int k = 0; k < nz; ++k) mean_d += (hx(i, j, k) - hp(i, j, k)) / (double(nx) * ny * nz);
+  for (int i = 0; i < nx; ++i)
+    for (int j = 0; j < ny; ++j)
+      for (int k = 0; k < nz; ++k) e.sol = std::max(e.sol, std::fabs(hx(i, j, k) - hp(i, j, k) - mean_d));
+  return e;  // max |phi| = 1
+}
+
 }  // namespace
+
+// The operator's truncation error against the analytic f, and the solution's error against the
+// analytic phi, at 16 and 32 cells per unit length: both fall by about 4 (second order).
+// Measured (relative to max |f| and max |phi| = 1): operator 1.10e-2 -> 2.74e-3 (order 2.00);
+// solution, all Neumann 1.08e-2 -> 2.74e-3 (1.98), Dirichlet top 1.37e-2 -> 3.45e-3 (1.99), in
+// 9-10 PCG iterations to 1e-12. Bounds: order above 1.9 and the fine grid within 10 % of its
+// measured error (a first-order face coefficient or a misplaced mirror ghost fails both).
+TEST(CfdPoisson, OperatorAndSolveConvergeAtSecondOrderToAnAnalyticSolution) {
+  for (bool dirichlet : {false, true}) {
+    const AnalyticErrors c = analytic_case(16, dirichlet), f = analytic_case(32, dirichlet);
+    if (dirichlet)
+      std::printf(
+          "[poisson analytic, Dirichlet top] solution %.3e -> %.3e (order %.2f), %d / %d iterations\n", c.sol,
+          f.sol, std::log2(c.sol / f.sol), c.iterations, f.iterations);
+    else
+      std::printf(
+          "[poisson analytic, all Neumann] operator %.3e -> %.3e (order %.2f), solution %.3e -> %.3e "
+          "(order %.2f), %d / %d iterations\n",
+          c.op, f.op, std::log2(c.op / f.op), c.sol, f.sol, std::log2(c.sol / f.sol), c.iterations,
+          f.iterations);
+    if (!dirichlet) {
+      EXPECT_GT(std::log2(c.op / f.op), 1.9);
+      EXPECT_LT(f.op, 3.0e-3);
+    }
+    EXPECT_GT(std::log2(c.sol / f.sol), 1.9);
+    EXPECT_LT(f.sol, dirichlet ? 3.8e-3 : 3.0e-3);
+    EXPECT_LE(f.iterations, 15);
+  }
+}
 
 TEST(CfdPoisson, RecoversManufacturedSolutionDirichletTop) {
   int it = 0;

@@ -4,10 +4,15 @@
 // periodic axes and a flat (one periodic cell) axis. Both are linear maps of the same
 // stencil; they differ only in the summation order of the edge viscosity, so they must agree to
 // round-off (relative 1e-12 of the largest term), with and without the lid's boundary values.
+// And the operator itself against a manufactured solution: closed-form velocity and viscosity
+// fields (variable viscosity, every cross term d_e(mu d_d u_e) nonzero), the exact div(2 mu D(u))
+// against the discrete one at second order between two grids.
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <array>
 #include <cmath>
+#include <cstdio>
 #include <random>
 #include <string>
 
@@ -153,7 +158,131 @@ FluidParams flat_axis() {
   return p;
 }
 
+// The manufactured fields on the unit cube (m x m x m/2 cells: the fields vary slowly along z),
+// periodic in x and y, walls at z = 0 and 1 (none of
+// them has a symmetry that would cancel a term):
+//   u = sin(2 pi x + 0.4) cos(2 pi y) cos(1.3 z), v = cos(2 pi x) sin(2 pi y + 0.7) (1 + z^2),
+//   w = cos(2 pi x + 0.2) cos(2 pi y - 0.5) sin(2.1 z + 0.3),
+//   mu = exp(0.8 sin(2 pi x) cos(2 pi y + 0.3) + 0.5 z)   (a contrast of about 8 across the box).
+double mms_velocity(int d, double x, double y, double z) {
+  const double tp = 2.0 * M_PI;
+  if (d == 0) return std::sin(tp * x + 0.4) * std::cos(tp * y) * std::cos(1.3 * z);
+  if (d == 1) return std::cos(tp * x) * std::sin(tp * y + 0.7) * (1.0 + z * z);
+  return std::cos(tp * x + 0.2) * std::cos(tp * y - 0.5) * std::sin(2.1 * z + 0.3);
+}
+double mms_viscosity(double x, double y, double z) {
+  return std::exp(0.8 * std::sin(2.0 * M_PI * x) * std::cos(2.0 * M_PI * y + 0.3) + 0.5 * z);
+}
+
+// d/dx_e of f at p by the fourth-order central difference with step 1e-3: its error (~1e-12
+// times the fifth derivative, ~1e-10 after nesting, with round-off ~1e-13 / 1e-3) is far below the
+// discretisation error checked (~1e-3 of the largest term).
+template <class F>
+double ddx(const F& f, int e, const double* p) {
+  const double dl = 1e-3;
+  double q[4][3];
+  const double off[4] = {-2 * dl, -dl, dl, 2 * dl};
+  for (int s = 0; s < 4; ++s)
+    for (int c = 0; c < 3; ++c) q[s][c] = p[c] + (c == e ? off[s] : 0.0);
+  return (f(q[0]) - 8.0 * f(q[1]) + 8.0 * f(q[2]) - f(q[3])) / (12.0 * dl);
+}
+
+// The exact sum_e d_e (mu (d_e u_d + d_d u_e)) at p.
+double mms_divergence(int d, const double* p) {
+  double s = 0.0;
+  for (int e = 0; e < 3; ++e) {
+    auto flux = [d, e](const double* q) {
+      auto ud = [d](const double* r) { return mms_velocity(d, r[0], r[1], r[2]); };
+      auto ue = [e](const double* r) { return mms_velocity(e, r[0], r[1], r[2]); };
+      return mms_viscosity(q[0], q[1], q[2]) * (ddx(ud, e, q) + ddx(ue, d, q));
+    };
+    s += ddx(flux, e, p);
+  }
+  return s;
+}
+
+// max over the faces of component d at least two cells from the walls of
+// |A u - (-div 2 mu D u)| / max |div 2 mu D u|, on an m x m x m/2 grid (dt = 1e300: the rho/dt u term of
+// the operator is below 1e-290). Faces near the walls are left out: there the stencil reads the
+// wall's mirror ghosts, a first-order boundary closure (its error is O(h) in the operator, as for
+// any cell-centred ghost, and does not limit the solution's order).
+std::array<double, 3> mms_error(int m) {
+  FluidParams p;
+  p.n[0] = p.n[1] = m;
+  p.n[2] = m / 2;
+  p.length[0] = p.length[1] = p.length[2] = 1.0;
+  p.periodic_x = p.periodic_y = true;
+  p.top_open = false;
+  FluidSolver s(p);
+  s.fill_slurry();
+  const MacGrid& g = s.grid();
+  {
+    auto mh = Kokkos::create_mirror_view(s.viscosity());
+    for (int i = 0; i < m; ++i)
+      for (int j = 0; j < m; ++j)
+        for (int k = 0; k < m / 2; ++k)
+          mh(i, j, k) = mms_viscosity((i + 0.5) * g.h[0], (j + 0.5) * g.h[1], (k + 0.5) * g.h[2]);
+    Kokkos::deep_copy(s.viscosity(), mh);
+  }
+  s.update_edge_viscosity();
+  FaceSet<> x = make_faces(g, "x"), y = make_faces(g, "y");
+  auto face_centre = [&](int d, std::size_t i, std::size_t j, std::size_t k, double* c) {
+    const std::size_t I[3] = {i, j, k};
+    for (int e = 0; e < 3; ++e) c[e] = (I[e] + (e == d ? 0.0 : 0.5)) * g.h[e];
+  };
+  for (int d = 0; d < 3; ++d) {
+    auto h = Kokkos::create_mirror_view(x.c[d]);
+    for (std::size_t i = 0; i < h.extent(0); ++i)
+      for (std::size_t j = 0; j < h.extent(1); ++j)
+        for (std::size_t k = 0; k < h.extent(2); ++k) {
+          double c[3];
+          face_centre(d, i, j, k, c);
+          h(i, j, k) = mms_velocity(d, c[0], c[1], c[2]);
+        }
+    Kokkos::deep_copy(x.c[d], h);
+  }
+  s.apply_viscous(x, y, 1e300, 0.0);
+  std::array<double, 3> err{};
+  for (int d = 0; d < 3; ++d) {
+    auto a = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), y.c[d]);
+    double scale = 0.0, e = 0.0;
+    int checked = 0;
+    for (std::size_t i = 0; i < a.extent(0); ++i)
+      for (std::size_t j = 0; j < a.extent(1); ++j)
+        for (std::size_t k = 0; k < a.extent(2); ++k) {
+          double c[3];
+          face_centre(d, i, j, k, c);
+          if (c[2] < 2.0 * g.h[2] - 1e-12 || c[2] > 1.0 - 2.0 * g.h[2] + 1e-12) continue;
+          const double ex = mms_divergence(d, c);
+          scale = std::max(scale, std::fabs(ex));
+          e = std::max(e, std::fabs(a(i, j, k) + ex));
+          ++checked;
+        }
+    EXPECT_GT(checked, m * m * (m / 2 - 5)) << "component " << d;
+    err[d] = e / scale;
+  }
+  return err;
+}
+
 }  // namespace
+
+// Second order: from 20 x 20 x 10 to 40 x 40 x 20 cells the error of every component falls by
+// about 4. Measured: 2.96e-2 / 2.19e-2 / 2.48e-2 -> 7.81e-3 / 5.70e-3 / 6.57e-3 (u, v, w), orders
+// 1.92 / 1.95 / 1.92 (1.93-1.99 from 32^3 to 64^3: at 20 cells per wavelength the h^4 term still
+// shows). The bounds: an order above 1.85, and the fine grid's error within 10 % of the measured
+// 7.81e-3 (a stencil that loses a cross term or evaluates the edge viscosity off its edge breaks
+// both).
+TEST(CfdViscousOperator, VariableViscosityManufacturedSolutionAtSecondOrder) {
+  const auto c = mms_error(20), f = mms_error(40);
+  for (int d = 0; d < 3; ++d) {
+    const double order = std::log2(c[d] / f[d]);
+    std::printf(
+        "[viscous MMS] component %d: relative error %.3e (20^2 x 10) -> %.3e (40^2 x 20), order %.2f\n", d,
+        c[d], f[d], order);
+    EXPECT_GT(order, 1.85) << "component " << d;
+    EXPECT_LT(f[d], 8.6e-3) << "component " << d;
+  }
+}
 
 TEST(CfdViscousOperator, PreconditionerIsTheSameComponentBlock) {
   compare_preconditioner_block(walls_solid_open_top(), 11);
