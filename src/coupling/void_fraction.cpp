@@ -7,7 +7,9 @@
 #include <stdexcept>
 #include <string>
 
+#include "kernels/coupling/kernel_window.hpp"
 #include "kernels/coupling/smoothing_kernel.hpp"
+#include "kernels/coupling/transfer_quantities.hpp"
 
 namespace hdz {
 namespace coupling {
@@ -126,10 +128,24 @@ KernelTable table_of(const cfd::MacGrid& g, const SmoothingParams& sp, const Vec
 }
 }  // namespace
 
-// Every transfer below walks a grain's window in the order (x, y, z), the weights' products formed
-// as (w_x w_y) w_z. Each writes its own loop on purpose: one shared walker taking the row and
-// cell steps as lambdas gave the same sums but made the transfers of the reduced wet demo 1.45
-// times slower (one thread, measured against this form side by side).
+// Every transfer below is one parallel_for over the grains that walks each grain's window in the
+// order (x, y, z), the weights' products formed as (w_x w_y) w_z: with walk_kernel_window
+// (kernels/coupling/kernel_window.hpp) and the functor of its quantity
+// (kernels/coupling/transfer_quantities.hpp), except deposit_vector and interpolate_many. Those
+// two keep their own loop on purpose: through the walk GCC 12 kept more of the loop state live
+// across the z loop and spilled it (the three-component deposit), or no longer inlined the kernel
+// body (the five-field read), and they ran 1.11 and 1.15-1.30 times slower at the reduced wet
+// demo's size (perf/bench_coupling, one thread, side by side); the other five are as fast through
+// the walk (0.87-1.04).
+
+namespace {
+FluidCells fluid_cells(const CellMask& mask) {
+  FluidCells f;
+  f.on = mask.on;
+  f.solid = mask.solid;
+  return f;
+}
+}  // namespace
 
 void deposit_volume(const KernelTable& t, const ScalarView<>& r, const cfd::Field3<>& out,
                     const CellMask& mask) {
@@ -137,31 +153,15 @@ void deposit_volume(const KernelTable& t, const ScalarView<>& r, const cfd::Fiel
   Kokkos::deep_copy(out, 0.0);
   Scatter1 sv(out);
   const bool masked = mask.on;
-  const cfd::Flag3<> solid = mask.solid;
+  const FluidCells skip = fluid_cells(mask);
   const ScalarView<> iw = mask.inv_w;
-  const auto cell = t.cell;
-  const auto wt = t.w;
-  const auto cnt = t.count;
-  const int o0 = t.offset[0], o1 = t.offset[1], o2 = t.offset[2];
+  const KernelWindows win = t.windows();
   Kokkos::parallel_for(
       "hdz::coupling::deposit_volume", Kokkos::RangePolicy<ExecSpace>(0, t.n), KOKKOS_LAMBDA(int p) {
         const double rp = r(p);
         const double vol = (4.0 / 3.0) * M_PI * rp * rp * rp * (masked ? iw(p) : 1.0);
-        auto acc = sv.access();
-        const int nx = cnt(p, 0), ny = cnt(p, 1), nz = cnt(p, 2);
-        for (int a = 0; a < nx; ++a) {
-          const int i = cell(p, o0 + a);
-          const double wx = wt(p, o0 + a);
-          for (int c = 0; c < ny; ++c) {
-            const int j = cell(p, o1 + c);
-            const double vxy = vol * wx * wt(p, o1 + c);
-            for (int d = 0; d < nz; ++d) {
-              const int k = cell(p, o2 + d);
-              if (masked && solid(i, j, k)) continue;
-              acc(i, j, k) += vxy * wt(p, o2 + d);
-            }
-          }
-        }
+        VolumeP2G<decltype(sv.access())> q{sv.access(), vol};
+        walk_kernel_window(win, p, skip, q);
       });
   auto dst = out;  // contribute takes the View by non-const reference
   Kokkos::Experimental::contribute(dst, sv);
@@ -213,30 +213,13 @@ void deposit_scalar(const KernelTable& t, const ScalarView<>& s, double scale, c
   Kokkos::deep_copy(out, 0.0);
   Scatter1 sv(out);
   const bool masked = mask.on;
-  const cfd::Flag3<> solid = mask.solid;
+  const FluidCells skip = fluid_cells(mask);
   const ScalarView<> iw = mask.inv_w;
-  const auto cell = t.cell;
-  const auto wt = t.w;
-  const auto cnt = t.count;
-  const int o0 = t.offset[0], o1 = t.offset[1], o2 = t.offset[2];
+  const KernelWindows win = t.windows();
   Kokkos::parallel_for(
       "hdz::coupling::deposit_scalar", Kokkos::RangePolicy<ExecSpace>(0, t.n), KOKKOS_LAMBDA(int p) {
-        const double q = (scale * (masked ? iw(p) : 1.0)) * s(p);
-        auto acc = sv.access();
-        const int nx = cnt(p, 0), ny = cnt(p, 1), nz = cnt(p, 2);
-        for (int a = 0; a < nx; ++a) {
-          const int i = cell(p, o0 + a);
-          const double wx = wt(p, o0 + a);
-          for (int c = 0; c < ny; ++c) {
-            const int j = cell(p, o1 + c);
-            const double wxy = wx * wt(p, o1 + c);
-            for (int d = 0; d < nz; ++d) {
-              const int k = cell(p, o2 + d);
-              if (masked && solid(i, j, k)) continue;
-              acc(i, j, k) += (wxy * wt(p, o2 + d)) * q;
-            }
-          }
-        }
+        ScalarP2G<decltype(sv.access())> q{sv.access(), (scale * (masked ? iw(p) : 1.0)) * s(p)};
+        walk_kernel_window(win, p, skip, q);
       });
   auto dst = out;  // contribute takes the View by non-const reference
   Kokkos::Experimental::contribute(dst, sv);
@@ -247,31 +230,14 @@ void interpolate_scalar(const KernelTable& t, const cfd::Field3<>& f, const Scal
                         const CellMask& mask) {
   Kokkos::Profiling::pushRegion("hdz::coupling::interpolate_scalar");
   const bool masked = mask.on;
-  const cfd::Flag3<> solid = mask.solid;
+  const FluidCells skip = fluid_cells(mask);
   const ScalarView<> iw = mask.inv_w;
-  const auto cell = t.cell;
-  const auto wt = t.w;
-  const auto cnt = t.count;
-  const int o0 = t.offset[0], o1 = t.offset[1], o2 = t.offset[2];
+  const KernelWindows win = t.windows();
   Kokkos::parallel_for(
       "hdz::coupling::interpolate_scalar", Kokkos::RangePolicy<ExecSpace>(0, t.n), KOKKOS_LAMBDA(int p) {
-        const int nx = cnt(p, 0), ny = cnt(p, 1), nz = cnt(p, 2);
-        double s = 0.0;
-        for (int a = 0; a < nx; ++a) {
-          const int i = cell(p, o0 + a);
-          const double wx = wt(p, o0 + a);
-          for (int c = 0; c < ny; ++c) {
-            const int j = cell(p, o1 + c);
-            double sz = 0.0;
-            for (int d = 0; d < nz; ++d) {
-              const int k = cell(p, o2 + d);
-              if (masked && solid(i, j, k)) continue;
-              sz += wt(p, o2 + d) * f(i, j, k);
-            }
-            s += wx * wt(p, o1 + c) * sz;
-          }
-        }
-        out(p) = masked ? s * iw(p) : s;
+        ScalarG2P<cfd::Field3<>> q{f};
+        walk_kernel_window(win, p, skip, q);
+        out(p) = masked ? q.s * iw(p) : q.s;
       });
   Kokkos::Profiling::popRegion();
 }
@@ -280,32 +246,17 @@ void interpolate_vector(const KernelTable& t, const CellVec3<>& f, const Vec3Vie
                         const CellMask& mask) {
   Kokkos::Profiling::pushRegion("hdz::coupling::interpolate_vector");
   const bool masked = mask.on;
-  const cfd::Flag3<> solid = mask.solid;
+  const FluidCells skip = fluid_cells(mask);
   const ScalarView<> iw = mask.inv_w;
-  const auto cell = t.cell;
-  const auto wt = t.w;
-  const auto cnt = t.count;
-  const int o0 = t.offset[0], o1 = t.offset[1], o2 = t.offset[2];
+  const KernelWindows win = t.windows();
   Kokkos::parallel_for(
       "hdz::coupling::interpolate_vector", Kokkos::RangePolicy<ExecSpace>(0, t.n), KOKKOS_LAMBDA(int p) {
-        const int nx = cnt(p, 0), ny = cnt(p, 1), nz = cnt(p, 2);
-        double s[3] = {0.0, 0.0, 0.0};
-        for (int a = 0; a < nx; ++a) {
-          const int i = cell(p, o0 + a);
-          const double wx = wt(p, o0 + a);
-          for (int c = 0; c < ny; ++c) {
-            const int j = cell(p, o1 + c);
-            const double wxy = wx * wt(p, o1 + c);
-            for (int d = 0; d < nz; ++d) {
-              const int k = cell(p, o2 + d);
-              if (masked && solid(i, j, k)) continue;
-              const double w = wxy * wt(p, o2 + d);
-              for (int e = 0; e < 3; ++e) s[e] += w * f(i, j, k, e);
-            }
-          }
-        }
-        const double q = masked ? iw(p) : 1.0;
-        for (int e = 0; e < 3; ++e) out(p, e) = q * s[e];
+        VectorG2P<CellVec3<>> q{f};
+        walk_kernel_window(win, p, skip, q);
+        const double c = masked ? iw(p) : 1.0;
+        out(p, 0) = c * q.sx;
+        out(p, 1) = c * q.sy;
+        out(p, 2) = c * q.sz;
       });
   Kokkos::Profiling::popRegion();
 }
@@ -375,32 +326,15 @@ CellMask fluid_weights(const KernelTable& t, const cfd::Flag3<>& solid, ScalarVi
   m.solid = solid;
   m.inv_w = inv_w;
   auto iw = inv_w;
-  const auto cell = t.cell;
-  const auto wt = t.w;
-  const auto cnt = t.count;
-  const int o0 = t.offset[0], o1 = t.offset[1], o2 = t.offset[2];
+  const KernelWindows win = t.windows();
   int touching = 0;
   Kokkos::parallel_reduce(
       "hdz::coupling::fluid_weights", Kokkos::RangePolicy<ExecSpace>(0, n),
       KOKKOS_LAMBDA(int p, int& tc) {
-        const int nx = cnt(p, 0), ny = cnt(p, 1), nz = cnt(p, 2);
-        double s = 0.0, all = 0.0;
-        for (int a = 0; a < nx; ++a) {
-          const int i = cell(p, o0 + a);
-          const double wx = wt(p, o0 + a);
-          for (int c = 0; c < ny; ++c) {
-            const int j = cell(p, o1 + c);
-            const double wy = wt(p, o1 + c);
-            for (int d = 0; d < nz; ++d) {
-              const int k = cell(p, o2 + d);
-              const double w = wx * wy * wt(p, o2 + d);
-              all += w;
-              if (!solid(i, j, k)) s += w;
-            }
-          }
-        }
-        iw(p) = s > 0.0 ? 1.0 / s : 0.0;
-        if (s < all) ++tc;
+        FluidWeight<cfd::Flag3<>> q{solid};
+        walk_kernel_window(win, p, AllCells{}, q);
+        iw(p) = q.fluid > 0.0 ? 1.0 / q.fluid : 0.0;
+        if (q.fluid < q.all) ++tc;
       },
       touching);
   m.on = touching > 0;

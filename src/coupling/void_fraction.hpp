@@ -7,6 +7,7 @@
 #include <Kokkos_Core.hpp>
 
 #include "kernels/cfd/mac_grid.hpp"
+#include "kernels/coupling/kernel_window.hpp"
 #include "src/core_base/types.hpp"
 
 namespace hdz {
@@ -45,6 +46,9 @@ struct KernelTable {
   Kokkos::View<int**, MemSpace> cell;      ///< (grain, offset[e] + a): the folded cell index
   Kokkos::View<double**, MemSpace> w;      ///< (grain, offset[e] + a): its weight
   Kokkos::View<int* [3], MemSpace> count;  ///< (grain, e): distinct cells in the window of axis e
+
+  /// The table as the transfers' kernels read it (walk_kernel_window).
+  KernelWindows windows() const { return {cell, w, count, offset[0], offset[1], offset[2]}; }
 };
 
 /// Columns axis e of a table needs: the window of axis_weights (kernels/coupling/smoothing_kernel.hpp)

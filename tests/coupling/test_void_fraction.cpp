@@ -1,16 +1,19 @@
 // Tests of the smoothing kernel and the grain <-> grid transfers (kernels/coupling/
 // smoothing_kernel.hpp, src/coupling/void_fraction.hpp): weights and their moments, conservation
 // of solid volume and of momentum exchanged (walls included), independence of a grain's deposit of
-// its position in the cell, exact interpolation of linear fields, the void fraction and its clip.
+// its position in the cell, exact interpolation of linear fields, the void fraction and its clip,
+// the kernel table and the one walk over a grain's window (kernels/coupling/kernel_window.hpp).
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdint>
 #include <cstdio>
 #include <random>
 #include <stdexcept>
 #include <string>
 #include <vector>
 
+#include "kernels/coupling/kernel_window.hpp"
 #include "kernels/coupling/smoothing_kernel.hpp"
 #include "src/coupling/void_fraction.hpp"
 
@@ -132,6 +135,50 @@ Moments deposit_moments(const cfd::MacGrid& g, const SmoothingParams& sp, Vec3 p
   return m;
 }
 
+/// What walk_kernel_window hands its functor for one grain: the cells visited, the sum of the
+/// products (w_x w_y) w_z, a hash of the order of the cells, and the row calls.
+struct WalkRecord {
+  int cells = 0, rows = 0, ends = 0;
+  double wsum = 0.0, wxy = 0.0;
+  std::uint64_t order = 0;
+  KOKKOS_INLINE_FUNCTION void row(double wx, double wy) {
+    wxy = wx * wy;
+    ++rows;
+  }
+  KOKKOS_INLINE_FUNCTION void cell(int i, int j, int k, double wz) {
+    ++cells;
+    wsum += wxy * wz;
+    order = order * 1000003u + static_cast<std::uint64_t>((i * 64 + j) * 64 + k);
+  }
+  KOKKOS_INLINE_FUNCTION void end_row() { ++ends; }
+};
+
+struct WalkRecords {
+  Kokkos::View<int* [3], MemSpace> calls;  // cells, rows, end_rows
+  ScalarView<> wsum;
+  Kokkos::View<std::uint64_t*, MemSpace> order;
+};
+
+/// The walk of every grain of t, recorded; with `skip`, the cells solid(i, j, k) != 0 skipped.
+WalkRecords record_walks(const KernelTable& t, const cfd::Flag3<>& solid, bool skip) {
+  WalkRecords r{Kokkos::View<int* [3], MemSpace>("hdz::test::walk_calls", t.n),
+                ScalarView<>("hdz::test::walk_wsum", t.n),
+                Kokkos::View<std::uint64_t*, MemSpace>("hdz::test::walk_order", t.n)};
+  const KernelWindows win = t.windows();
+  const FluidCells fluid{skip, solid};
+  const WalkRecords out = r;
+  Kokkos::parallel_for(
+      "hdz::test::walk", Kokkos::RangePolicy<ExecSpace>(0, t.n), KOKKOS_LAMBDA(int p) {
+        WalkRecord q;
+        walk_kernel_window(win, p, fluid, q);
+        out.calls(p, 0) = q.cells;
+        out.calls(p, 1) = q.rows;
+        out.calls(p, 2) = q.ends;
+        out.wsum(p) = q.wsum;
+        out.order(p) = q.order;
+      });
+  return r;
+}
 }  // namespace
 
 TEST(CouplingKernel, AxisWeightsArePositivePartitionOfUnityWithExactCentroid) {
@@ -581,6 +628,70 @@ TEST(CouplingVoidFraction, KernelTableHoldsEachGrainsFoldedWeights) {
     for (int i = 0; i < g.n[0]; ++i)
       for (int j = 0; j < g.n[1]; ++j)
         for (int k = 0; k < g.n[2]; ++k) ASSERT_EQ(hs(i, j, k), hv(i, j, k, 0));
+  }
+}
+
+TEST(CouplingVoidFraction, KernelWindowWalkVisitsEachTableCellOnceInOrder) {
+  // The one walk every transfer uses: for each grain, one row call per (x, y) pair of its table
+  // row, then its z cells in table order (x outermost), the solid ones skipped only with the mask,
+  // each handed its z weight; the products (w_x w_y) w_z summed in that order equal a host walk of
+  // the same table to the bit, and over the whole window they are the grain's partition of unity.
+  cfd::MacGrid g = box_grid();
+  g.periodic[1] = true;
+  const DeviceGrainSet d = to_device(random_grains(g, 500, 23));
+  cfd::Flag3<> solid("hdz::test::walk_solid", g.n[0], g.n[1], g.n[2]);
+  auto hsol = Kokkos::create_mirror_view(solid);
+  for (int i = 0; i < g.n[0]; ++i)
+    for (int j = 0; j < g.n[1]; ++j)
+      for (int k = 0; k < g.n[2]; ++k) hsol(i, j, k) = ((i * 7 + j * 3 + k * 5) % 4 == 0) ? 1 : 0;
+  Kokkos::deep_copy(solid, hsol);
+  for (const double bw : {0.008, 0.025}) {
+    SmoothingParams sp;
+    sp.bandwidth = bw;
+    KernelTable t;
+    build_kernel_table(g, sp, d.x, d.n, t);
+    auto cell = Kokkos::create_mirror_view_and_copy(HostSpace(), t.cell);
+    auto w = Kokkos::create_mirror_view_and_copy(HostSpace(), t.w);
+    auto cnt = Kokkos::create_mirror_view_and_copy(HostSpace(), t.count);
+    for (const bool skip : {false, true}) {
+      const WalkRecords r = record_walks(t, solid, skip);
+      auto calls = Kokkos::create_mirror_view_and_copy(HostSpace(), r.calls);
+      auto wsum = Kokkos::create_mirror_view_and_copy(HostSpace(), r.wsum);
+      auto order = Kokkos::create_mirror_view_and_copy(HostSpace(), r.order);
+      int skipped = 0;
+      for (int p = 0; p < d.n; ++p) {
+        int cells = 0;
+        double ws = 0.0;
+        std::uint64_t ord = 0;
+        for (int a = 0; a < cnt(p, 0); ++a)
+          for (int c = 0; c < cnt(p, 1); ++c) {
+            const double wxy = w(p, t.offset[0] + a) * w(p, t.offset[1] + c);
+            for (int e = 0; e < cnt(p, 2); ++e) {
+              const int i = cell(p, t.offset[0] + a), j = cell(p, t.offset[1] + c),
+                        k = cell(p, t.offset[2] + e);
+              if (skip && hsol(i, j, k)) {
+                ++skipped;
+                continue;
+              }
+              ++cells;
+              ws += wxy * w(p, t.offset[2] + e);
+              ord = ord * 1000003u + static_cast<std::uint64_t>((i * 64 + j) * 64 + k);
+            }
+          }
+        ASSERT_EQ(calls(p, 0), cells) << bw << " " << p;
+        ASSERT_EQ(calls(p, 1), cnt(p, 0) * cnt(p, 1)) << bw << " " << p;
+        ASSERT_EQ(calls(p, 2), cnt(p, 0) * cnt(p, 1)) << bw << " " << p;
+        ASSERT_EQ(wsum(p), ws) << bw << " " << p;
+        ASSERT_EQ(order(p), ord) << bw << " " << p;
+        // Each axis' weights sum to 1 to round-off, so the whole window's products do too.
+        if (!skip) {
+          ASSERT_NEAR(wsum(p), 1.0, 1e-14) << bw << " " << p;
+        }
+      }
+      if (skip) {
+        EXPECT_GT(skipped, 0);
+      }
+    }
   }
 }
 
