@@ -1,7 +1,9 @@
-// The host phase of the in-situ HDZ analysis: normalization, zonation (L_d, alpha), fabric
-// statistics, incoming flow and its pre-impact values, rotational share, sigmoid fits and
-// transition metrics, tracked-group histories, the energy budget; HDF5 output and summary.
-// No Kokkos calls: finalize() and write() may run on a background thread while the DEM steps.
+// The host phase of the in-situ HDZ analysis: each frame finalized with the statistics of
+// src/analysis/statistics.hpp (normalization, zonation, fabric, incoming flow) and its pre-impact
+// values, rotational share, sigmoid fits and transition metrics, tracked-group histories, the
+// energy budget; the summary and the checkpoint state (postprocess.cpp) and the HDF5 output
+// (postprocess_hdf5.cpp). No Kokkos calls: finalize() and write() may run on a background thread
+// while the DEM steps.
 #pragma once
 
 #include <map>
@@ -10,30 +12,10 @@
 
 #include "src/analysis/analysis_types.hpp"
 #include "src/analysis/sigmoid_fit.hpp"
+#include "src/analysis/statistics.hpp"
 #include "src/io/h5file.hpp"
 
 namespace hdz::analysis {
-
-/// Zonation of one map (docs/analysis.md): windows with T^N < threshold, connected (4-neighbour)
-/// to the windows that touch the barrier's upstream face below its crest. `depth` bounds the
-/// boundary points used for alpha (z of the window centre <= depth).
-Zone zonate(const WindowGrid& grid, const std::vector<double>& TN, double x_B, double H_B, double threshold,
-            double depth);
-
-/// T / max T over the non-empty windows (NaN stays NaN; an all-zero map gives zeros).
-std::vector<double> normalize_map(const std::vector<double>& T);
-
-/// Fabric of the contacts in the statistical zone x_B - L_d <= x <= x_B, 0 <= z <= H_B, from the
-/// per-column histograms of a frame (the zone edge is rounded to the column width).
-FabricStats fabric_in_zone(const AnalysisFrame& frame, double L_d);
-
-/// Gauge flow depth h, depth-averaged velocity v (mass-weighted mean of v_x in the flowing body).
-void gauge_flow(const AnalysisFrame& frame, double phi_min, double& h, double& v);
-
-/// Flowing-layer regime of a tracked group from the signs of dE_kt/dt and dE_kr/dt:
-/// 0 unclassified, 1 impact-up, 2 roll-up, 3 heap-up, 4 overflow (SPEC.md section 5).
-std::vector<int> tracer_regimes(const std::vector<double>& t, const std::vector<double>& E_kt,
-                                const std::vector<double>& E_kr, int span);
 
 class AnalysisPost {
  public:
