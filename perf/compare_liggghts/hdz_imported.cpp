@@ -16,6 +16,7 @@
 
 #include "perf/compare_liggghts/anchor_params.hpp"
 #include "src/dem/dem_solver.hpp"
+#include "src/dem/grains_from_import.hpp"
 #include "src/io/grain_import.hpp"
 
 using namespace hdz;
@@ -56,7 +57,7 @@ int main(int argc, char** argv) {
     return 1;
   }
   std::fprintf(stderr, "%s\n", imported.log.c_str());
-  const HostGrains host = io::to_host_grains(imported);
+  const HostGrains host = to_host_grains(imported);
 
   DemSolver s(p, host);
   const Energies e0 = s.energies();

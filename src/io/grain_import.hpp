@@ -1,10 +1,10 @@
 // Import of initial grain states written by LIGGGHTS/LAMMPS (data files with atom_style
 // granular, text dump files with named columns) or by hand (CSV with a header), so that a scene
 // can start from an existing packing. Host-side and plain C++: the reader fills std::vectors
-// (ImportedGrains); to_host_grains() copies them into a HostGrains for the run. Every file is
-// read in SI units and checked for plausibility and consistency; any problem throws ImportError
-// naming file, line and column, and nothing is returned half-filled. Formats and thresholds are
-// documented in docs/import.md.
+// (ImportedGrains, src/io/grain_table.hpp); the DEM copies them into its storage
+// (src/dem/grains_from_import.hpp). Every file is read in SI units and checked for plausibility
+// and consistency; any problem throws ImportError naming file, line and column, and nothing is
+// returned half-filled. Formats and thresholds are documented in docs/import.md.
 #pragma once
 
 #include <array>
@@ -16,7 +16,7 @@
 #include <string>
 #include <vector>
 
-#include "src/dem/grains.hpp"
+#include "src/io/grain_table.hpp"
 
 namespace hdz::io {
 
@@ -39,15 +39,6 @@ class ImportError : public std::runtime_error {
   int column_;
   std::string message_;
   std::string text_;
-};
-
-enum class GrainFileFormat { automatic, lammps_data, lammps_dump, csv };
-const char* to_string(GrainFileFormat f);
-
-/// Axis-aligned box [lo, hi] in metres.
-struct AxisBox {
-  std::array<double, 3> lo{0, 0, 0};
-  std::array<double, 3> hi{0, 0, 0};
 };
 
 /// An infinite wall plane through `point`, with `normal` pointing into the domain (the side the
@@ -91,29 +82,6 @@ struct GrainImportOptions {
   SiLimits limits;
 };
 
-/// The imported state, sorted by file id (so the order does not depend on how the writing code
-/// was parallelised). Positions, velocities, angular velocities in the file's frame, SI units.
-struct ImportedGrains {
-  std::vector<std::int64_t> id;  ///< the file's atom id, kept as the global id
-  std::vector<int> type;         ///< the file's atom type
-  std::vector<int> material;     ///< hdz material index from type_to_material
-  std::vector<std::array<double, 3>> x, v, w;
-  std::vector<double> radius, mass;
-
-  std::string source;  ///< file name as given
-  GrainFileFormat format = GrainFileFormat::automatic;
-  std::int64_t timestep = -1;           ///< dump files: the timestep of the snapshot read
-  std::optional<AxisBox> file_box;      ///< box of the data/dump file, if it has one
-  bool has_velocities = false;          ///< false: all v were set to zero
-  bool has_angular_velocities = false;  ///< false: all w were set to zero
-  double max_grain_overlap = 0;         ///< largest grain-grain overlap / smaller radius (0: none)
-  double max_wall_overlap = 0;          ///< largest overlap / radius with any wall plane or block (0: none)
-  /// Summary for the run log; says that contact history starts empty.
-  std::string log;
-
-  int size() const { return static_cast<int>(id.size()); }
-};
-
 /// Read a grain file. Throws ImportError on any problem; returns a complete state otherwise.
 ImportedGrains import_grains(const std::string& path, const GrainImportOptions& options);
 /// Same, from a stream; `name` is used in messages and in the log.
@@ -128,17 +96,6 @@ std::map<int, int> type_materials_from_array(const std::vector<double>& material
 /// The format a file's first meaningful line suggests (dump: "ITEM:", CSV: a header of known
 /// column names separated by commas, otherwise a data file).
 GrainFileFormat detect_grain_file_format(std::istream& in);
-
-/// Host storage holding the imported grains as owned entries (n_owned = size(), no ghosts);
-/// forces, torques and fluid forces are zero. capacity 0 means exactly size().
-/// Needs Kokkos initialised.
-HostGrains to_host_grains(const ImportedGrains& g, int capacity = 0,
-                          const std::string& prefix = "hdz::grains");
-
-/// Owned grains of a HostGrains as an ImportedGrains (id = gid, type from material through
-/// material_to_type, which must map every material present; throws std::invalid_argument).
-/// The inverse of to_host_grains, for writing a state that another code should start from.
-ImportedGrains imported_from_host(const HostGrains& h, const std::map<int, int>& material_to_type);
 
 /// Write grains as a LIGGGHTS/LAMMPS data file for atom_style granular (header, box, Atoms
 /// "id type diameter density x y z 0 0 0", Velocities "id vx vy vz wx wy wz") with 17

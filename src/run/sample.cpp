@@ -13,6 +13,7 @@
 
 #include "hdz/config.hpp"
 #include "src/dem/deposition.hpp"
+#include "src/dem/grains_from_import.hpp"
 #include "src/io/grain_import.hpp"
 #include "src/io/h5file.hpp"
 #include "src/run/simulation.hpp"
@@ -69,7 +70,7 @@ HostGrains make_sample(const Scene& s, const SceneDerived& d, std::string& log) 
     if (file.is_relative()) file = std::filesystem::path(s.name()).parent_path() / file;
     auto imported = io::import_grains(file.string(), o);
     log = "hdz: sample: " + imported.log;
-    return io::to_host_grains(imported);
+    return to_host_grains(imported);
   }
   return make_deposited_sample(s, d, log);
 }

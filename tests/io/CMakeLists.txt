@@ -1,4 +1,5 @@
-# Tests of the io component: grain import from LIGGGHTS/LAMMPS data and dump files and CSV.
-hdz_add_test_suite(test_io LIBS hdz::io SOURCES test_grain_import.cpp)
+# Tests of the io component: grain import from LIGGGHTS/LAMMPS data and dump files and CSV. They
+# link hdz::dem (which brings hdz::io) for the copy of an imported table into the DEM's storage.
+hdz_add_test_suite(test_io LIBS hdz::dem SOURCES test_grain_import.cpp)
 # Small reference files with known content live next to the tests.
 target_compile_definitions(test_io PRIVATE HDZ_IO_TEST_DATA="${CMAKE_CURRENT_SOURCE_DIR}/data")

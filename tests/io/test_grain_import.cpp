@@ -10,6 +10,7 @@
 #include <random>
 #include <sstream>
 
+#include "src/dem/grains_from_import.hpp"
 #include "src/io/grain_import.hpp"
 
 namespace {
@@ -133,7 +134,7 @@ TEST(GrainImport, CsvKnownState) {
 
 TEST(GrainImport, ToHostGrains) {
   auto g = hdz::io::import_grains(kData + "/known.data", channel_options());
-  auto h = hdz::io::to_host_grains(g, 10);
+  auto h = hdz::to_host_grains(g, 10);
   EXPECT_EQ(h.capacity(), 10);
   EXPECT_EQ(h.n_owned, 4);
   EXPECT_EQ(h.n_ghost, 0);
@@ -164,14 +165,14 @@ TEST(GrainImport, WriteDataFileRoundTrip) {
   expect_known(back);
 
   // From HostGrains (the solver's storage) through the material -> type map.
-  auto host = hdz::io::to_host_grains(g);
-  auto again = hdz::io::imported_from_host(host, {{0, 1}, {1, 2}});
+  auto host = hdz::to_host_grains(g);
+  auto again = hdz::imported_from_host(host, {{0, 1}, {1, 2}});
   EXPECT_EQ(again.type, g.type);
   std::stringstream file2;
   hdz::io::write_lammps_data(file2, again, hdz::io::AxisBox{{0, 0, 0}, {1.6, 0.1, 0.6}}, 2);
   expect_known(hdz::io::import_grains(file2, "written.data", channel_options()));
 
-  EXPECT_THROW(hdz::io::imported_from_host(host, {{0, 1}}), std::invalid_argument);  // material 1 unmapped
+  EXPECT_THROW(hdz::imported_from_host(host, {{0, 1}}), std::invalid_argument);  // material 1 unmapped
   std::stringstream file3;
   EXPECT_THROW(hdz::io::write_lammps_data(file3, g, hdz::io::AxisBox{}, 1),
                std::invalid_argument);  // type 2 > 1
