@@ -21,6 +21,7 @@
 #include <vector>
 
 #include "src/io/grain_import.hpp"
+#include "src/io/grain_writer.hpp"
 
 namespace {
 

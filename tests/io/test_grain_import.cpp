@@ -12,6 +12,7 @@
 
 #include "src/dem/grains_from_import.hpp"
 #include "src/io/grain_import.hpp"
+#include "src/io/grain_writer.hpp"
 
 namespace {
 
