@@ -10,8 +10,8 @@
 #include <random>
 #include <stdexcept>
 #include <string>
-#include <unordered_map>
 
+#include "src/core_base/cell_list.hpp"
 #include "src/dem/dem_solver.hpp"
 
 namespace hdz {
@@ -56,14 +56,15 @@ HostGrains random_insertion(const DepositionParams& p, double z_top) {
   double rmax = 0;
   for (double r : rad) rmax = std::max(rmax, r);
   const double Lx = p.hi.x - p.lo.x, Ly = p.hi.y - p.lo.y;
-  const double h = 2 * rmax;
-  const int nx = std::max(1, static_cast<int>(Lx / h)), ny = std::max(1, static_cast<int>(Ly / h));
-  auto key = [&](int cx, int cy, int cz) { return (static_cast<long long>(cz) * ny + cy) * nx + cx; };
-  std::unordered_map<long long, std::vector<int>> grid;
   std::vector<Vec3> pos(n);
   std::vector<double> rr(n);
   // Layer k spans [z0, z0 + dz]: grains are assigned to layers in order of the shuffled list.
   const double height = z_top - p.lo.z;
+  // The grains placed so far, in cells of edge 2 r_max: a grain that overlaps a candidate lies in
+  // a cell next to the candidate's (grains above z_top, where a crowded layer grows, share the
+  // top cells).
+  const double box_lo[3] = {p.lo.x, p.lo.y, p.lo.z}, box_hi[3] = {p.hi.x, p.hi.y, z_top};
+  GrowingCellList placed_cells(CellGrid::covering(box_lo, box_hi, 2 * rmax, 4.0 * n + 64), n);
   const int n_layers = std::max(1, static_cast<int>(height / (4 * rmax)));
   int placed = 0;
   for (int L = 0; L < n_layers; ++L) {
@@ -78,28 +79,17 @@ HostGrains random_insertion(const DepositionParams& p, double z_top) {
         if (attempt > 0 && attempt % 2000 == 0) zhi += 2 * rmax;  // crowded layer: let it grow
         const Vec3 c{p.lo.x + r + uniform01(rng) * (Lx - 2 * r), p.lo.y + r + uniform01(rng) * (Ly - 2 * r),
                      std::max(zlo, p.lo.z + r) + uniform01(rng) * (zhi - std::max(zlo, p.lo.z + r))};
-        const int cx = std::min(nx - 1, static_cast<int>((c.x - p.lo.x) / h));
-        const int cy = std::min(ny - 1, static_cast<int>((c.y - p.lo.y) / h));
-        const int cz = static_cast<int>((c.z - p.lo.z) / h);
         ok = true;
-        for (int dz = -1; dz <= 1 && ok; ++dz)
-          for (int dy = -1; dy <= 1 && ok; ++dy)
-            for (int dx = -1; dx <= 1 && ok; ++dx) {
-              auto it = grid.find(key(cx + dx, cy + dy, cz + dz));
-              if (it == grid.end()) continue;
-              for (int o : it->second) {
-                const Vec3 d = c - pos[o];
-                const double s = r + rr[o];
-                if (dot(d, d) < s * s) {
-                  ok = false;
-                  break;
-                }
-              }
-            }
+        placed_cells.for_each_near(c, [&](int o) {
+          if (!ok) return;
+          const Vec3 d = c - pos[o];
+          const double s = r + rr[o];
+          if (dot(d, d) < s * s) ok = false;
+        });
         if (ok) {
           pos[placed] = c;
           rr[placed] = r;
-          grid[key(cx, cy, cz)].push_back(placed);
+          placed_cells.insert(placed, c);
           ++placed;
         }
       }

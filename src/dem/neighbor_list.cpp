@@ -1,4 +1,5 @@
-// Cell binning, Verlet half list (CSR) and history carry of the DEM neighbour search.
+// Cell binning (through the shared cell list), Verlet half list (CSR) and history carry of the
+// DEM neighbour search.
 #include "src/dem/neighbor_list.hpp"
 
 #include <cmath>
@@ -26,72 +27,9 @@ void bin_grains(const Vec3View<>& x, const ScalarView<>& r, int n, double skin, 
   if (n == 0) {
     for (int d = 0; d < 3; ++d) lo[d] = hi[d] = 0;
   }
-  double h = 2 * rmax + skin;
-  if (h <= 0) h = 1;
-  // Cap the grid at ~4 cells per grain (a dilute gas flying apart would otherwise allocate
-  // without bound); coarser cells only cost more candidates, never correctness.
-  auto ncells = [&](double hh) {
-    double c = 1;
-    for (int d = 0; d < 3; ++d) c *= std::floor((hi[d] - lo[d]) / hh) + 1;
-    return c;
-  };
-  while (ncells(h) > 4.0 * n + 64) h *= 1.25;
-  bins.lo = Vec3{lo[0], lo[1], lo[2]};
-  bins.h = h;
-  bins.nx = static_cast<int>(std::floor((hi[0] - lo[0]) / h)) + 1;
-  bins.ny = static_cast<int>(std::floor((hi[1] - lo[1]) / h)) + 1;
-  bins.nz = static_cast<int>(std::floor((hi[2] - lo[2]) / h)) + 1;
-  const int nc = bins.n_cells();
-  if (static_cast<int>(bins.cell_of.extent(0)) < n) bins.cell_of = IntView<>("hdz::dem::cell_of", n);
-  if (static_cast<int>(bins.order.extent(0)) < n) bins.order = IntView<>("hdz::dem::cell_order", n);
-  bins.cell_start = IntView<>("hdz::dem::cell_start", nc + 1);
-  IntView<> count("hdz::dem::cell_count", nc);
-
-  auto cell_of = bins.cell_of;
-  auto cell_start = bins.cell_start;
-  auto order = bins.order;
-  const double x0 = lo[0], y0 = lo[1], z0 = lo[2], inv_h = 1.0 / h;
-  const int nx = bins.nx, ny = bins.ny, nz = bins.nz;
-  Kokkos::parallel_for(
-      "hdz::dem::bin_count", Kokkos::RangePolicy<ExecSpace>(0, n), KOKKOS_LAMBDA(int i) {
-        int cx = static_cast<int>((x(i, 0) - x0) * inv_h);
-        int cy = static_cast<int>((x(i, 1) - y0) * inv_h);
-        int cz = static_cast<int>((x(i, 2) - z0) * inv_h);
-        cx = cx < 0 ? 0 : (cx >= nx ? nx - 1 : cx);
-        cy = cy < 0 ? 0 : (cy >= ny ? ny - 1 : cy);
-        cz = cz < 0 ? 0 : (cz >= nz ? nz - 1 : cz);
-        const int c = (cz * ny + cy) * nx + cx;
-        cell_of(i) = c;
-        Kokkos::atomic_increment(&count(c));  // integer counts: order-independent
-      });
-  Kokkos::parallel_scan(
-      "hdz::dem::bin_scan", Kokkos::RangePolicy<ExecSpace>(0, nc), KOKKOS_LAMBDA(int c, int& upd, bool fin) {
-        if (fin) cell_start(c) = upd;
-        upd += count(c);
-        if (fin && c == nc - 1) cell_start(nc) = upd;
-      });
-  Kokkos::deep_copy(count, 0);
-  Kokkos::parallel_for(
-      "hdz::dem::bin_fill", Kokkos::RangePolicy<ExecSpace>(0, n), KOKKOS_LAMBDA(int i) {
-        const int c = cell_of(i);
-        const int k = Kokkos::atomic_fetch_add(&count(c), 1);
-        order(cell_start(c) + k) = i;
-      });
-  // The fill order inside a cell depends on thread timing: sort each cell by index so that the
-  // list, and hence every force sum, is identical from run to run.
-  Kokkos::parallel_for(
-      "hdz::dem::bin_sort_cells", Kokkos::RangePolicy<ExecSpace>(0, nc), KOKKOS_LAMBDA(int c) {
-        const int b = cell_start(c), e = cell_start(c + 1);
-        for (int a = b + 1; a < e; ++a) {
-          const int v = order(a);
-          int q = a - 1;
-          while (q >= b && order(q) > v) {
-            order(q + 1) = order(q);
-            --q;
-          }
-          order(q + 1) = v;
-        }
-      });
+  // Cells of edge 2 r_max + skin, at most ~4 per grain (a dilute gas flying apart would otherwise
+  // allocate without bound).
+  bin_points(ExecSpace(), x, n, CellGrid::covering(lo, hi, 2 * rmax + skin, 4.0 * n + 64), bins, "hdz::dem");
   Kokkos::Profiling::popRegion();
 }
 
@@ -101,41 +39,22 @@ void build_half_list(const Vec3View<>& x, const ScalarView<>& r, int n, double s
   list.n = n;
   list.offsets = IntView<>("hdz::dem::nlist_offsets", n + 1);
   auto offsets = list.offsets;
-  auto cell_of = bins.cell_of;
-  auto cell_start = bins.cell_start;
-  auto order = bins.order;
-  const int nx = bins.nx, ny = bins.ny, nz = bins.nz;
+  const CellBins cells = bins;
 
   // One traversal for both passes: `fill` false counts, true writes.
   auto visit = KOKKOS_LAMBDA(int i, bool fill, int slot, const IntView<>& nb) {
     const Vec3 xi = load3(x, i);
     const double ri = r(i);
-    const int c = cell_of(i);
-    const int cx = c % nx, cy = (c / nx) % ny, cz = c / (nx * ny);
     int cnt = 0;
-    for (int dz = -1; dz <= 1; ++dz) {
-      const int z = cz + dz;
-      if (z < 0 || z >= nz) continue;
-      for (int dy = -1; dy <= 1; ++dy) {
-        const int y = cy + dy;
-        if (y < 0 || y >= ny) continue;
-        for (int dx = -1; dx <= 1; ++dx) {
-          const int xx = cx + dx;
-          if (xx < 0 || xx >= nx) continue;
-          const int cc = (z * ny + y) * nx + xx;
-          for (int a = cell_start(cc); a < cell_start(cc + 1); ++a) {
-            const int j = order(a);
-            if (j <= i) continue;
-            const Vec3 d = xi - load3(x, j);
-            const double cut = ri + r(j) + skin;
-            if (dot(d, d) < cut * cut) {
-              if (fill) nb(slot + cnt) = j;
-              ++cnt;
-            }
-          }
-        }
+    cells.for_each_near(cells.cell_of(i), [&](int j) {
+      if (j <= i) return;
+      const Vec3 d = xi - load3(x, j);
+      const double cut = ri + r(j) + skin;
+      if (dot(d, d) < cut * cut) {
+        if (fill) nb(slot + cnt) = j;
+        ++cnt;
       }
-    }
+    });
     return cnt;
   };
   IntView<> none;

@@ -1,24 +1,18 @@
-// Neighbour search of the DEM: cell binning (deterministic cell lists) and a Verlet half list
-// in CSR form (count -> exclusive scan -> fill), with the contact-history slots aligned with the
-// list and carried across rebuilds and re-orderings of the grains by one owner (carry_history).
+// Neighbour search of the DEM: cell binning (the shared cell list, src/core_base/cell_list.hpp)
+// and a Verlet half list in CSR form (count -> exclusive scan -> fill), with the contact-history slots
+// aligned with the list and carried across rebuilds and re-orderings of the grains by one owner
+// (carry_history).
 #pragma once
 
+#include "src/core_base/cell_list.hpp"
 #include "src/core_base/types.hpp"
 
 namespace hdz {
 namespace dem {
 
-/// Grains binned into a regular grid of cubic cells of edge >= 2 r_max + skin, so that every
-/// pair within cutoff r_i + r_j + skin lies in neighbouring cells, whatever the size ratio.
-struct CellBins {
-  Vec3 lo;
-  double h = 0;
-  int nx = 0, ny = 0, nz = 0;
-  IntView<> cell_of;     ///< cell of each grain
-  IntView<> cell_start;  ///< CSR offsets into `order`, size ncell + 1
-  IntView<> order;       ///< grains by cell, ascending index inside each cell
-  int n_cells() const { return nx * ny * nz; }
-};
+/// Grains binned into cells of edge >= 2 r_max + skin (bin_grains), so that every pair within
+/// cutoff r_i + r_j + skin lies in neighbouring cells, whatever the size ratio.
+using CellBins = CellList<MemSpace>;
 
 /// Half list: row i holds neighbours j > i within r_i + r_j + skin.
 struct NeighborList {

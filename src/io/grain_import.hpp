@@ -1,8 +1,9 @@
 // Import of initial grain states written by LIGGGHTS/LAMMPS (data files with atom_style
 // granular, text dump files with named columns) or by hand (CSV with a header), so that a scene
-// can start from an existing packing. Host-side and plain C++: the reader fills std::vectors
-// (ImportedGrains, src/io/grain_table.hpp); the DEM copies them into its storage
-// (src/dem/grains_from_import.hpp). Every file is read in SI units and checked for plausibility
+// can start from an existing packing. Host-side: the reader fills std::vectors (ImportedGrains,
+// src/io/grain_table.hpp); the DEM copies them into its storage (src/dem/grains_from_import.hpp).
+// The grain-grain overlap check bins the grains with hdz's cell list on the host execution
+// space, so Kokkos must be initialised. Every file is read in SI units and checked for plausibility
 // and consistency; any problem throws ImportError naming file, line and column, and nothing is
 // returned half-filled. Formats and thresholds are documented in docs/import.md.
 #pragma once

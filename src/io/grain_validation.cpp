@@ -8,6 +8,8 @@
 #include <numeric>
 #include <string>
 
+#include "src/core_base/cell_list.hpp"
+
 namespace hdz::io::detail {
 
 Collector::Collector(const LineReader& rd, const GrainImportOptions& opt) : rd_(rd), opt_(opt) {
@@ -181,43 +183,34 @@ double Collector::check_grain_overlaps() const {
       hi[d] = std::max(hi[d], g.x[d]);
     }
   }
-  // At most 2^20 cells per axis so that three indices pack into one 64-bit key.
-  double cell = 2 * rmax;
-  for (int d = 0; d < 3; ++d) cell = std::max(cell, (hi[d] - lo[d]) / 1048000.0);
-  auto index = [&](const RawGrain& g, int d) { return static_cast<std::int64_t>((g.x[d] - lo[d]) / cell); };
-  auto key = [](std::int64_t i, std::int64_t j, std::int64_t k) { return (i << 42) | (j << 21) | k; };
-  std::vector<std::pair<std::int64_t, int>> keyed(n);
+  // The shared cell list on the host, cells of edge 2 r_max (at most ~4 per grain: a sparse
+  // file only costs more candidates): an overlapping pair lies in neighbouring cells.
+  Vec3View<HostSpace> x("hdz::io::overlap_x", static_cast<int>(n));
   for (std::size_t a = 0; a < n; ++a)
-    keyed[a] = {key(index(grains_[a], 0), index(grains_[a], 1), index(grains_[a], 2)), static_cast<int>(a)};
-  std::sort(keyed.begin(), keyed.end());
+    for (int d = 0; d < 3; ++d) x(static_cast<int>(a), d) = grains_[a].x[d];
+  CellList<HostSpace> cells;
+  bin_points(HostExec(), x, static_cast<int>(n), CellGrid::covering(lo, hi, 2 * rmax, 4.0 * n + 64), cells,
+             "hdz::io");
   double worst = 0;
   int bad_a = -1, bad_b = -1;  // the violating pair whose later line comes first
   for (std::size_t a = 0; a < n; ++a) {
     const RawGrain& ga = grains_[a];
-    const std::int64_t c[3] = {index(ga, 0), index(ga, 1), index(ga, 2)};
-    for (std::int64_t di = -1; di <= 1; ++di)
-      for (std::int64_t dj = -1; dj <= 1; ++dj)
-        for (std::int64_t dk = -1; dk <= 1; ++dk) {
-          if (c[0] + di < 0 || c[1] + dj < 0 || c[2] + dk < 0) continue;
-          const std::int64_t kk = key(c[0] + di, c[1] + dj, c[2] + dk);
-          auto it = std::lower_bound(keyed.begin(), keyed.end(), std::make_pair(kk, -1));
-          for (; it != keyed.end() && it->first == kk; ++it) {
-            const std::size_t b = static_cast<std::size_t>(it->second);
-            if (b <= a) continue;  // each pair once
-            const RawGrain& gb = grains_[b];
-            const double dx = ga.x[0] - gb.x[0], dy = ga.x[1] - gb.x[1], dz = ga.x[2] - gb.x[2];
-            const double delta = ga.radius + gb.radius - std::sqrt(dx * dx + dy * dy + dz * dz);
-            if (delta <= 0) continue;
-            const double frac = delta / std::min(ga.radius, gb.radius);
-            worst = std::max(worst, frac);
-            if (opt_.max_grain_overlap_fraction && frac > *opt_.max_grain_overlap_fraction &&
-                (bad_b < 0 || static_cast<int>(b) < bad_b ||
-                 (static_cast<int>(b) == bad_b && static_cast<int>(a) < bad_a))) {
-              bad_a = static_cast<int>(a);
-              bad_b = static_cast<int>(b);
-            }
-          }
-        }
+    cells.for_each_near(cells.cell_of(static_cast<int>(a)), [&](int j) {
+      const std::size_t b = static_cast<std::size_t>(j);
+      if (b <= a) return;  // each pair once
+      const RawGrain& gb = grains_[b];
+      const double dx = ga.x[0] - gb.x[0], dy = ga.x[1] - gb.x[1], dz = ga.x[2] - gb.x[2];
+      const double delta = ga.radius + gb.radius - std::sqrt(dx * dx + dy * dy + dz * dz);
+      if (delta <= 0) return;
+      const double frac = delta / std::min(ga.radius, gb.radius);
+      worst = std::max(worst, frac);
+      if (opt_.max_grain_overlap_fraction && frac > *opt_.max_grain_overlap_fraction &&
+          (bad_b < 0 || static_cast<int>(b) < bad_b ||
+           (static_cast<int>(b) == bad_b && static_cast<int>(a) < bad_a))) {
+        bad_a = static_cast<int>(a);
+        bad_b = static_cast<int>(b);
+      }
+    });
   }
   if (bad_b >= 0) {
     const RawGrain& ga = grains_[static_cast<std::size_t>(bad_a)];

@@ -61,9 +61,10 @@ class Collector {
   void set_velocity(int line, const Tok& id_tok, const Tok* v[3], const Tok* w[3]);
 
   std::size_t size() const { return grains_.size(); }
+
   /// Largest grain-grain overlap delta / min(r_i, r_j); throws for the pair found first in
   /// file order if it exceeds the caller's limit. Cell list of edge >= 2 r_max, so every
-  /// overlapping pair shares a cell or is in a neighbouring one.
+  /// overlapping pair shares a cell or is in a neighbouring one. Needs Kokkos initialised.
   double check_grain_overlaps() const;
 
   /// Sorted by id, moved into the result.
