@@ -12,6 +12,15 @@
 
 #include "src/core_base/types.hpp"
 
+// A host-device template called with a host-only callback (the host searches pass lambdas that
+// use std::vector) makes nvcc warn about calling a host function from a host-device one; that
+// instantiation never runs on the device.
+#if defined(__CUDACC__)
+#define HDZ_NO_HOST_DEVICE_CHECK _Pragma("nv_exec_check_disable")
+#else
+#define HDZ_NO_HOST_DEVICE_CHECK
+#endif
+
 namespace hdz {
 
 /// A regular grid of nx x ny x nz cubic cells of edge h from lo; cell (cx, cy, cz) is numbered
@@ -57,24 +66,24 @@ struct CellGrid {
     return (cz * ny + cy) * nx + cx;
   }
 
-  /// The block of cells around cell c (c included) as up to nine x-rows: f(first, past_last)
-  /// for each, in (z, y) order, each row in x order. A row's cells are consecutive, so a CSR
-  /// list reads each row as one range of entries.
-  template <class F>
-  KOKKOS_INLINE_FUNCTION void for_each_neighbor_row(int c, F&& f) const {
+  /// The block of cells around cell c (c included), clamped to the grid: x in [x0, x1], y in
+  /// [y0, y1], z in [z0, z1]. The cells of one x-row are consecutive (row(y, z) + x), so a CSR
+  /// list reads each row of the block as one range of entries.
+  struct Block {
+    int x0, x1, y0, y1, z0, z1;
+  };
+  KOKKOS_INLINE_FUNCTION Block neighbor_block(int c) const {
     const int cx = c % nx, cy = (c / nx) % ny, cz = c / (nx * ny);
-    const int x0 = cx > 0 ? cx - 1 : 0, x1 = cx < nx - 1 ? cx + 1 : nx - 1;
-    for (int dz = -1; dz <= 1; ++dz) {
-      const int z = cz + dz;
-      if (z < 0 || z >= nz) continue;
-      for (int dy = -1; dy <= 1; ++dy) {
-        const int y = cy + dy;
-        if (y < 0 || y >= ny) continue;
-        const int row = (z * ny + y) * nx;
-        f(row + x0, row + x1 + 1);
-      }
-    }
+    Block b;
+    b.x0 = cx > 0 ? cx - 1 : 0;
+    b.x1 = cx < nx - 1 ? cx + 1 : nx - 1;
+    b.y0 = cy > 0 ? cy - 1 : 0;
+    b.y1 = cy < ny - 1 ? cy + 1 : ny - 1;
+    b.z0 = cz > 0 ? cz - 1 : 0;
+    b.z1 = cz < nz - 1 ? cz + 1 : nz - 1;
+    return b;
   }
+  KOKKOS_INLINE_FUNCTION int row(int y, int z) const { return (z * ny + y) * nx; }
 };
 
 /// Points binned into a CellGrid in CSR form (bin_points).
@@ -89,11 +98,15 @@ struct CellList {
 
   /// f(j) for every point j binned in the cells around cell c (c included): cell by cell in
   /// (z, y, x) order, by ascending index inside each cell.
+  HDZ_NO_HOST_DEVICE_CHECK
   template <class F>
   KOKKOS_INLINE_FUNCTION void for_each_near(int c, F&& f) const {
-    grid.for_each_neighbor_row(c, [&](int first, int past_last) {
-      for (int a = cell_start(first); a < cell_start(past_last); ++a) f(order(a));
-    });
+    const CellGrid::Block b = grid.neighbor_block(c);
+    for (int z = b.z0; z <= b.z1; ++z)
+      for (int y = b.y0; y <= b.y1; ++y) {
+        const int row = grid.row(y, z);
+        for (int a = cell_start(row + b.x0); a < cell_start(row + b.x1 + 1); ++a) f(order(a));
+      }
   }
 };
 
@@ -171,10 +184,12 @@ class GrowingCellList {
   /// f(j) for every point j inserted so far in the cells around the cell of p.
   template <class F>
   void for_each_near(const Vec3& p, F&& f) const {
-    grid_.for_each_neighbor_row(grid_.cell_of(p.x, p.y, p.z), [&](int first, int past_last) {
-      for (int c = first; c < past_last; ++c)
-        for (int j = head_[static_cast<std::size_t>(c)]; j >= 0; j = next_[static_cast<std::size_t>(j)]) f(j);
-    });
+    const CellGrid::Block b = grid_.neighbor_block(grid_.cell_of(p.x, p.y, p.z));
+    for (int z = b.z0; z <= b.z1; ++z)
+      for (int y = b.y0; y <= b.y1; ++y)
+        for (int c = grid_.row(y, z) + b.x0; c <= grid_.row(y, z) + b.x1; ++c)
+          for (int j = head_[static_cast<std::size_t>(c)]; j >= 0; j = next_[static_cast<std::size_t>(j)])
+            f(j);
   }
 
  private:

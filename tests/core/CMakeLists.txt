@@ -1,1 +1,2 @@
-hdz_add_test_suite(test_core LIBS hdz::run SOURCES test_scene.cpp test_h5file.cpp test_task_graph.cpp)
+hdz_add_test_suite(test_core LIBS hdz::run SOURCES test_scene.cpp test_h5file.cpp test_task_graph.cpp
+                    test_cell_list.cpp)
