@@ -13,6 +13,7 @@
 
 #include "hdz/config.hpp"
 #include "src/dem/deposition.hpp"
+#include "src/dem/grains_from_import.hpp"
 #include "src/io/grain_import.hpp"
 #include "src/io/h5file.hpp"
 #include "src/run/simulation.hpp"
@@ -67,7 +68,7 @@ HostGrains make_sample(const RunParams& p, std::string& log) {
                {"back", {0, 0, 0}, {1, 0, 0}}};
     auto imported = io::import_grains(p.sample.file, o);
     log = "hdz: sample: " + imported.log;
-    return io::to_host_grains(imported);
+    return to_host_grains(imported);
   }
   return make_deposited_sample(p, log);
 }
