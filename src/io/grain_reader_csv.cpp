@@ -24,6 +24,11 @@ void read_csv(LineReader& rd, const GrainImportOptions& opt, ImportedGrains& out
   if (header_line == 0) rd.fail_eof("empty CSV file: a header line naming the columns is needed");
   Columns c = map_columns(rd, header_line, names);
   require_columns(rd, header_line, names[0], c, out.has_velocities, out.has_angular_velocities);
+  // Scaled coordinates (xs ys zs) are fractions of a box, which a CSV file does not state.
+  for (int d = 0; d < 3; ++d)
+    if (c.x[d] < 0 && c.xu[d] < 0)
+      rd.fail(header_line, names[static_cast<std::size_t>(c.xs[d])],
+              "scaled coordinates need the box of a dump; a CSV file gives x, y, z (or xu, yu, zu)");
 
   Collector col(rd, opt);
   while (rd.next(line)) {

@@ -1,7 +1,9 @@
 // Reader of LAMMPS/LIGGGHTS data files for atom_style granular: the header (counts, box), the
 // Atoms and Velocities sections, and the per-type sections that atom_style granular ignores.
+#include <algorithm>
 #include <cctype>
 #include <cstdint>
+#include <limits>
 #include <regex>
 #include <string>
 #include <vector>
@@ -62,6 +64,11 @@ std::string section_keyword(const std::string& line, std::vector<Tok>* comment =
   return "";
 }
 
+namespace {
+/// The shortest Atoms line: seven one-character fields, six blanks and the newline.
+constexpr std::int64_t kMinAtomsLine = 14;
+}  // namespace
+
 void read_data(LineReader& rd, const GrainImportOptions& opt, ImportedGrains& out) {
   std::string line;
   if (!rd.next(line)) rd.fail_eof("empty file: a LAMMPS data file starts with a title line");
@@ -118,8 +125,17 @@ void read_data(LineReader& rd, const GrainImportOptions& opt, ImportedGrains& ou
       natoms = n;
       atoms_line = rd.lineno();
       if (n <= 0) rd.fail(rd.lineno(), t[0], "the header declares no atoms");
+      // Checked against what is left of the file before anything is reserved for them: a
+      // mistyped count (10^12) would otherwise end in an allocation failure, not a message.
+      const std::int64_t left = bytes_left(rd.stream());
+      if (left >= 0 && n > left / kMinAtomsLine)
+        rd.fail(rd.lineno(), t[0],
+                "the header declares " + std::to_string(n) + " atoms, but the " + std::to_string(left) +
+                    " bytes after this line hold at most " + std::to_string(left / kMinAtomsLine) +
+                    " Atoms lines (" + std::to_string(kMinAtomsLine) + " bytes each at the least)");
     } else if (words == "atom types") {
       if (n <= 0) rd.fail(rd.lineno(), t[0], "'atom types' must be positive");
+      if (n > std::numeric_limits<int>::max()) rd.fail(rd.lineno(), t[0], "'atom types' is too large");
       ntypes = static_cast<int>(n);
     } else if (n != 0) {
       rd.fail(rd.lineno(), t[0], "header '" + words + "' is not supported for atom_style granular");
@@ -134,7 +150,8 @@ void read_data(LineReader& rd, const GrainImportOptions& opt, ImportedGrains& ou
   Collector col(rd, opt);
   col.max_type = ntypes;
   col.file_box = out.file_box;
-  col.reserve(static_cast<std::size_t>(natoms));
+  // A stream that cannot tell its size (bytes_left -1) has its count checked line by line.
+  col.reserve(static_cast<std::size_t>(std::min<std::int64_t>(natoms, 1 << 20)));
   bool have_atoms = false, have_vel = false;
 
   // Sections: a keyword line, blank lines, then exactly the declared number of lines.

@@ -70,6 +70,17 @@ std::string trim(const std::string& s) {
   return s.substr(a, b - a);
 }
 
+std::int64_t bytes_left(std::istream& in) {
+  if (in.eof()) return 0;  // the last line had no newline: nothing is left
+  const auto here = in.tellg();
+  if (here < 0) return -1;
+  in.seekg(0, std::ios::end);
+  const auto end = in.tellg();
+  in.clear();
+  in.seekg(here);
+  return end < here ? -1 : static_cast<std::int64_t>(end - here);
+}
+
 int past_end(const std::vector<Tok>& t) {
   return t.empty() ? 1 : t.back().col + static_cast<int>(t.back().text.size());
 }

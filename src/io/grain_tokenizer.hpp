@@ -70,6 +70,10 @@ class LineReader {
   int lineno_ = 0;
 };
 
+/// Bytes from the stream's position to its end (-1 if the stream cannot tell), leaving the
+/// position where it was; used to check declared counts before allocating for them.
+std::int64_t bytes_left(std::istream& in);
+
 /// The column just past the last token (where a missing field would start).
 int past_end(const std::vector<Tok>& t);
 

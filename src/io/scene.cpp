@@ -178,6 +178,7 @@ struct SceneParser {
         if (is_auto_node(*k, value)) continue;
         scene.values_[key] = convert(*k, value, where(file, value.source()));
         scene.given_[key] = true;
+        scene.lines_[key] = static_cast<int>(value.source().begin.line);
       }
     }
   }
@@ -191,34 +192,47 @@ void Scene::fill_defaults() {
   }
 }
 
+std::string Scene::at(std::initializer_list<const char*> keys) const {
+  for (const char* k : keys) {
+    auto it = lines_.find(k);
+    if (it != lines_.end() && it->second > 0) return name_ + ":" + std::to_string(it->second) + ": ";
+  }
+  return name_ + ": ";
+}
+
 void Scene::check_consistency() const {
   const auto& r = reals("grains.radii");
   const auto& f = reals("grains.mass_fractions");
-  if (r.empty()) throw SceneError(name_ + ": key 'grains.radii' must list at least one radius");
+  if (r.empty()) throw SceneError(at({"grains.radii"}) + "key 'grains.radii' must list at least one radius");
   if (r.size() != f.size())
-    throw SceneError(name_ + ": keys 'grains.radii' (" + std::to_string(r.size()) + " values) and " +
-                     "'grains.mass_fractions' (" + std::to_string(f.size()) + ") must have the same length");
+    throw SceneError(at({"grains.mass_fractions", "grains.radii"}) + "keys 'grains.radii' (" +
+                     std::to_string(r.size()) + " values) and " + "'grains.mass_fractions' (" +
+                     std::to_string(f.size()) + ") must have the same length");
   double s = 0;
   for (double x : f) s += x;
   if (std::fabs(s - 1.0) > 1e-9)
-    throw SceneError(name_ + ": key 'grains.mass_fractions' must sum to 1 (sums to " + std::to_string(s) +
-                     ")");
+    throw SceneError(at({"grains.mass_fractions"}) + "key 'grains.mass_fractions' must sum to 1 (sums to " +
+                     std::to_string(s) + ")");
   const auto& box = reals("analysis.tracer_box");
   if (!box.empty()) {
     if (box.size() != 6 || box[0] >= box[3] || box[1] >= box[4] || box[2] >= box[5])
       throw SceneError(
-          name_ +
-          ": key 'analysis.tracer_box' must be [x0, y0, z0, x1, y1, z1] with x0 < x1, y0 < y1, z0 < z1");
+          at({"analysis.tracer_box"}) +
+          "key 'analysis.tracer_box' must be [x0, y0, z0, x1, y1, z1] with x0 < x1, y0 < y1, z0 < z1");
     if (!is_set("analysis.tracer_time"))
-      throw SceneError(name_ + ": key 'analysis.tracer_time' is required with analysis.tracer_box");
+      throw SceneError(at({"analysis.tracer_box"}) +
+                       "key 'analysis.tracer_time' is required with analysis.tracer_box");
   }
   const auto& rr = reals("analysis.tracer_radius");
   if (!rr.empty() && (rr.size() != 2 || rr[0] > rr[1]))
-    throw SceneError(name_ + ": key 'analysis.tracer_radius' must be [r_min, r_max] with r_min <= r_max");
+    throw SceneError(at({"analysis.tracer_radius"}) +
+                     "key 'analysis.tracer_radius' must be [r_min, r_max] with r_min <= r_max");
   if (string("sample.method") == "import" && string("sample.file").empty())
-    throw SceneError(name_ + ": key 'sample.file' is required when sample.method = \"import\"");
+    throw SceneError(at({"sample.file", "sample.method"}) +
+                     "key 'sample.file' is required when sample.method = \"import\"");
   if (boolean("geometry.barrier") && real("geometry.barrier_x") <= real("geometry.sample_length"))
-    throw SceneError(name_ + ": key 'geometry.barrier_x' must lie downstream of the gate (> sample_length)");
+    throw SceneError(at({"geometry.barrier_x", "geometry.sample_length", "geometry.barrier"}) +
+                     "key 'geometry.barrier_x' must lie downstream of the gate (> sample_length)");
 }
 
 Scene Scene::from_string(const std::string& text, const std::string& name) {
@@ -274,6 +288,7 @@ void Scene::set(const std::string& key, const std::string& toml_value) {
     values_[key] = convert(*k, *tbl.get("v"), "--set: ");
   }
   given_[key] = true;
+  lines_.erase(key);  // no longer the file's value: a consistency error must not point there
   check_consistency();
 }
 

@@ -3,6 +3,7 @@
 // keys are rejected with a did-you-mean; every error names the file, line, key and range.
 #pragma once
 
+#include <initializer_list>
 #include <map>
 #include <optional>
 #include <stdexcept>
@@ -65,6 +66,10 @@ class Scene {
   std::string name_, source_;
   std::map<std::string, SceneValue> values_;
   std::map<std::string, bool> given_;
+  std::map<std::string, int> lines_;  ///< the line of each key given in the file
+  /// "name:LINE: " of the first of `keys` the file gives (a consistency error names a line
+  /// whichever key caused it), "name: " if none is in the file.
+  std::string at(std::initializer_list<const char*> keys) const;
   void fill_defaults();
   void check_consistency() const;
   friend struct SceneParser;
