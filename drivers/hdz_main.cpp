@@ -1,4 +1,6 @@
 // The hdz driver: a thin main() over the library. "hdz run [SCENE]" and "hdz check SCENE".
+// Exit status on an error: 2 for bad input (a scene or a grain file, one "file:line: ..." line),
+// 1 for any other failure; a run's own status otherwise.
 #include <CLI/CLI.hpp>
 #include <Kokkos_Core.hpp>
 #include <cstdio>
@@ -6,6 +8,7 @@
 
 #include "hdz/config.hpp"
 #include "src/dem/deposition.hpp"
+#include "src/io/grain_import.hpp"
 #include "src/io/scene.hpp"
 #include "src/run/derived.hpp"
 #include "src/run/simulation.hpp"
@@ -91,6 +94,11 @@ int run_main(int argc, char** argv) {
     auto res = sim.run();
     return res.exit_code;
   } catch (const hdz::SceneError& e) {
+    std::fprintf(stderr, "hdz: error: %s\n", e.what());
+    return 2;
+  } catch (const hdz::io::ImportError& e) {
+    // A bad grain file is bad input like a bad scene: the same status, 2 (1 is for failures
+    // of the run itself).
     std::fprintf(stderr, "hdz: error: %s\n", e.what());
     return 2;
   } catch (const hdz::dem::DepositionCancelled&) {
