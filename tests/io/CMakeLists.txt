@@ -1,5 +1,7 @@
 # Tests of the io component: grain import from LIGGGHTS/LAMMPS data and dump files and CSV. They
 # link hdz::dem (which brings hdz::io) for the copy of an imported table into the DEM's storage.
-hdz_add_test_suite(test_io LIBS hdz::dem SOURCES test_grain_import.cpp)
+hdz_add_test_suite(test_io LIBS hdz::dem SOURCES test_grain_import.cpp test_fuzz.cpp)
 # Small reference files with known content live next to the tests.
-target_compile_definitions(test_io PRIVATE HDZ_IO_TEST_DATA="${CMAKE_CURRENT_SOURCE_DIR}/data")
+# The seeded fuzz test (test_fuzz.cpp) mutates the scenes in inputs/ as well.
+target_compile_definitions(test_io PRIVATE HDZ_IO_TEST_DATA="${CMAKE_CURRENT_SOURCE_DIR}/data"
+                                           HDZ_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
