@@ -7,6 +7,7 @@ option(HDZ_ENABLE_TESTS "Build the GoogleTest suite" ON)
 option(HDZ_ENABLE_BENCHMARKS "Build the Google Benchmark programs" ON)
 option(HDZ_NATIVE "Compile with -march=native" OFF)
 option(HDZ_STRICT "A test suite with a missing source is an error (off: skipped with a warning)" ON)
+option(HDZ_FUZZ "Build the libFuzzer harnesses of tests/fuzz (Clang only)" OFF)
 
 if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
   set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
@@ -151,6 +152,9 @@ if(HDZ_ENABLE_TESTS)
     hdz_cuda_test_sources(dem "SKIP_UNITY_BUILD_INCLUSION;ON" test_impacts.cpp)        # Sphere, make_grains
     hdz_cuda_test_sources(coupling "SKIP_UNITY_BUILD_INCLUSION;ON" test_settling.cpp)  # g0
   endif()
+endif()
+if(HDZ_FUZZ)
+  add_subdirectory(tests/fuzz)
 endif()
 if(HDZ_ENABLE_BENCHMARKS)
   find_package(benchmark REQUIRED)
