@@ -420,7 +420,11 @@ std::string schema_markdown() {
       "is "
       "TOML; every key lives in a section; keys not given take the default (the "
       "reference configuration of the dry and wet cases); `\"auto\"` means derived from other keys (`hdz "
-      "check` prints the derived values).\n";
+      "check` prints the derived values). A scene that cannot be used (malformed TOML, an unknown key, a "
+      "value of the wrong type or out of range, keys that contradict each other) is refused with one line "
+      "`FILE:LINE: ...` (naming the key where there is one), and `hdz` exits with status 2, as for a bad "
+      "grain file; the parser "
+      "is fuzzed in the test suite (docs/import.md, \"Robustness\").\n";
   std::string section;
   for (const auto& k : scene_schema()) {
     auto sec = k.key.substr(0, k.key.find('.'));
