@@ -15,6 +15,9 @@ add_executable(hdz_fuzz_scene fuzz_scene.cpp ${hdz_fuzz_scene_sources})
 add_executable(hdz_fuzz_grains fuzz_grains.cpp ${hdz_fuzz_grain_sources})
 foreach(t hdz_fuzz_scene hdz_fuzz_grains)
   target_link_libraries(${t} PRIVATE hdz_common hdz_warnings)
+  # libstdc++'s checks: an empty std::optional dereferenced or a vector indexed past its end
+  # reads memory the object owns, which AddressSanitizer cannot see.
+  target_compile_definitions(${t} PRIVATE _GLIBCXX_ASSERTIONS)
   target_compile_options(${t} PRIVATE ${hdz_fuzz_flags})
   target_link_options(${t} PRIVATE ${hdz_fuzz_flags})
   set_target_properties(${t} PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/fuzz)
