@@ -1,7 +1,9 @@
 // HDF5 file wrapper: see h5file.hpp. Plain C API of HDF5, errors turned into exceptions.
 #include "src/io/h5file.hpp"
 
+#include <fcntl.h>
 #include <hdf5.h>
+#include <unistd.h>
 
 #include <cstdio>
 #include <filesystem>
@@ -48,30 +50,67 @@ bool link_exists(hid_t file, const std::string& path) {
   return true;
 }
 
+// File access for every open: no file locks. HDF5 1.10.7+ takes a lock for the whole time a
+// file is open, so a reader (h5py, hdz plot) of a running run's output would be refused; the
+// output is made consistent by its flushes instead (see h5file.hpp).
+hid_t access_list(bool clear_status_flags = false) {
+  hid_t fapl = H5Pcreate(H5P_FILE_ACCESS);
+  H5Pset_libver_bounds(fapl, H5F_LIBVER_V18, H5F_LIBVER_LATEST);
+  H5Pset_file_locking(fapl, 0, 1);
+  if (clear_status_flags) {
+    // What h5clear does: a file-access property the library registers for it ("clear the
+    // superblock's status flags on open"); set through the generic property API.
+    hbool_t yes = 1;
+    H5Pset(fapl, "clear_status_flags", &yes);
+  }
+  return fapl;
+}
+
+// fsync a file (or folder) by name: what is renamed into place must be on the disk first.
+void sync_path(const std::string& path) {
+  int fd = ::open(path.c_str(), O_RDONLY);
+  if (fd < 0) return;
+  ::fsync(fd);
+  ::close(fd);
+}
+
 }  // namespace
 
 H5File::H5File(const std::string& path, Mode mode) : path_(path) {
   const std::string partial = path + ".partial";
   namespace fs = std::filesystem;
   Silence quiet;
-  if (mode == Mode::create) {
+  if (mode == Mode::create || mode == Mode::replace) {
     std::error_code ec;
     fs::remove(partial, ec);
-    fs::remove(path, ec);
-    hid_t fapl = H5Pcreate(H5P_FILE_ACCESS);
-    H5Pset_libver_bounds(fapl, H5F_LIBVER_V110, H5F_LIBVER_LATEST);
+    if (mode == Mode::create) fs::remove(path, ec);
+    // Superblock version 2 (format bounds from 1.8): it has no "open for writing" status flags,
+    // which a killed writer would leave set and which make HDF5 refuse the file to every later
+    // open (reader or writer) until h5clear has run.
+    hid_t fapl = access_list();
     file_ = H5Fcreate(partial.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, fapl);
     H5Pclose(fapl);
     if (file_ < 0) fail("cannot create", partial);
     writing_ = true;
   } else if (mode == Mode::append) {
     if (!fs::exists(partial) && fs::exists(path)) fs::rename(path, partial);
-    file_ = H5Fopen(partial.c_str(), H5F_ACC_RDWR, H5P_DEFAULT);
+    hid_t fapl = access_list();
+    file_ = H5Fopen(partial.c_str(), H5F_ACC_RDWR, fapl);
+    H5Pclose(fapl);
+    if (file_ < 0) {
+      // A file with a version-3 superblock (written by earlier hdz) left by a killed run.
+      fapl = access_list(true);
+      file_ = H5Fopen(partial.c_str(), H5F_ACC_RDWR, fapl);
+      H5Pclose(fapl);
+      if (file_ >= 0) repaired_ = true;
+    }
     if (file_ < 0) fail("cannot reopen", partial);
     writing_ = true;
   } else {
     std::string p = fs::exists(path) ? path : partial;
-    file_ = H5Fopen(p.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);
+    hid_t fapl = access_list();
+    file_ = H5Fopen(p.c_str(), H5F_ACC_RDONLY, fapl);
+    H5Pclose(fapl);
     if (file_ < 0) fail("cannot open", p);
   }
 }
@@ -89,7 +128,11 @@ H5File::~H5File() {
 }
 
 H5File::H5File(H5File&& o) noexcept
-    : pending_(std::move(o.pending_)), file_(o.file_), path_(std::move(o.path_)), writing_(o.writing_) {
+    : pending_(std::move(o.pending_)),
+      file_(o.file_),
+      path_(std::move(o.path_)),
+      writing_(o.writing_),
+      repaired_(o.repaired_) {
   o.file_ = -1;
   o.pending_.clear();
 }
@@ -107,6 +150,7 @@ H5File& H5File::operator=(H5File&& o) noexcept {
     file_ = o.file_;
     path_ = std::move(o.path_);
     writing_ = o.writing_;
+    repaired_ = o.repaired_;
     o.file_ = -1;
   }
   return *this;
@@ -450,6 +494,11 @@ void H5File::flush() {
   if (file_ >= 0) H5Fflush(static_cast<hid_t>(file_), H5F_SCOPE_GLOBAL);
 }
 
+void H5File::sync() {
+  flush();
+  if (file_ >= 0 && writing_) sync_path(path_ + ".partial");
+}
+
 void H5File::close() {
   write_pending();
   if (file_ < 0) return;
@@ -457,7 +506,12 @@ void H5File::close() {
   H5Fclose(static_cast<hid_t>(file_));
   file_ = -1;
   if (writing_) {
+    // The whole file on the disk before its name says so, and the rename itself after: a power
+    // cut leaves the old file or the new, never a complete name on a half-written file.
+    sync_path(path_ + ".partial");
     std::filesystem::rename(path_ + ".partial", path_);
+    auto dir = std::filesystem::path(path_).parent_path();
+    sync_path(dir.empty() ? "." : dir.string());
     writing_ = false;
   }
 }

@@ -1,6 +1,10 @@
 // The run's HDF5 file: groups created on demand, fixed arrays, extendible time series, attributes.
 // A file is written as NAME.partial and renamed to NAME only by close(): a file without the
 // suffix is always complete; an interrupted run leaves the .partial file (readable, flushed).
+// Files are opened without HDF5's file locks and written with a version-2 superblock (no
+// "open for writing" flags): a reader may open a running run's output at any time and sees it as
+// of its last flush, and a file whose writer was killed opens again without repair. (SWMR is not
+// used: HDF5 1.10 allows no new groups or datasets once SWMR writing has started.)
 #pragma once
 
 #include <cstdint>
@@ -12,7 +16,9 @@ namespace hdz::io {
 
 class H5File {
  public:
-  enum class Mode { create, append, read };
+  /// replace: like create, but an existing complete NAME stays until close() renames the new
+  /// file over it (a checkpoint: a kill while writing leaves the previous one usable).
+  enum class Mode { create, replace, append, read };
 
   H5File() = default;
   /// create: new NAME.partial (an existing one is replaced); append: reopen NAME.partial (or
@@ -25,6 +31,9 @@ class H5File {
   H5File& operator=(H5File&& o) noexcept;
 
   bool is_open() const { return file_ >= 0; }
+  /// append: the file opened only once its superblock's status flags were cleared (a file of
+  /// the earlier format left by a killed writer).
+  bool repaired() const { return repaired_; }
   const std::string& path() const { return path_; }
 
   /// Attributes on a group (created if missing); "/" is the root.
@@ -63,6 +72,8 @@ class H5File {
 
   /// Flush to disk so readers (hdz plot) see what is written.
   void flush();
+  /// Flush and fsync: what is written survives a power cut (before a checkpoint records it).
+  void sync();
   /// Flush, close, and (for a written file) drop the .partial suffix: the file is complete.
   void close();
 
@@ -77,6 +88,7 @@ class H5File {
   std::int64_t file_ = -1;                                                // hid_t
   std::string path_;                                                      // final name
   bool writing_ = false;
+  bool repaired_ = false;
   std::int64_t ensure_group(const std::string& group);
 };
 

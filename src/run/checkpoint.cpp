@@ -2,6 +2,8 @@
 // file does not depend on the Views' layout (host mirrors of GPU Views are LayoutLeft).
 #include "src/run/checkpoint.hpp"
 
+#include <csignal>
+#include <cstdlib>
 #include <cstring>
 #include <filesystem>
 #include <functional>
@@ -85,16 +87,32 @@ void each_grain_field(G& g, F&& fn) {
   fn("gid", g.gid);
 }
 
+// Test hook (HDZ_TEST_KILL_IN_CHECKPOINT=N): the process kills itself with SIGKILL halfway through
+// its N-th checkpoint write, so that the kill test can hit the inside of a write exactly.
+void test_kill_in_checkpoint(io::H5File& f) {
+  static const long long n = [] {
+    const char* e = std::getenv("HDZ_TEST_KILL_IN_CHECKPOINT");
+    return e ? std::atoll(e) : 0LL;
+  }();
+  static long long count = 0;
+  if (n > 0 && ++count == n) {
+    f.flush();  // the half-written file on the disk, as a kill at this point would leave it
+    std::raise(SIGKILL);
+  }
+}
+
 }  // namespace
 
 void write_checkpoint_file(const std::string& path, const RunCheckpoint& c) {
-  io::H5File f(path, io::H5File::Mode::create);  // NAME.partial until close()
+  // NAME.partial until close(), which renames it over the previous checkpoint.
+  io::H5File f(path, io::H5File::Mode::replace);
   auto& d = c.dem;
   each_grain_field(const_cast<HostGrains&>(d.grains),
                    [&](const char* n, const auto& v) { put(f, std::string("/dem/grains/") + n, v); });
   f.write_attr("/dem/grains", "n_owned", static_cast<std::int64_t>(d.grains.n_owned));
   f.write_attr("/dem/grains", "n_ghost", static_cast<std::int64_t>(d.grains.n_ghost));
   put(f, "/dem/list/offsets", d.offsets);
+  test_kill_in_checkpoint(f);
   put(f, "/dem/list/neighbors", d.neighbors);
   put(f, "/dem/list/shear", d.shear);
   put(f, "/dem/list/roll", d.roll);
@@ -121,6 +139,7 @@ void write_checkpoint_file(const std::string& path, const RunCheckpoint& c) {
   f.write_attr("/", "wall_s", c.wall_s);
   for (auto& [name, rows] : c.series_rows)
     f.write_attr("/series_rows", name, static_cast<std::int64_t>(rows));
+  for (auto& [name, v] : c.series_data) f.write_array("/series_data" + name, v.first, v.second);
   f.write_string("/series_rows/names", [&] {
     std::string s;
     for (auto& [name, rows] : c.series_rows) s += name + "\n";
@@ -188,10 +207,38 @@ RunCheckpoint read_checkpoint(const std::string& path) {
   while (a < names.size()) {
     size_t b = names.find('\n', a);
     std::string n = names.substr(a, b - a);
-    if (!n.empty()) c.series_rows[n] = static_cast<std::uint64_t>(f.read_attr_double("/series_rows", n));
+    if (!n.empty()) {
+      c.series_rows[n] = static_cast<std::uint64_t>(f.read_attr_double("/series_rows", n));
+      // Checkpoints before the rebuild have no values: their output can only be repaired.
+      if (f.exists("/series_data" + n))
+        c.series_data[n] = {f.read_doubles("/series_data" + n), f.dims("/series_data" + n)};
+    }
     a = b == std::string::npos ? names.size() : b + 1;
   }
   return c;
+}
+
+std::map<std::string, std::pair<std::vector<double>, std::vector<std::uint64_t>>> series_data(
+    const io::H5File& out, const std::map<std::string, std::uint64_t>& rows) {
+  std::map<std::string, std::pair<std::vector<double>, std::vector<std::uint64_t>>> data;
+  for (auto& [p, n] : rows)
+    if (out.exists(p)) data[p] = {out.read_doubles(p), out.dims(p)};
+  return data;
+}
+
+void restore_series(
+    io::H5File& out,
+    const std::map<std::string, std::pair<std::vector<double>, std::vector<std::uint64_t>>>& data) {
+  for (auto& [p, v] : data) {
+    const auto& [values, dims] = v;
+    if (dims.size() < 2) {
+      for (double x : values) out.append(p, x);
+    } else if (dims[1] > 0) {
+      for (size_t i = 0; i + dims[1] <= values.size(); i += dims[1])
+        out.append_row(p, std::vector<double>(values.begin() + i, values.begin() + i + dims[1]));
+    }
+  }
+  out.flush();
 }
 
 std::map<std::string, std::uint64_t> series_rows(const io::H5File& out) {

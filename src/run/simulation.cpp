@@ -9,6 +9,7 @@
 #include <cmath>
 #include <csignal>
 #include <cstdio>
+#include <cstdlib>
 
 #include "hdz/config.hpp"
 #include "src/run/simulation_impl.hpp"
@@ -179,7 +180,11 @@ RunResult Simulation::Impl::run() {
     say("      step       time   grains         E_kt         E_kr  ovl/r_max   wall/step  grain-st/s   "
         "lost");
   long long step = start_step;
+  // Test hook (HDZ_TEST_KILL_AT_STEP=N): SIGKILL at the start of step N, for the hard-kill test.
+  const char* kill_env = std::getenv("HDZ_TEST_KILL_AT_STEP");
+  const long long kill_at = kill_env ? std::atoll(kill_env) : -1;
   for (; step < n_steps && !g_stop.load(); ++step) {
+    if (step == kill_at) std::raise(SIGKILL);
     if (opt.stop_after_steps > 0 && steps_this_segment >= opt.stop_after_steps) break;
     if (tracer_enabled && !tracer_selected && step == tracer_s0)
       write_checkpoint_file(replay_path, make_checkpoint());

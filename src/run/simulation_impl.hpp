@@ -78,6 +78,7 @@ struct Simulation::Impl {
   std::set<long long> field_steps;
   long long analysis_interval = 10;
   std::vector<char> resume_analysis_state;
+  bool rebuilt_output = false;  // resumed into a fresh output rebuilt from the checkpoint
 
   // tracked group: chosen at t_sel, its past recorded by replaying from a snapshot at t_sel - Δ
   bool tracer_enabled = false, tracer_selected = false;
@@ -124,6 +125,7 @@ struct Simulation::Impl {
   void write_summary(const RunResult& r, bool interrupted);
   // simulation_replay.cpp
   void resume(const dem::DemParams& params);
+  void open_output_for_resume(const RunCheckpoint& c);
   void write_checkpoint();
   RunCheckpoint make_checkpoint();
   long long select_and_replay();

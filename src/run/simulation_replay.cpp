@@ -28,10 +28,49 @@ void Simulation::Impl::resume(const dem::DemParams& params) {
   tracer_gids = c.tracer_gids;
   start_step = c.dem.step;
   wall_before = c.wall_s;
-  out = io::H5File(out_path, io::H5File::Mode::append);
-  truncate_series(out, c.series_rows);
+  open_output_for_resume(c);
   skip_past_fluid_fields();
   say("hdz: resumed from " + chk_path + " at step " + std::to_string(start_step));
+}
+
+// The output as the checkpoint left it: reopened and cut back to the checkpoint's rows, or, where a
+// hard kill left it unreadable or short of them, rebuilt from the checkpoint (its header and
+// series; the damaged file is kept beside it under another name).
+void Simulation::Impl::open_output_for_resume(const RunCheckpoint& c) {
+  std::string why;
+  try {
+    out = io::H5File(out_path, io::H5File::Mode::append);
+    for (auto& [p, n] : c.series_rows) {
+      if (out.rows(p) < n)
+        throw std::runtime_error("series " + p + " holds " + std::to_string(out.rows(p)) +
+                                 " rows, the checkpoint records " + std::to_string(n));
+      out.read_doubles(p);  // readable to the end
+    }
+    truncate_series(out, c.series_rows);
+    out.flush();
+    if (out.repaired())
+      say("hdz: output " + out_path + ".partial: stale write flags of a killed run cleared");
+    return;
+  } catch (const std::exception& e) {
+    why = e.what();
+  }
+  out = io::H5File();
+  const std::string partial = out_path + ".partial", damaged = out_path + ".damaged";
+  std::error_code ec;
+  if (std::filesystem::exists(partial))
+    std::filesystem::rename(partial, damaged, ec);
+  else if (std::filesystem::exists(out_path))
+    std::filesystem::rename(out_path, damaged, ec);
+  out = io::H5File(out_path, io::H5File::Mode::create);
+  write_header();
+  restore_series(out, c.series_data);
+  rebuilt_output = true;
+  say("hdz: warning: the output could not be reopened (" + why + "); rebuilt from the checkpoint: " +
+      (c.series_data.empty()
+           ? std::string("the checkpoint holds no series (an earlier format), they start empty")
+           : "its " + std::to_string(c.series_data.size()) + " series up to step " +
+                 std::to_string(c.dem.step) + " are kept") +
+      "; fields and snapshots before the checkpoint are only in " + damaged);
 }
 
 void Simulation::Impl::write_checkpoint() {
@@ -54,8 +93,10 @@ RunCheckpoint Simulation::Impl::make_checkpoint() {
   c.wall_s = wall_before + elapsed_since(t_start);
   {
     std::lock_guard<std::mutex> lock(out_mutex);
-    out.flush();
+    // On the disk before the checkpoint that records these rows replaces the previous one.
+    out.sync();
     c.series_rows = series_rows(out);
+    c.series_data = series_data(out, c.series_rows);
   }
   return c;
 }

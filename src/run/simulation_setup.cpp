@@ -104,6 +104,7 @@ void Simulation::Impl::setup_analysis() {
     if (tracer_selected) ana->set_tracer_groups({{"group", tracer_gids}});
   }
   if (opt.resume) {
+    if (rebuilt_output) post->write_header(out);
     post->load_state(resume_analysis_state);
   } else {
     post->write_header(out);

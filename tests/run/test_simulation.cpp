@@ -7,9 +7,11 @@
 #include <unistd.h>
 
 #include <cmath>
+#include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
+#include <vector>
 
 #include "src/io/h5file.hpp"
 #include "src/run/simulation.hpp"
@@ -271,4 +273,88 @@ TEST(Driver, BadSceneFailsBeforeAnyWorkWithOneLine) {
       std::string(HDZ_DRIVER_PATH) + " run " + dir + "/missing.toml 2>" + dir + "/err2.txt";
   EXPECT_EQ(WEXITSTATUS(std::system(cmd2.c_str())), 2);
   EXPECT_NE(slurp(dir + "/err2.txt").find("cannot open scene file"), std::string::npos);
+}
+
+namespace {
+// The driver on the tiny scene in `dir` with extra arguments and one environment variable (the
+// test hooks HDZ_TEST_KILL_AT_STEP / HDZ_TEST_KILL_IN_CHECKPOINT); returns waitpid's status.
+int run_driver(const std::string& dir, std::vector<std::string> args, const char* env = nullptr,
+               const char* value = nullptr) {
+  const std::string scene = dir + "/tiny.toml";
+  std::vector<std::string> argv = {
+      HDZ_DRIVER_PATH, "run", scene, "--out", dir, "--no-progress", "--quiet", "--set", "run.end_time=0.005"};
+  argv.insert(argv.end(), args.begin(), args.end());
+  pid_t pid = fork();
+  if (pid == 0) {
+    if (env) setenv(env, value, 1);
+    if (!std::freopen((dir + "/log.txt").c_str(), "a", stdout)) _exit(126);
+    dup2(fileno(stdout), 2);
+    std::vector<char*> a;
+    for (auto& s : argv) a.push_back(s.data());
+    a.push_back(nullptr);
+    execv(HDZ_DRIVER_PATH, a.data());
+    _exit(127);
+  }
+  int status = 0;
+  waitpid(pid, &status, 0);
+  return status;
+}
+
+std::string scene_dir(const std::string& name) {
+  const std::string dir = tmpdir(name);
+  std::ofstream(dir + "/tiny.toml") << kScene;
+  return dir;
+}
+}  // namespace
+
+// A run killed by SIGKILL (no handler runs, nothing is closed) resumes from its last complete
+// checkpoint and ends bit for bit where the uninterrupted run ends, with every series whole:
+// killed while stepping after a checkpoint, killed inside a checkpoint write (the previous one
+// must still be usable), and with an output the kill left unreadable (rebuilt from the checkpoint).
+TEST(Driver, HardKillAtAnyPointResumesBitForBit) {
+  const std::string ref = scene_dir("kill_ref");
+  ASSERT_EQ(run_driver(ref, {}), 0) << slurp(ref + "/log.txt");
+  const std::string hash = json_value(ref + "/summary.json", "state_hash");
+  ASSERT_EQ(hash.size(), 18u);  // quoted 16 hex digits
+  hdz::io::H5File a(ref + "/tiny.h5", hdz::io::H5File::Mode::read);
+
+  struct Case {
+    const char* name;
+    const char* env;
+    const char* value;
+    bool damage;  // the output made unreadable before the resume
+  };
+  // A checkpoint at every step (interval 1 us of wall time): the kill falls right after one.
+  for (const Case& k : {Case{"stepping", "HDZ_TEST_KILL_AT_STEP", "230", false},
+                        Case{"checkpoint", "HDZ_TEST_KILL_IN_CHECKPOINT", "150", false},
+                        Case{"damaged", "HDZ_TEST_KILL_AT_STEP", "230", true}}) {
+    SCOPED_TRACE(k.name);
+    const std::string dir = scene_dir(std::string("kill_") + k.name);
+    const int st = run_driver(dir, {"--set", "run.checkpoint_interval=1e-6"}, k.env, k.value);
+    ASSERT_TRUE(WIFSIGNALED(st) && WTERMSIG(st) == SIGKILL) << slurp(dir + "/log.txt");
+    ASSERT_TRUE(fs::exists(dir + "/checkpoint.h5"));
+    if (std::string(k.env) == "HDZ_TEST_KILL_IN_CHECKPOINT") {
+      EXPECT_TRUE(fs::exists(dir + "/checkpoint.h5.partial"));  // the write it was killed in
+    }
+    {
+      // The killed run's output opens for reading as it is (as h5py would open it).
+      hdz::io::H5File f(dir + "/tiny.h5", hdz::io::H5File::Mode::read);
+      EXPECT_EQ(f.read_attr_string("/scene", "hash").size(), 16u);
+    }
+    if (k.damage) fs::resize_file(dir + "/tiny.h5.partial", 100);
+    ASSERT_EQ(run_driver(dir, {"--resume"}), 0) << slurp(dir + "/log.txt");
+    EXPECT_EQ(json_value(dir + "/summary.json", "state_hash"), hash);
+    const std::string log = slurp(dir + "/log.txt");
+    EXPECT_EQ(log.find("rebuilt from the checkpoint") != std::string::npos, k.damage) << log;
+    if (k.damage) {
+      EXPECT_TRUE(fs::exists(dir + "/tiny.h5.damaged"));
+    }
+    hdz::io::H5File b(dir + "/tiny.h5", hdz::io::H5File::Mode::read);
+    for (const char* ds : {"/thermo/step", "/thermo/E_kt", "/timeseries/time", "/timeseries/E_kt"}) {
+      auto va = a.read_doubles(ds), vb = b.read_doubles(ds);
+      ASSERT_EQ(va.size(), vb.size()) << ds;
+      for (size_t i = 0; i < va.size(); ++i)
+        EXPECT_TRUE(va[i] == vb[i] || (std::isnan(va[i]) && std::isnan(vb[i]))) << ds << "[" << i << "]";
+    }
+  }
 }
