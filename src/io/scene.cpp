@@ -257,6 +257,7 @@ const std::vector<double>& Scene::reals(const std::string& key) const {
   return get_as<std::vector<double>>(values_, key);
 }
 bool Scene::is_set(const std::string& key) const { return values_.count(key) > 0; }
+bool Scene::given(const std::string& key) const { return given_.count(key) > 0; }
 
 void Scene::set(const std::string& key, const std::string& toml_value) {
   const SchemaKey* k = find_key(key);

@@ -47,7 +47,8 @@ class Scene {
   bool boolean(const std::string& key) const;
   const std::string& string(const std::string& key) const;
   const std::vector<double>& reals(const std::string& key) const;
-  bool is_set(const std::string& key) const;  ///< given in the file (not defaulted)
+  bool is_set(const std::string& key) const;  ///< has a value (given, or a default other than "auto")
+  bool given(const std::string& key) const;   ///< written in the file or set with --set
   /// Override a value after parsing (command line --set key=value), validated like the file.
   void set(const std::string& key, const std::string& toml_value);
 

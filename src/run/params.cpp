@@ -6,9 +6,11 @@
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
+#include <map>
 #include <sstream>
 
 #include "src/core_base/slope.hpp"
+#include "src/io/grain_import.hpp"
 
 namespace hdz {
 
@@ -57,6 +59,58 @@ void resolve_grains(const Scene& s, GrainParams& d) {
     d.solid_volume += static_cast<double>(d.counts[k]) * 4.0 / 3.0 * M_PI * std::pow(d.radii[k], 3);
   }
   if (d.n_grains <= 0) throw SceneError(s.name() + ": the scene has no grains (grains.count / solid_volume)");
+}
+
+// sample.file, a relative path taken from the scene's folder.
+std::string sample_file(const Scene& s) {
+  std::filesystem::path file = s.string("sample.file");
+  if (!file.empty() && file.is_relative()) file = std::filesystem::path(s.name()).parent_path() / file;
+  return file.string();
+}
+
+// An import scene's grains are the file's: its count, its radii as the size classes (mass
+// fractions from the file's masses) and the height its grains reach, read here so that the fill
+// check, the step's Rayleigh time, the domain top and `hdz check` describe them. The file is read
+// once more, with the domain and walls checked, when the sample is made. [grains] size keys are
+// ignored with a note. Returns the top of the imported grains (max z + r) [m].
+double resolve_imported_grains(const Scene& s, GrainParams& d, std::vector<std::string>& warnings) {
+  io::GrainImportOptions o;
+  o.format = io::grain_file_format_from_string(s.string("sample.format"));
+  o.type_to_material = io::type_materials_from_array(s.reals("sample.type_materials"));
+  const io::ImportedGrains g = io::import_grains(sample_file(s), o);
+  if (g.size() == 0) throw SceneError(s.name() + ": sample.file " + sample_file(s) + " holds no grains");
+  std::vector<std::string> ignored;
+  for (const char* k : {"grains.radii", "grains.mass_fractions", "grains.count", "grains.solid_volume"})
+    if (s.given(k)) ignored.push_back(k);
+  if (!ignored.empty()) {
+    std::string keys;
+    for (auto& k : ignored) keys += (keys.empty() ? "" : ", ") + k;
+    warnings.push_back("sample.method = \"import\": " + keys +
+                       " ignored (the grain count and sizes are those of sample.file)");
+  }
+  d.density = s.real("grains.density");
+  std::map<double, std::pair<long long, double>> classes;  // radius -> count, mass
+  double mass = 0, top = 0;
+  for (int i = 0; i < g.size(); ++i) {
+    auto& c = classes[g.radius[i]];
+    ++c.first;
+    c.second += g.mass[i];
+    mass += g.mass[i];
+    top = std::max(top, g.x[i][2] + g.radius[i]);
+    d.solid_volume += 4.0 / 3.0 * M_PI * std::pow(g.radius[i], 3);
+  }
+  d.radii.clear();
+  d.mass_fractions.clear();
+  d.counts.clear();
+  for (auto& [r, c] : classes) {
+    d.radii.push_back(r);
+    d.counts.push_back(c.first);
+    d.mass_fractions.push_back(mass > 0 ? c.second / mass : 0);
+  }
+  d.n_grains = g.size();
+  d.r_min = d.radii.front();
+  d.r_max = d.radii.back();
+  return top;
 }
 
 // Materials (0: grains, 1: walls), pair table, step, gravity in the channel frame; the walls are
@@ -136,9 +190,7 @@ void resolve_sample(const Scene& s, const GeometryParams& geo, const GrainParams
   sp.seed = s.integer("scene.seed");
   sp.format = s.string("sample.format");
   sp.type_materials = s.reals("sample.type_materials");
-  std::filesystem::path file = s.string("sample.file");
-  if (!file.empty() && file.is_relative()) file = std::filesystem::path(s.name()).parent_path() / file;
-  sp.file = file.string();
+  sp.file = sample_file(s);
   auto& p = sp.deposition;
   p.lo = {0, 0, 0};
   p.hi = {geo.sample_length, geo.width, geo.sample_height};
@@ -306,7 +358,12 @@ RunParams resolve(const Scene& s) {
   RunParams p;
   auto& geo = p.geometry;
   resolve_geometry(s, geo);
-  resolve_grains(s, p.grains);
+  const bool imported = s.string("sample.method") == "import";
+  double imported_top = 0;
+  if (imported)
+    imported_top = resolve_imported_grains(s, p.grains, p.warnings);
+  else
+    resolve_grains(s, p.grains);
   resolve_dem(s, geo, p.grains, p.dem, p.warnings);
   const double dt = p.dem.params.dt;
   auto& rc = p.run;
@@ -322,11 +379,13 @@ RunParams resolve(const Scene& s) {
   // The fluid's checks come before the sample's (the order of the messages a bad scene gets).
   // Its grid needs the domain top, which needs only the geometry and the grains.
   const double Lp = geo.sample_length, W = geo.width;
-  p.sample.loose_fill_height = p.grains.solid_volume / (0.58 * Lp * W);
-  geo.top =
-      s.real("geometry.top") > 0 ? s.real("geometry.top") : 1.2 * geo.sample_height + 4 * p.grains.r_max;
+  // An imported sample fills what its file says: the height its grains reach, and the default
+  // domain top leaves the same room above them as above a generated sample's box.
+  p.sample.loose_fill_height = imported ? imported_top : p.grains.solid_volume / (0.58 * Lp * W);
+  geo.top = s.real("geometry.top") > 0 ? s.real("geometry.top")
+                                       : 1.2 * std::max(geo.sample_height, imported_top) + 4 * p.grains.r_max;
   resolve_fluid(s, geo, p.grains, p.dem.params, p.fluid, p.coupling, p.warnings);
-  if (p.sample.loose_fill_height > geo.sample_height * 1.05) {
+  if (!imported && p.sample.loose_fill_height > geo.sample_height * 1.05) {
     char buf[256];
     std::snprintf(buf, sizeof buf,
                   "%s: %lld grains fill %.3f m of the sample box at a loose packing, more than "

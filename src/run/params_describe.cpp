@@ -71,8 +71,14 @@ std::string describe(const Scene& s, const RunParams& p) {
 
   const auto& gr = p.grains;
   L("[grains]\n");
-  for (size_t k = 0; k < gr.radii.size(); ++k)
+  if (p.sample.method == SampleMethod::import) L("  from %s:\n", p.sample.file.c_str());
+  // A polydisperse imported file has a class per grain: the first and the last few then.
+  const size_t nk = gr.radii.size();
+  for (size_t k = 0; k < nk; ++k) {
+    if (nk > 12 && k == 6) L("  ... %zu size classes in all\n", nk);
+    if (nk > 12 && k >= 6 && k + 6 < nk) continue;
     L("  grains of r = %g m (mass fraction %g): %lld\n", gr.radii[k], gr.mass_fractions[k], gr.counts[k]);
+  }
   L("  grains in all: %lld (solid volume %.5f m^3), density %g kg/m^3\n", gr.n_grains, gr.solid_volume,
     gr.density);
 
@@ -94,8 +100,11 @@ std::string describe(const Scene& s, const RunParams& p) {
 
   const auto& sp = p.sample;
   L("[sample]\n");
-  L("  %s, seed %lld; sample fills %.3f m of the box (loose packing 0.58)\n", sample_method_name(sp.method),
-    sp.seed, sp.loose_fill_height);
+  if (sp.method == SampleMethod::import)
+    L("  %s; the imported grains reach z = %.3f m\n", sample_method_name(sp.method), sp.loose_fill_height);
+  else
+    L("  %s, seed %lld; sample fills %.3f m of the box (loose packing 0.58)\n", sample_method_name(sp.method),
+      sp.seed, sp.loose_fill_height);
   if (sp.method == SampleMethod::import) {
     L("  file %s (format %s)\n", sp.file.c_str(), sp.format.c_str());
   } else if (sp.method == SampleMethod::deposition) {

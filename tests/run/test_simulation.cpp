@@ -358,3 +358,65 @@ TEST(Driver, HardKillAtAnyPointResumesBitForBit) {
     }
   }
 }
+
+// An import scene's grains are the file's (the four grains of tests/io/data/known.csv: radii 2, 4,
+// 4 and 6 mm, one reaching z = 0.204 m, far above the 0.05 m sample box): their count, size classes
+// and height are what the resolution, `hdz check` and the run see; [grains] size keys are ignored
+// with a note instead of refusing the scene by grains the file does not hold.
+TEST(Driver, ImportSceneTakesItsGrainsFromTheFile) {
+  const std::string dir = tmpdir("import");
+  fs::copy_file(std::string(HDZ_IO_DATA_DIR) + "/known.csv", dir + "/known.csv");
+  const std::string text = R"(
+[scene]
+name = "imported"
+[sample]
+method = "import"
+file = "known.csv"
+type_materials = [0, 0]
+[geometry]
+sample_length = 0.1
+width = 0.1
+sample_height = 0.05
+barrier_x = 0.3
+[dem]
+timestep = 2e-7
+[run]
+end_time = 2e-4
+checkpoint_interval = 0
+)";
+  const auto p = hdz::resolve(Scene::from_string(text, dir + "/imported.toml"));
+  EXPECT_EQ(p.grains.n_grains, 4);
+  EXPECT_EQ(p.grains.radii, (std::vector<double>{0.002, 0.004, 0.006}));
+  EXPECT_EQ(p.grains.counts, (std::vector<long long>{1, 2, 1}));
+  EXPECT_EQ(p.grains.r_min, 0.002);
+  EXPECT_EQ(p.grains.r_max, 0.006);
+  double sum = 0;
+  for (double f : p.grains.mass_fractions) sum += f;
+  EXPECT_NEAR(sum, 1.0, 1e-12);
+  EXPECT_DOUBLE_EQ(p.sample.loose_fill_height, 0.2 + 0.004);
+  EXPECT_GT(p.geometry.top, 0.204);
+  for (auto& w : p.warnings) ADD_FAILURE() << w;
+
+  // The keys that refused the scene before are ignored, and said to be.
+  const auto q = hdz::resolve(Scene::from_string(
+      std::string(text) + "[grains]\ncount = 64013\nradii = [0.01]\n", dir + "/imported.toml"));
+  EXPECT_EQ(q.grains.n_grains, 4);
+  ASSERT_EQ(q.warnings.size(), 1u);
+  EXPECT_NE(q.warnings[0].find("grains.radii, grains.count ignored"), std::string::npos) << q.warnings[0];
+
+  std::ofstream(dir + "/imported.toml") << text;
+  const std::string cmd =
+      std::string(HDZ_DRIVER_PATH) + " check " + dir + "/imported.toml >" + dir + "/check.txt 2>&1";
+  EXPECT_EQ(WEXITSTATUS(std::system(cmd.c_str())), 0) << slurp(dir + "/check.txt");
+  const std::string check = slurp(dir + "/check.txt");
+  EXPECT_NE(check.find("grains in all: 4 "), std::string::npos) << check;
+  EXPECT_NE(check.find("the imported grains reach z = 0.204 m"), std::string::npos) << check;
+
+  RunOptions o;
+  o.output_dir = dir + "/run";
+  o.quiet = true;
+  o.progress = 0;
+  auto r = Simulation(Scene::from_string(text, dir + "/imported.toml"), o).run();
+  EXPECT_TRUE(r.completed);
+  EXPECT_EQ(r.steps, p.run.n_steps);
+}
