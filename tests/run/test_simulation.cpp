@@ -2,6 +2,7 @@
 // leaves a checkpoint, a .partial output and an "interrupted" summary; bad scenes stop the driver
 // before any work with one clear line.
 #include <gtest/gtest.h>
+#include <hdf5.h>
 #include <signal.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -419,4 +420,47 @@ checkpoint_interval = 0
   auto r = Simulation(Scene::from_string(text, dir + "/imported.toml"), o).run();
   EXPECT_TRUE(r.completed);
   EXPECT_EQ(r.steps, p.run.n_steps);
+}
+
+// An output of the earlier format (version-3 superblock, as written with format bounds from 1.10)
+// whose writer was killed keeps its "open for writing" flags: HDF5 refuses a plain open, and the
+// resume's reopen clears them as h5clear does, keeping what was flushed.
+TEST(Driver, KilledWriterOfTheEarlierFormatIsReopened) {
+  const std::string dir = tmpdir("v3");
+  const std::string path = dir + "/old.h5";
+  pid_t pid = fork();
+  ASSERT_GE(pid, 0);
+  if (pid == 0) {
+    hid_t fapl = H5Pcreate(H5P_FILE_ACCESS);
+    H5Pset_libver_bounds(fapl, H5F_LIBVER_V110, H5F_LIBVER_LATEST);
+    hid_t f = H5Fcreate((path + ".partial").c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, fapl);
+    hsize_t n = 3;
+    hid_t space = H5Screate_simple(1, &n, nullptr);
+    hid_t d = H5Dcreate2(f, "x", H5T_NATIVE_DOUBLE, space, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
+    const double v[3] = {1, 2, 3};
+    H5Dwrite(d, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, v);
+    H5Dclose(d);
+    H5Fflush(f, H5F_SCOPE_GLOBAL);
+    raise(SIGKILL);
+  }
+  int status = 0;
+  waitpid(pid, &status, 0);
+  ASSERT_TRUE(WIFSIGNALED(status));
+  {
+    H5E_auto2_t func = nullptr;
+    void* data = nullptr;
+    H5Eget_auto2(H5E_DEFAULT, &func, &data);
+    H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
+    hid_t f = H5Fopen((path + ".partial").c_str(), H5F_ACC_RDWR, H5P_DEFAULT);
+    H5Eset_auto2(H5E_DEFAULT, func, data);
+    EXPECT_LT(f, 0) << "the flags were not left set: this test no longer tests the repair";
+    if (f >= 0) H5Fclose(f);
+  }
+  hdz::io::H5File out(path, hdz::io::H5File::Mode::append);
+  EXPECT_TRUE(out.repaired());
+  EXPECT_EQ(out.read_doubles("/x"), (std::vector<double>{1, 2, 3}));
+  out.append("/s", 4.0);
+  out.close();
+  hdz::io::H5File back(path, hdz::io::H5File::Mode::read);
+  EXPECT_EQ(back.read_doubles("/s"), (std::vector<double>{4.0}));
 }
