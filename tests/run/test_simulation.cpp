@@ -283,7 +283,7 @@ int run_driver(const std::string& dir, std::vector<std::string> args, const char
                const char* value = nullptr) {
   const std::string scene = dir + "/tiny.toml";
   std::vector<std::string> argv = {
-      HDZ_DRIVER_PATH, "run", scene, "--out", dir, "--no-progress", "--quiet", "--set", "run.end_time=0.005"};
+      HDZ_DRIVER_PATH, "run", scene, "--out", dir, "--no-progress", "--quiet", "--set", "run.end_time=0.003"};
   argv.insert(argv.end(), args.begin(), args.end());
   pid_t pid = fork();
   if (pid == 0) {
@@ -326,9 +326,9 @@ TEST(Driver, HardKillAtAnyPointResumesBitForBit) {
     bool damage;  // the output made unreadable before the resume
   };
   // A checkpoint at every step (interval 1 us of wall time): the kill falls right after one.
-  for (const Case& k : {Case{"stepping", "HDZ_TEST_KILL_AT_STEP", "230", false},
-                        Case{"checkpoint", "HDZ_TEST_KILL_IN_CHECKPOINT", "150", false},
-                        Case{"damaged", "HDZ_TEST_KILL_AT_STEP", "230", true}}) {
+  for (const Case& k : {Case{"stepping", "HDZ_TEST_KILL_AT_STEP", "170", false},
+                        Case{"checkpoint", "HDZ_TEST_KILL_IN_CHECKPOINT", "120", false},
+                        Case{"damaged", "HDZ_TEST_KILL_AT_STEP", "170", true}}) {
     SCOPED_TRACE(k.name);
     const std::string dir = scene_dir(std::string("kill_") + k.name);
     const int st = run_driver(dir, {"--set", "run.checkpoint_interval=1e-6"}, k.env, k.value);
