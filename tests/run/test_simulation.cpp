@@ -3,11 +3,13 @@
 // them ends where the uninterrupted one ends; so does a run resumed from one of its periodic
 // (wall-clock) checkpoints; bad scenes stop the driver before any work with one clear line.
 #include <gtest/gtest.h>
+#include <hdf5.h>
 #include <signal.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
 #include <cmath>
+#include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
@@ -365,4 +367,193 @@ TEST(Driver, BadSceneFailsBeforeAnyWorkWithOneLine) {
       std::string(HDZ_DRIVER_PATH) + " run " + dir + "/missing.toml 2>" + dir + "/err2.txt";
   EXPECT_EQ(WEXITSTATUS(std::system(cmd2.c_str())), 2);
   EXPECT_NE(slurp(dir + "/err2.txt").find("cannot open scene file"), std::string::npos);
+}
+
+namespace {
+// The driver on the tiny scene in `dir` with extra arguments and one environment variable (the
+// test hooks HDZ_TEST_KILL_AT_STEP / HDZ_TEST_KILL_IN_CHECKPOINT); returns waitpid's status.
+int run_driver(const std::string& dir, std::vector<std::string> args, const char* env = nullptr,
+               const char* value = nullptr) {
+  const std::string scene = dir + "/tiny.toml";
+  std::vector<std::string> argv = {
+      HDZ_DRIVER_PATH, "run", scene, "--out", dir, "--no-progress", "--quiet", "--set", "run.end_time=0.003"};
+  argv.insert(argv.end(), args.begin(), args.end());
+  pid_t pid = fork();
+  if (pid == 0) {
+    if (env) setenv(env, value, 1);
+    if (!std::freopen((dir + "/log.txt").c_str(), "a", stdout)) _exit(126);
+    dup2(fileno(stdout), 2);
+    std::vector<char*> a;
+    for (auto& s : argv) a.push_back(s.data());
+    a.push_back(nullptr);
+    execv(HDZ_DRIVER_PATH, a.data());
+    _exit(127);
+  }
+  int status = 0;
+  waitpid(pid, &status, 0);
+  return status;
+}
+
+std::string scene_dir(const std::string& name) {
+  const std::string dir = tmpdir(name);
+  std::ofstream(dir + "/tiny.toml") << kScene;
+  return dir;
+}
+}  // namespace
+
+// A run killed by SIGKILL (no handler runs, nothing is closed) resumes from its last complete
+// checkpoint and ends bit for bit where the uninterrupted run ends, with every series whole:
+// killed while stepping after a checkpoint, killed inside a checkpoint write (the previous one
+// must still be usable), and with an output the kill left unreadable (rebuilt from the checkpoint).
+TEST(Driver, HardKillAtAnyPointResumesBitForBit) {
+  const std::string ref = scene_dir("kill_ref");
+  ASSERT_EQ(run_driver(ref, {}), 0) << slurp(ref + "/log.txt");
+  const std::string hash = json_value(ref + "/summary.json", "state_hash");
+  ASSERT_EQ(hash.size(), 18u);  // quoted 16 hex digits
+  hdz::io::H5File a(ref + "/tiny.h5", hdz::io::H5File::Mode::read);
+
+  struct Case {
+    const char* name;
+    const char* env;
+    const char* value;
+    bool damage;  // the output made unreadable before the resume
+  };
+  // A checkpoint at every step (interval 1 us of wall time): the kill falls right after one.
+  for (const Case& k : {Case{"stepping", "HDZ_TEST_KILL_AT_STEP", "170", false},
+                        Case{"checkpoint", "HDZ_TEST_KILL_IN_CHECKPOINT", "120", false},
+                        Case{"damaged", "HDZ_TEST_KILL_AT_STEP", "170", true}}) {
+    SCOPED_TRACE(k.name);
+    const std::string dir = scene_dir(std::string("kill_") + k.name);
+    const int st = run_driver(dir, {"--set", "run.checkpoint_interval=1e-6"}, k.env, k.value);
+    ASSERT_TRUE(WIFSIGNALED(st) && WTERMSIG(st) == SIGKILL) << slurp(dir + "/log.txt");
+    ASSERT_TRUE(fs::exists(dir + "/checkpoint.h5"));
+    if (std::string(k.env) == "HDZ_TEST_KILL_IN_CHECKPOINT") {
+      EXPECT_TRUE(fs::exists(dir + "/checkpoint.h5.partial"));  // the write it was killed in
+    }
+    {
+      // The killed run's output opens for reading as it is (as h5py would open it).
+      hdz::io::H5File f(dir + "/tiny.h5", hdz::io::H5File::Mode::read);
+      EXPECT_EQ(f.read_attr_string("/scene", "hash").size(), 16u);
+    }
+    if (k.damage) fs::resize_file(dir + "/tiny.h5.partial", 100);
+    ASSERT_EQ(run_driver(dir, {"--resume"}), 0) << slurp(dir + "/log.txt");
+    EXPECT_EQ(json_value(dir + "/summary.json", "state_hash"), hash);
+    const std::string log = slurp(dir + "/log.txt");
+    EXPECT_EQ(log.find("rebuilt from the checkpoint") != std::string::npos, k.damage) << log;
+    if (k.damage) {
+      EXPECT_TRUE(fs::exists(dir + "/tiny.h5.damaged"));
+    }
+    hdz::io::H5File b(dir + "/tiny.h5", hdz::io::H5File::Mode::read);
+    for (const char* ds : {"/thermo/step", "/thermo/E_kt", "/timeseries/time", "/timeseries/E_kt"}) {
+      auto va = a.read_doubles(ds), vb = b.read_doubles(ds);
+      ASSERT_EQ(va.size(), vb.size()) << ds;
+      for (size_t i = 0; i < va.size(); ++i)
+        EXPECT_TRUE(va[i] == vb[i] || (std::isnan(va[i]) && std::isnan(vb[i]))) << ds << "[" << i << "]";
+    }
+  }
+}
+
+// An import scene's grains are the file's (the four grains of tests/io/data/known.csv: radii 2, 4,
+// 4 and 6 mm, one reaching z = 0.204 m, far above the 0.05 m sample box): their count, size classes
+// and height are what the resolution, `hdz check` and the run see; [grains] size keys are ignored
+// with a note instead of refusing the scene by grains the file does not hold.
+TEST(Driver, ImportSceneTakesItsGrainsFromTheFile) {
+  const std::string dir = tmpdir("import");
+  fs::copy_file(std::string(HDZ_IO_DATA_DIR) + "/known.csv", dir + "/known.csv");
+  const std::string text = R"(
+[scene]
+name = "imported"
+[sample]
+method = "import"
+file = "known.csv"
+type_materials = [0, 0]
+[geometry]
+sample_length = 0.1
+width = 0.1
+sample_height = 0.05
+barrier_x = 0.3
+[dem]
+timestep = 2e-7
+[run]
+end_time = 2e-4
+checkpoint_interval = 0
+)";
+  const auto p = hdz::resolve(Scene::from_string(text, dir + "/imported.toml"));
+  EXPECT_EQ(p.grains.n_grains, 4);
+  EXPECT_EQ(p.grains.radii, (std::vector<double>{0.002, 0.004, 0.006}));
+  EXPECT_EQ(p.grains.counts, (std::vector<long long>{1, 2, 1}));
+  EXPECT_EQ(p.grains.r_min, 0.002);
+  EXPECT_EQ(p.grains.r_max, 0.006);
+  double sum = 0;
+  for (double f : p.grains.mass_fractions) sum += f;
+  EXPECT_NEAR(sum, 1.0, 1e-12);
+  EXPECT_DOUBLE_EQ(p.sample.loose_fill_height, 0.2 + 0.004);
+  EXPECT_GT(p.geometry.top, 0.204);
+  for (auto& w : p.warnings) ADD_FAILURE() << w;
+
+  // The keys that refused the scene before are ignored, and said to be.
+  const auto q = hdz::resolve(Scene::from_string(
+      std::string(text) + "[grains]\ncount = 64013\nradii = [0.01]\n", dir + "/imported.toml"));
+  EXPECT_EQ(q.grains.n_grains, 4);
+  ASSERT_EQ(q.warnings.size(), 1u);
+  EXPECT_NE(q.warnings[0].find("grains.radii, grains.count ignored"), std::string::npos) << q.warnings[0];
+
+  std::ofstream(dir + "/imported.toml") << text;
+  const std::string cmd =
+      std::string(HDZ_DRIVER_PATH) + " check " + dir + "/imported.toml >" + dir + "/check.txt 2>&1";
+  EXPECT_EQ(WEXITSTATUS(std::system(cmd.c_str())), 0) << slurp(dir + "/check.txt");
+  const std::string check = slurp(dir + "/check.txt");
+  EXPECT_NE(check.find("grains in all: 4 "), std::string::npos) << check;
+  EXPECT_NE(check.find("the imported grains reach z = 0.204 m"), std::string::npos) << check;
+
+  RunOptions o;
+  o.output_dir = dir + "/run";
+  o.quiet = true;
+  o.progress = 0;
+  auto r = Simulation(Scene::from_string(text, dir + "/imported.toml"), o).run();
+  EXPECT_TRUE(r.completed);
+  EXPECT_EQ(r.steps, p.run.n_steps);
+}
+
+// An output of the earlier format (version-3 superblock, as written with format bounds from 1.10)
+// whose writer was killed keeps its "open for writing" flags: HDF5 refuses a plain open, and the
+// resume's reopen clears them as h5clear does, keeping what was flushed.
+TEST(Driver, KilledWriterOfTheEarlierFormatIsReopened) {
+  const std::string dir = tmpdir("v3");
+  const std::string path = dir + "/old.h5";
+  pid_t pid = fork();
+  ASSERT_GE(pid, 0);
+  if (pid == 0) {
+    hid_t fapl = H5Pcreate(H5P_FILE_ACCESS);
+    H5Pset_libver_bounds(fapl, H5F_LIBVER_V110, H5F_LIBVER_LATEST);
+    hid_t f = H5Fcreate((path + ".partial").c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, fapl);
+    hsize_t n = 3;
+    hid_t space = H5Screate_simple(1, &n, nullptr);
+    hid_t d = H5Dcreate2(f, "x", H5T_NATIVE_DOUBLE, space, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
+    const double v[3] = {1, 2, 3};
+    H5Dwrite(d, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, v);
+    H5Dclose(d);
+    H5Fflush(f, H5F_SCOPE_GLOBAL);
+    raise(SIGKILL);
+  }
+  int status = 0;
+  waitpid(pid, &status, 0);
+  ASSERT_TRUE(WIFSIGNALED(status));
+  {
+    H5E_auto2_t func = nullptr;
+    void* data = nullptr;
+    H5Eget_auto2(H5E_DEFAULT, &func, &data);
+    H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
+    hid_t f = H5Fopen((path + ".partial").c_str(), H5F_ACC_RDWR, H5P_DEFAULT);
+    H5Eset_auto2(H5E_DEFAULT, func, data);
+    EXPECT_LT(f, 0) << "the flags were not left set: this test no longer tests the repair";
+    if (f >= 0) H5Fclose(f);
+  }
+  hdz::io::H5File out(path, hdz::io::H5File::Mode::append);
+  EXPECT_TRUE(out.repaired());
+  EXPECT_EQ(out.read_doubles("/x"), (std::vector<double>{1, 2, 3}));
+  out.append("/s", 4.0);
+  out.close();
+  hdz::io::H5File back(path, hdz::io::H5File::Mode::read);
+  EXPECT_EQ(back.read_doubles("/s"), (std::vector<double>{4.0}));
 }
