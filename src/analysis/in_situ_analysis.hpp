@@ -43,7 +43,7 @@ class InSituAnalysis {
   void set_grain_dissipation(const ScalarView<MemSpace>& e_d) { e_diss_ = e_d; }
   /// Optional per-grain fluid force (aligned with the grains) read instead of grains.f_fluid for
   /// the tracked groups' F^f: in a wet run the held forces plus the drag, which the DEM integrates
-  /// in its kicks and does not hold (DemSolver::total_fluid_force). An empty View: f_fluid.
+  /// in its kicks and does not hold (coupling::DragState::total_fluid_force). An empty View: f_fluid.
   void set_fluid_force(const Vec3View<MemSpace>& f) { ff_total_ = f; }
 
   /// Device kernels on the snapshot; fences, copies the small results to the host and returns.

@@ -34,7 +34,10 @@ CoupledFluid::CoupledFluid(const cfd::FluidParams& fp, const CouplingParams& cp)
 void CoupledFluid::start(DemSolver& dem) {
   auto& gr = dem.grains();
   const auto& g = fluid_->grid();
-  if (!dem.drag_enabled()) dem.enable_drag();
+  if (!drag_ || dem.half_kick() != drag_.get()) {
+    drag_ = std::make_shared<DragState>(dem.grains().capacity());
+    dem.set_half_kick(drag_);
+  }
   build_kernel_table(g, cp_.smoothing, gr.x, gr.n_owned, table_);
   mask_ = fluid_weights(table_, fluid_->solid(), inv_w_);
   deposit_volume(table_, gr.r, solid_, mask_);
@@ -71,7 +74,7 @@ void CoupledFluid::deposit_impulse(DemSolver& dem, double T, const cfd::Field3<>
   interpolate_scalar(table_, cell_mass_, N, mask_);
   Vec3View<> P("hdz::coupling::impulse", n);
   auto ff = gr.f_fluid;
-  auto S = dem.drag_state();
+  auto S = drag_->view();
   const bool mix = cp_.mixture_inertia;
   if (mix) {
     // Mixture inertia. The drag holds a grain to its fluid partner at the rate k = beta (1/m +
@@ -86,7 +89,7 @@ void CoupledFluid::deposit_impulse(DemSolver& dem, double T, const cfd::Field3<>
     ScalarView<> H("hdz::coupling::held_mass", n);
     Kokkos::parallel_for(
         "hdz::coupling::held_fraction", Kokkos::RangePolicy<ExecSpace>(0, n), KOKKOS_LAMBDA(int i) {
-          const double kT = S(i, DemSolver::drag_beta) * (1.0 / m(i) + S(i, DemSolver::drag_inv_mf)) * T;
+          const double kT = S(i, DragState::beta) * (1.0 / m(i) + S(i, DragState::inv_mf)) * T;
           double t = 0.0;
           if (kT > 1e-4)
             t = 1.0 - (1.0 - math::exp(-kT)) / kT;
@@ -141,11 +144,10 @@ void CoupledFluid::deposit_impulse(DemSolver& dem, double T, const cfd::Field3<>
         const double iN = N(i) > 0.0 ? 1.0 / N(i) : 0.0;
         for (int d = 0; d < 3; ++d) {
           if (mix) {
-            P(i, d) = T * (ff(i, d) - S(i, DemSolver::drag_visc + d)) * iN;
-            PD(i, d) = S(i, DemSolver::drag_impulse + d) * iN;
+            P(i, d) = T * (ff(i, d) - S(i, DragState::visc + d)) * iN;
+            PD(i, d) = S(i, DragState::impulse + d) * iN;
           } else {
-            P(i, d) =
-                (T * (ff(i, d) - S(i, DemSolver::drag_visc + d)) + S(i, DemSolver::drag_impulse + d)) * iN;
+            P(i, d) = (T * (ff(i, d) - S(i, DragState::visc + d)) + S(i, DragState::impulse + d)) * iN;
           }
         }
       });
@@ -216,7 +218,7 @@ double CoupledFluid::share_mixture_delta(DemSolver& dem) {
         w += e;
       },
       work);
-  dem.add_fluid_work(work);
+  drag_->add_fluid_work(work);
   return work;
 }
 
@@ -317,7 +319,7 @@ int CoupledFluid::evaluate_grain_forces(DemSolver& dem, double T, bool first) {
   auto x = gr.x;
   auto v = gr.v;
   auto r = gr.r;
-  auto S = dem.drag_state();
+  auto S = drag_->view();
   // 1. The drag coefficient of every grain, and its sum per cell K = sum_i w beta_i.
   Kokkos::parallel_for(
       "hdz::coupling::drag_coefficient", Kokkos::RangePolicy<ExecSpace>(0, n), KOKKOS_LAMBDA(int i) {
@@ -329,7 +331,7 @@ int CoupledFluid::evaluate_grain_forces(DemSolver& dem, double T, bool first) {
         const double mu =
             a * slurry_viscosity(hb, drag_shear_rate(gmode, slip, r(i), gcell)) + (1.0 - a) * mua;
         const double beta = di_felice_beta(eg(i), rho_f, mu, r(i), slip);
-        S(i, DemSolver::drag_beta) = beta;
+        S(i, DragState::beta) = beta;
         kv(i) = beta;
       });
   deposit_scalar(table_, kv, 1.0, cell_k_, mask_);
@@ -369,10 +371,8 @@ int CoupledFluid::evaluate_grain_forces(DemSolver& dem, double T, bool first) {
           const double rho_f = a * rs + (1.0 - a) * ra;
           const double vol = (4.0 / 3.0) * M_PI * r(i) * r(i) * r(i);
           const Vec3 up = load3(v, i), uu = load3(uf, i);
-          const Vec3 vp{S(i, DemSolver::drag_v_prev), S(i, DemSolver::drag_v_prev + 1),
-                        S(i, DemSolver::drag_v_prev + 2)};
-          const Vec3 fq{S(i, DemSolver::drag_uf_prev), S(i, DemSolver::drag_uf_prev + 1),
-                        S(i, DemSolver::drag_uf_prev + 2)};
+          const Vec3 vp{S(i, DragState::v_prev), S(i, DragState::v_prev + 1), S(i, DragState::v_prev + 2)};
+          const Vec3 fq{S(i, DragState::uf_prev), S(i, DragState::uf_prev + 1), S(i, DragState::uf_prev + 2)};
           const Vec3 arel = iT * (up - vp) - iT * (uu - fq);
           kv(i) = 0.5 * virtual_mass_coefficient(norm(up - uu), norm(arel), r(i)) * rho_f * vol;
         });
@@ -411,17 +411,15 @@ int CoupledFluid::evaluate_grain_forces(DemSolver& dem, double T, bool first) {
         const double a = ag(i) < 0.0 ? 0.0 : (ag(i) > 1.0 ? 1.0 : ag(i));
         const double rho_f = a * rs + (1.0 - a) * ra;
         const double vol = (4.0 / 3.0) * M_PI * r(i) * r(i) * r(i);
-        double beta = S(i, DemSolver::drag_beta);
+        double beta = S(i, DragState::beta);
         const double mf = beta * rg(i);
         double imf = mf > 0.0 ? 1.0 / mf : 0.0;
         if (!(mf > 0.0)) beta = 0.0;  // no fluid around to exchange with
         Vec3 F = buoyancy(rho_f, vol, grav);
         const Vec3 up = load3(v, i), uu = load3(uf, i);
         if (vm) {
-          const Vec3 vp{S(i, DemSolver::drag_v_prev), S(i, DemSolver::drag_v_prev + 1),
-                        S(i, DemSolver::drag_v_prev + 2)};
-          const Vec3 fp{S(i, DemSolver::drag_uf_prev), S(i, DemSolver::drag_uf_prev + 1),
-                        S(i, DemSolver::drag_uf_prev + 2)};
+          const Vec3 vp{S(i, DragState::v_prev), S(i, DragState::v_prev + 1), S(i, DragState::v_prev + 2)};
+          const Vec3 fp{S(i, DragState::uf_prev), S(i, DragState::uf_prev + 1), S(i, DragState::uf_prev + 2)};
           const Vec3 ap = iT * (up - vp), af = iT * (uu - fp);
           F = F + vs(i) * virtual_mass_force(up, uu, ap, af, rho_f, vol, r(i));
         }
@@ -430,8 +428,8 @@ int CoupledFluid::evaluate_grain_forces(DemSolver& dem, double T, bool first) {
         // not returned to the fluid (grain_impulse above).
         const Vec3 Fv = visc ? vol * load3(dtau, i) : Vec3{0.0, 0.0, 0.0};
         F = F + Fv;
-        S(i, DemSolver::drag_beta) = beta;
-        S(i, DemSolver::drag_inv_mf) = imf;
+        S(i, DragState::beta) = beta;
+        S(i, DragState::inv_mf) = imf;
         const double Fd[3] = {F.x, F.y, F.z}, ud[3] = {uu.x, uu.y, uu.z}, vd[3] = {up.x, up.y, up.z},
                      fv[3] = {Fv.x, Fv.y, Fv.z};
         for (int d = 0; d < 3; ++d) {
@@ -439,11 +437,11 @@ int CoupledFluid::evaluate_grain_forces(DemSolver& dem, double T, bool first) {
           // that every half kick of the interval sees the same held force (T F exactly).
           f(i, d) += Fd[d] - ff(i, d);
           ff(i, d) = Fd[d];
-          S(i, DemSolver::drag_up + d) = ud[d];
-          S(i, DemSolver::drag_impulse + d) = 0.0;
-          S(i, DemSolver::drag_v_prev + d) = vd[d];
-          S(i, DemSolver::drag_uf_prev + d) = ud[d];
-          S(i, DemSolver::drag_visc + d) = fv[d];
+          S(i, DragState::up + d) = ud[d];
+          S(i, DragState::impulse + d) = 0.0;
+          S(i, DragState::v_prev + d) = vd[d];
+          S(i, DragState::uf_prev + d) = ud[d];
+          S(i, DragState::visc + d) = fv[d];
         }
         (void)m;
       });
@@ -455,14 +453,25 @@ CoupledState CoupledFluid::save() const {
   s.fluid = fluid_->save_state();
   s.exchanges = exchanges_;
   s.drained = drained_;
+  if (drag_) {
+    s.drag = drag_->save();
+    s.fluid_work = drag_->fluid_work();
+  }
   return s;
 }
 
-void CoupledFluid::restore(const CoupledState& s) {
+void CoupledFluid::restore(DemSolver& dem, const CoupledState& s) {
   fluid_->set_coupled(true);
   fluid_->restore_state(s.fluid);
   exchanges_ = s.exchanges;
   drained_ = s.drained;
+  // The DEM's restore has detached the half kick of the grains before; this state is theirs now.
+  drag_.reset();
+  if (s.drag.extent(1) > 0) {
+    drag_ = std::make_shared<DragState>(dem.grains().capacity());
+    drag_->restore(s.drag, s.fluid_work);
+    dem.set_half_kick(drag_);
+  }
 }
 
 Vec3 CoupledFluid::fluid_momentum() const {
@@ -503,6 +512,15 @@ void write_fluid_checkpoint(io::H5File& f, const CoupledState& s) {
   f.write_array("/fluid/step", std::vector<std::int64_t>{st.step}, {1});
   f.write_array("/fluid/exchanges", std::vector<std::int64_t>{s.exchanges}, {1});
   f.write_array("/fluid/drained", std::vector<double>{s.drained}, {1});
+  if (s.drag.extent(1) > 0) {
+    // Under /dem, where checkpoints have always kept it: it is per grain and follows their order.
+    const std::size_t n0 = s.drag.extent(0), n1 = s.drag.extent(1);
+    std::vector<double> buf(n0 * n1);
+    for (std::size_t i = 0; i < n0; ++i)
+      for (std::size_t k = 0; k < n1; ++k) buf[i * n1 + k] = s.drag(i, k);
+    f.write_array("/dem/drag", buf, {n0, n1});
+    f.write_attr("/dem", "fluid_work", s.fluid_work);
+  }
 }
 
 CoupledState read_fluid_checkpoint(const io::H5File& f) {
@@ -524,6 +542,15 @@ CoupledState read_fluid_checkpoint(const io::H5File& f) {
   st.step = f.read_ints("/fluid/step").at(0);
   s.exchanges = f.read_ints("/fluid/exchanges").at(0);
   s.drained = f.read_doubles("/fluid/drained").at(0);
+  if (f.exists("/dem/drag")) {
+    const auto dims = f.dims("/dem/drag");
+    const std::size_t n0 = dims.at(0), n1 = dims.size() > 1 ? dims[1] : 1;
+    const auto buf = f.read_doubles("/dem/drag");
+    s.drag = DragState::HostView("/dem/drag", n0, n1);
+    for (std::size_t i = 0; i < n0; ++i)
+      for (std::size_t k = 0; k < n1; ++k) s.drag(i, k) = buf[i * n1 + k];
+    s.fluid_work = f.read_attr_double("/dem", "fluid_work");
+  }
   return s;
 }
 

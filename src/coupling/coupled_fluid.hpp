@@ -7,8 +7,8 @@
 //  - buoyancy, virtual mass and the viscous force: constant forces in grains.f_fluid;
 //  - the Di Felice drag: its coefficient beta is held, not the force. beta dt / m is 10^2 - 10^5
 //    in the slurry, so a held drag force (explicit) diverges in one interval. Every DEM half kick
-//    takes it implicitly against the grain's share m_f of the fluid mass (DemSolver::
-//    drag_half_kick): grain and share exchange exactly opposite impulses, and the impulses summed
+//    takes it implicitly against the grain's share m_f of the fluid mass (DragState::half_kick,
+//    drag_state.hpp): grain and share exchange exactly opposite impulses, and the impulses summed
 //    over the interval are what the fluid receives at the next exchange. Total momentum of grains
 //    plus fluid is therefore exchanged exactly (to round-off), and neither side can overshoot.
 #pragma once
@@ -19,6 +19,7 @@
 
 #include "kernels/coupling/fluid_forces.hpp"
 #include "src/cfd/fluid_solver.hpp"
+#include "src/coupling/drag_state.hpp"
 #include "src/coupling/void_fraction.hpp"
 #include "src/dem/dem_solver.hpp"
 #include "src/io/h5file.hpp"
@@ -55,11 +56,13 @@ struct ExchangeStats {
   cfd::FluidStepStats last;  ///< counters of the last fluid sub-step
 };
 
-/// The checkpointed part of the exchange (the per-grain drag state lives in the DEM's).
+/// The checkpointed part of the exchange.
 struct CoupledState {
   cfd::FluidState fluid;
   std::int64_t exchanges = 0;
-  double drained = 0;  ///< slurry removed at the outflow since the start [m^3]
+  double drained = 0;        ///< slurry removed at the outflow since the start [m^3]
+  DragState::HostView drag;  ///< the per-grain drag state, in the grains' order (0 columns: none)
+  double fluid_work = 0;     ///< work of the fluid forces on the grains [J]
 };
 
 class CoupledFluid {
@@ -71,14 +74,20 @@ class CoupledFluid {
   const CouplingParams& params() const { return cp_; }
 
   /// Start of a run: the void fraction from the grains, the coupled mode on, and the forces for
-  /// the first interval (from the fluid as it is). Enables the DEM's drag state.
+  /// the first interval (from the fluid as it is). Hands the DEM's half kicks to the drag state.
   void start(dem::DemSolver& dem);
   /// The exchange at the end of an interval of T = N_c dt (the DEM has just finished its step).
   ExchangeStats exchange(dem::DemSolver& dem, double T);
 
   CoupledState save() const;
-  /// Restore the fluid and the counters; the DEM's drag state comes with the DEM's checkpoint.
-  void restore(const CoupledState& s);
+  /// Restore the fluid, the counters and the drag state, which takes the DEM's half kicks again
+  /// (after dem.restore() of the same checkpoint, which detached the old one).
+  void restore(dem::DemSolver& dem, const CoupledState& s);
+
+  /// The per-grain drag state (null before start() or restore()).
+  const DragState* drag() const { return drag_.get(); }
+  /// Work done on the grains by the fluid forces since the start [J] (DragState::fluid_work).
+  double fluid_work() const { return drag_ ? drag_->fluid_work() : 0.0; }
 
   std::int64_t exchanges() const { return exchanges_; }
   double drained_volume() const { return drained_; }
@@ -100,6 +109,7 @@ class CoupledFluid {
   cfd::FluidParams fp_;
   CouplingParams cp_;
   std::unique_ptr<cfd::FluidSolver> fluid_;
+  std::shared_ptr<DragState> drag_;  // the DEM's half kick while coupled
   cfd::Field3<> solid_, eps_old_, eps_new_, scalar_, cell_mass_, lam_, phth_;
   cfd::Field3<> cell_k_;  // a deposited per-grain scalar (drag coefficients, added or held mass)
   CellVec3<> cell_u_, cell_div_tau_, cell_delta_;

@@ -146,8 +146,7 @@ void DemSolver::set_grains(const HostGrains& hg) {
   f_scatter_ = Scatter3(f_pair_);
   t_scatter_ = Scatter3(t_pair_);
   allocate_dissipation(cap);
-  drag_ = drag_tmp_ = Kokkos::View<double**, MemSpace>();
-  fluid_work_ = 0;
+  kick_.reset();
   list_ = NeighborList();
   step_ = 0;
   last_sort_step_ = 0;
@@ -234,8 +233,8 @@ void DemSolver::integrate_initial() {
   auto xr = x_ref_;
   const double dt = params_.dt, dtf = 0.5 * params_.dt;
   const double x_end = params_.x_end;
-  const bool drag = drag_enabled();
-  if (drag) drag_half_kick();  // the velocity half kick, with the implicit drag
+  const bool hooked = kick_ != nullptr;
+  if (hooked) take_half_kick();  // the velocity half kick, taken by the hook (the fluid's drag)
   double d2max = 0;
   // LIGGGHTS fix nve/sphere initial_integrate; the displacement since the last build rides along.
   Kokkos::parallel_reduce(
@@ -245,7 +244,7 @@ void DemSolver::integrate_initial() {
         const double dtirotate = dtf / (0.4 * r(i) * r(i) * m(i));
         double d2 = 0;
         for (int d = 0; d < 3; ++d) {
-          if (!drag) v(i, d) += dtfm * f(i, d);
+          if (!hooked) v(i, d) += dtfm * f(i, d);
           x(i, d) += dt * v(i, d);
           w(i, d) += dtirotate * t(i, d);
           const double dd = x(i, d) - xr(i, d);
@@ -268,14 +267,14 @@ void DemSolver::integrate_final() {
   auto m = g_.m;
   auto r = g_.r;
   const double dtf = 0.5 * params_.dt;
-  const bool drag = drag_enabled();
-  if (drag) drag_half_kick();
+  const bool hooked = kick_ != nullptr;
+  if (hooked) take_half_kick();
   Kokkos::parallel_for(
       "hdz::dem::integrate_final", Kokkos::RangePolicy<ExecSpace>(0, g_.n_owned), KOKKOS_LAMBDA(int i) {
         const double dtfm = dtf / m(i);
         const double dtirotate = dtf / (0.4 * r(i) * r(i) * m(i));
         for (int d = 0; d < 3; ++d) {
-          if (!drag) v(i, d) += dtfm * f(i, d);
+          if (!hooked) v(i, d) += dtfm * f(i, d);
           w(i, d) += dtirotate * t(i, d);
         }
       });
@@ -284,74 +283,10 @@ void DemSolver::integrate_final() {
   Kokkos::Profiling::popRegion();
 }
 
-void DemSolver::total_fluid_force(Vec3View<>& out) const {
-  if (out.extent(0) < static_cast<std::size_t>(g_.capacity()))
-    out = Vec3View<>("hdz::dem::total_fluid_force", g_.capacity());
-  auto ff = g_.f_fluid;
-  auto v = g_.v;
-  auto S = drag_;
-  const bool drag = drag_enabled();
-  Kokkos::parallel_for(
-      "hdz::dem::total_fluid_force", Kokkos::RangePolicy<ExecSpace>(0, g_.n_owned), KOKKOS_LAMBDA(int i) {
-        for (int d = 0; d < 3; ++d)
-          out(i, d) = ff(i, d) + (drag ? S(i, drag_beta) * (S(i, drag_up + d) - v(i, d)) : 0.0);
-      });
-}
-
-void DemSolver::enable_drag() {
-  drag_ = Kokkos::View<double**, MemSpace>("hdz::dem::drag", g_.capacity(), static_cast<int>(drag_cols));
-  drag_tmp_ =
-      Kokkos::View<double**, MemSpace>("hdz::dem::drag_tmp", g_.capacity(), static_cast<int>(drag_cols));
-}
-
-// One velocity half kick h = dt/2 with the held drag taken implicitly. The grain (mass m, velocity
-// v, the other forces F of the step) and its partner, the share m_f of the fluid's mass that the
-// exchange assigned to it (velocity u_p), exchange the drag beta (u_p - v) by backward Euler:
-//   v' = v + h F/m + J/m,  u_p' = u_p - J/m_f,  J = h beta (u_p' - v'),
-// so (u_p' - v') = (u_p - v - h F/m) / (1 + h beta (1/m + 1/m_f)). The pair's momentum is exact,
-// the relative velocity cannot overshoot however stiff the drag (beta dt / m is 10^2 - 10^5 in the
-// slurry), and the impulses J summed over the exchange interval are what the fluid receives back.
-// The work of the fluid forces is counted exactly per kick: m (v'^2 - v^2)/2 = (h F + J).(v + v')/2,
-// of which (h F_fluid + J).(v + v')/2 is theirs. The contact damping and friction of the kick are
-// counted the same way, h F_diss.(v + v')/2 (count_dissipative_work leaves the translational part
-// to this kick when the drag is on: its reconstruction of the kick, v' - v = h F/m, does not hold
-// once the drag takes J/m out of it, and the wet budget drifted by watts).
-void DemSolver::drag_half_kick() {
-  auto v = g_.v;
-  auto f = g_.f;
-  auto ff = g_.f_fluid;
-  auto m = g_.m;
-  auto S = drag_;
-  auto df = diss_force_;
-  const bool count = df.extent(0) > 0;
-  const double h = 0.5 * params_.dt;
-  Sum6 sum;
-  Kokkos::parallel_reduce(
-      "hdz::dem::drag_half_kick", Kokkos::RangePolicy<ExecSpace>(0, g_.n_owned),
-      KOKKOS_LAMBDA(int i, Sum6& acc) {
-        const double mi = m(i), beta = S(i, drag_beta), imf = S(i, drag_inv_mf);
-        const double den = 1.0 + h * beta * (1.0 / mi + imf);
-        for (int d = 0; d < 3; ++d) {
-          const double a = f(i, d) / mi;
-          const double rel = (S(i, drag_up + d) - v(i, d) - h * a) / den;
-          const double J = h * beta * rel;
-          const double v0 = v(i, d);
-          const double v1 = v0 + h * a + J / mi;
-          v(i, d) = v1;
-          S(i, drag_up + d) -= J * imf;
-          S(i, drag_impulse + d) += J;
-          const double vm = 0.5 * (v0 + v1);
-          acc.v[0] += (h * ff(i, d) + J) * vm;
-          if (count) {
-            acc.v[1] -= h * df(i, d) * vm;      // normal damping
-            acc.v[2] -= h * df(i, 3 + d) * vm;  // tangential damping and sliding
-          }
-        }
-      },
-      Kokkos::Sum<Sum6>(sum));
-  fluid_work_ += sum.v[0];
-  dissipated_[0] += sum.v[1];
-  dissipated_[1] += sum.v[2];
+void DemSolver::take_half_kick() {
+  const KickDissipation d = kick_->half_kick(g_, 0.5 * params_.dt, diss_force_);
+  dissipated_[0] += d.normal;
+  dissipated_[1] += d.sliding;
 }
 
 // The kinetic energy that a force F of step n+1 (acting on v, and a torque on w) changes over its
@@ -371,8 +306,8 @@ void DemSolver::count_dissipative_work(bool setup) {
   auto r = g_.r;
   auto df = diss_force_;
   const double q = 0.25 * params_.dt;
-  // With the drag on, the half kicks count the translational part themselves (drag_half_kick).
-  const double tr_on = drag_enabled() ? 0.0 : 1.0;
+  // With a half-kick hook, the kicks count the translational part themselves (half_kick.hpp).
+  const double tr_on = kick_ ? 0.0 : 1.0;
   Sum6 sum;
   Kokkos::parallel_reduce(
       "hdz::dem::dissipative_work", Kokkos::RangePolicy<ExecSpace>(0, g_.n_owned),
@@ -416,9 +351,6 @@ void DemSolver::apply_order(const IntView<>& old_index, int n_new) {
   auto wt = wall_touch_;
   auto wt2 = wall_touch_tmp_;
   const int ncol = static_cast<int>(wall_hist_.extent(1));
-  auto dg = drag_;
-  auto dg2 = drag_tmp_;
-  const int ndrag = static_cast<int>(drag_.extent(1));
   Kokkos::parallel_for(
       "hdz::dem::gather_grains", Kokkos::RangePolicy<ExecSpace>(0, n_new), KOKKOS_LAMBDA(int i) {
         const int o = old_index(i);
@@ -435,7 +367,6 @@ void DemSolver::apply_order(const IntView<>& old_index, int n_new) {
         d.mat(i) = s.mat(o);
         d.gid(i) = s.gid(o);
         for (int k = 0; k < ncol; ++k) wh2(i, k) = wh(o, k);
-        for (int k = 0; k < ndrag; ++k) dg2(i, k) = dg(o, k);
         wt2(i) = wt(o);
       });
   g_tmp_.n_owned = n_new;
@@ -443,8 +374,8 @@ void DemSolver::apply_order(const IntView<>& old_index, int n_new) {
   std::swap(g_, g_tmp_);
   std::swap(wall_hist_, wall_hist_tmp_);
   std::swap(wall_touch_, wall_touch_tmp_);
-  std::swap(drag_, drag_tmp_);
   g_tmp_.n_owned = 0;
+  if (kick_) kick_->gather(old_index, n_new);
 }
 
 void DemSolver::rebuild(bool allow_sort) {
@@ -929,8 +860,6 @@ DemCheckpoint DemSolver::save() const {
     c.dissipation_pending[k] = diss_pending_[k];
   }
   c.outflow = outflow_;
-  c.drag = host_copy(drag_);
-  c.fluid_work = fluid_work_;
   return c;
 }
 
@@ -965,21 +894,7 @@ void DemSolver::restore(const DemCheckpoint& c) {
     diss_pending_[k] = c.dissipation_pending[k];
   }
   outflow_ = c.outflow;
-  drag_ = Kokkos::View<double**, MemSpace>();
-  drag_tmp_ = Kokkos::View<double**, MemSpace>();
-  if (c.drag.extent(1) > 0) {
-    enable_drag();
-    if (c.drag.extent(0) != drag_.extent(0) || c.drag.extent(1) != drag_.extent(1))
-      throw std::runtime_error("hdz::dem: the checkpoint's drag state has " +
-                               std::to_string(c.drag.extent(1)) + " columns, this hdz keeps " +
-                               std::to_string(drag_.extent(1)) +
-                               " (a checkpoint of an older hdz: start the wet run again)");
-    auto dh = Kokkos::create_mirror_view(drag_);
-    for (size_t i = 0; i < c.drag.extent(0); ++i)
-      for (size_t k = 0; k < c.drag.extent(1); ++k) dh(i, k) = c.drag(i, k);
-    Kokkos::deep_copy(drag_, dh);
-  }
-  fluid_work_ = c.fluid_work;
+  kick_.reset();
   rebuild_requested_ = false;
   max_disp2_ = 0;
   wall_mask_ = 0;

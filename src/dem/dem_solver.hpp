@@ -4,11 +4,14 @@
 
 #include <Kokkos_ScatterView.hpp>
 #include <cstdint>
+#include <memory>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "src/dem/dem_params.hpp"
 #include "src/dem/grains.hpp"
+#include "src/dem/half_kick.hpp"
 #include "src/dem/neighbor_list.hpp"
 
 namespace hdz {
@@ -48,8 +51,6 @@ struct DemCheckpoint {
   double dissipated[3] = {0, 0, 0};           ///< normal damping, sliding, rolling [J]
   double dissipation_pending[3] = {0, 0, 0};  ///< counted at the next half kick [J]
   OutflowStats outflow;
-  Kokkos::View<double**, HostSpace> drag;  ///< the fluid coupling's per-grain drag state (0 columns: dry)
-  double fluid_work = 0;                   ///< work of the fluid forces on the grains [J]
 };
 
 class DemSolver {
@@ -104,33 +105,11 @@ class DemSolver {
   double rayleigh_time() const { return dt_rayleigh_; }
   bool wall_active(int w) const { return (wall_mask_ >> w) & 1u; }
 
-  // --- fluid coupling (src/coupling/coupled_fluid.hpp): the drag held between two exchanges is
-  // integrated implicitly in every half kick, against a partner share of the fluid's mass ---
-  /// Columns of the per-grain drag state, re-ordered with the grains and part of a checkpoint.
-  enum DragCol : int {
-    drag_beta = 0,      ///< Di Felice drag coefficient beta [kg/s] (F^d = beta (u_f - v))
-    drag_inv_mf = 1,    ///< 1 / m_f: the inverse of the grain's share of the fluid's mass [1/kg]
-    drag_up = 2,        ///< 2-4: the partner's (the fluid share's) velocity, advanced with the grain
-    drag_impulse = 5,   ///< 5-7: drag impulse on the grain since the last exchange [N s]
-    drag_v_prev = 8,    ///< 8-10: grain velocity at the last exchange (virtual mass)
-    drag_uf_prev = 11,  ///< 11-13: fluid velocity at the grain at the last exchange (virtual mass)
-    drag_visc = 14,     ///< 14-16: the held viscous force V div(tau) [N] (its reaction is not returned)
-    drag_cols = 17
-  };
-  /// Allocate (zeroed) the drag state: from now on every half kick takes the drag implicitly.
-  void enable_drag();
-  bool drag_enabled() const { return drag_.extent(1) > 0; }
-  Kokkos::View<double**, MemSpace>& drag_state() { return drag_; }
-  /// The fluid's whole force on every owned grain now [N]: the held forces plus, with the drag on,
-  /// the drag beta (u_p - v) the last half kick applied (out is resized to the capacity).
-  void total_fluid_force(Vec3View<>& out) const;
-  /// Work done on the grains by the fluid forces (held forces and drag) since the start [J].
-  double fluid_work() const { return fluid_work_; }
-  /// Count work the fluid did on the grains outside the half kicks (the exchange's mixture-inertia
-  /// velocity change, src/coupling/coupled_fluid.cpp) [J].
-  void add_fluid_work(double w) { fluid_work_ += w; }
-  /// One half kick with the implicit drag (both velocity halves of a step when the drag is on).
-  void drag_half_kick();
+  /// Hand the translational velocity half kicks to another component (the fluid coupling's
+  /// implicit drag, src/coupling/drag_state.hpp); null gives them back. set_grains() and restore()
+  /// detach it: its per-grain state belonged to the grains before.
+  void set_half_kick(std::shared_ptr<HalfKick> kick) { kick_ = std::move(kick); }
+  HalfKick* half_kick() const { return kick_.get(); }
 
   /// Replace the grains (e.g. after a scene edit); rebuilds everything, history lost.
   void set_grains(const HostGrains& grains);
@@ -142,6 +121,7 @@ class DemSolver {
   void rebuild(bool allow_sort);
   void apply_order(const IntView<>& old_index, int n_new);  // gather grains + wall history
   void update_wall_mask();
+  void take_half_kick();  // the hook's velocity half kick, its dissipation counted
   void compute_forces_impl(bool update_history);
   enum class DissCount { none, half_step, end_of_step };
   template <DissCount Count>
@@ -161,17 +141,14 @@ class DemSolver {
   IntView<> wall_touch_, wall_touch_tmp_;
   IntView<> wall_cand_;  // bit w: wall w within r + skin at the last build
   Kokkos::View<double**, MemSpace> wall_hist_, wall_hist_tmp_;
-  Kokkos::View<double**, MemSpace> drag_, drag_tmp_;  // drag state (0 columns: dry)
-  double fluid_work_ = 0;
+  std::shared_ptr<HalfKick> kick_;  // the velocity half kicks, when another component takes them
   Vec3View<> x_ref_;
   Vec3View<> f_pair_, t_pair_;  // scatter targets of the j-side contributions
   using Scatter3 =
       Kokkos::Experimental::ScatterView<double* [3], typename Vec3View<>::array_layout, ExecSpace>;
   Scatter3 f_scatter_, t_scatter_;
-  // Per grain, the rate-dissipative forces and torques of the last compute_forces (columns:
-  // normal damping force 0-2, tangential damping force 3-5 and its torque 6-8, CDT rolling
-  // torque 9-11): their work with the end-of-step velocities is counted in integrate_final.
-  using DissView = Kokkos::View<double* [12], typename Vec3View<>::array_layout, MemSpace>;
+  // Per grain, the rate-dissipative forces and torques of the last compute_forces (DissView):
+  // their work with the end-of-step velocities is counted in integrate_final.
   using Scatter12 =
       Kokkos::Experimental::ScatterView<double* [12], typename Vec3View<>::array_layout, ExecSpace>;
   DissView diss_force_, diss_pair_;

@@ -109,10 +109,6 @@ void write_checkpoint_file(const std::string& path, const RunCheckpoint& c) {
                 std::vector<double>(d.dissipation_pending, d.dissipation_pending + 3), {3});
   f.write_attr("/dem", "grains_removed", static_cast<std::int64_t>(d.outflow.grains_removed));
   f.write_attr("/dem", "mass_removed", d.outflow.mass_removed);
-  if (d.drag.extent(1) > 0) {
-    put(f, "/dem/drag", d.drag);
-    f.write_attr("/dem", "fluid_work", d.fluid_work);
-  }
   if (c.fluid) {
     coupling::write_fluid_checkpoint(f, *c.fluid);
     f.write_attr("/fluid", "slurry_volume0", c.slurry_volume0);
@@ -165,10 +161,6 @@ RunCheckpoint read_checkpoint(const std::string& path) {
   }
   d.outflow.grains_removed = static_cast<std::int64_t>(f.read_attr_double("/dem", "grains_removed"));
   d.outflow.mass_removed = f.read_attr_double("/dem", "mass_removed");
-  if (f.exists("/dem/drag")) {
-    get(f, "/dem/drag", d.drag);
-    d.fluid_work = f.read_attr_double("/dem", "fluid_work");
-  }
   if (f.exists("/fluid")) {
     c.fluid = std::make_shared<coupling::CoupledState>(coupling::read_fluid_checkpoint(f));
     c.slurry_volume0 = f.read_attr_double("/fluid", "slurry_volume0");

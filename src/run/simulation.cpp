@@ -98,7 +98,7 @@ struct Simulation::Impl {
   std::unique_ptr<coupling::CoupledFluid> cpl;
   long long coupling_interval = 0;
   std::vector<double> fluid_field_times;
-  Vec3View<> fluid_force;  // the tracked grains' F^f in a wet run (DemSolver::total_fluid_force)
+  Vec3View<> fluid_force;  // the tracked grains' F^f in a wet run (coupling::DragState::total_fluid_force)
   size_t next_fluid_field = 0;
   double slurry_volume0 = 0;
   io::H5File out;
@@ -172,7 +172,7 @@ struct Simulation::Impl {
       if (scene.boolean("fluid.enabled")) {
         if (!c.fluid) throw std::runtime_error("--resume: the checkpoint holds no fluid state");
         setup_fluid(c.dem.grains);
-        cpl->restore(*c.fluid);
+        cpl->restore(*dem, *c.fluid);
         slurry_volume0 = c.slurry_volume0;
       }
       resume_analysis_state = c.analysis_state;
@@ -392,8 +392,8 @@ struct Simulation::Impl {
   // Device phase: contacts and window sums of the current state; host phase on the worker.
   void analysis_sync(long long step) {
     // The fabric reads the DEM's neighbour rows in place: no contact snapshot is gathered.
-    if (dem->drag_enabled()) {  // the tracked grains' F^f: held forces plus the drag
-      dem->total_fluid_force(fluid_force);
+    if (cpl && cpl->drag()) {  // the tracked grains' F^f: held forces plus the drag
+      cpl->drag()->total_fluid_force(dem->grains(), fluid_force);
       ana->set_fluid_force(fluid_force);
     }
     auto frame = std::make_shared<analysis::AnalysisFrame>(
@@ -403,7 +403,7 @@ struct Simulation::Impl {
     frame->energy_in.dissipated_sliding = diss.sliding;
     frame->energy_in.dissipated_rolling = diss.rolling;
     frame->energy_in.elastic = dem->elastic_energy().total();
-    frame->energy_in.work_fluid = dem->fluid_work();
+    frame->energy_in.work_fluid = cpl ? cpl->fluid_work() : 0.0;
     const bool fields = field_steps.count(step) > 0;
     std::shared_ptr<HostGrains> particles;
     if (fields) {
@@ -617,7 +617,7 @@ struct Simulation::Impl {
     const double t_sel = dem->time();
     RunCheckpoint c = read_checkpoint(replay_path);
     dem->restore(c.dem);
-    if (cpl && c.fluid) cpl->restore(*c.fluid);
+    if (cpl && c.fluid) cpl->restore(*dem, *c.fluid);
     skip_past_fluid_fields();
     post->load_state(c.analysis_state);
     {
@@ -834,7 +834,7 @@ struct Simulation::Impl {
       js << "  \"fluid_slurry_volume_rel_change\": "
          << json_number((vol + cpl->drained_volume() - slurry_volume0) / slurry_volume0) << ",\n";
       js << "  \"fluid_front_m\": " << json_number(fl.front_position()) << ",\n";
-      js << "  \"fluid_work_on_grains_J\": " << json_number(dem->fluid_work()) << ",\n";
+      js << "  \"fluid_work_on_grains_J\": " << json_number(cpl->fluid_work()) << ",\n";
     }
     {
       std::lock_guard<std::mutex> lock(head_mutex);

@@ -55,11 +55,11 @@ double max_speed(const dem::DemSolver& s) {
 }
 
 /// Sum over the grains of the held viscous force [N].
-Vec3 held_viscous_force(dem::DemSolver& s) {
-  auto S = Kokkos::create_mirror_view_and_copy(HostSpace(), s.drag_state());
+Vec3 held_viscous_force(const dem::DemSolver& s, const CoupledFluid& c) {
+  auto S = Kokkos::create_mirror_view_and_copy(HostSpace(), c.drag()->view());
   double F[3] = {0, 0, 0};
   for (int i = 0; i < s.grains().n_owned; ++i)
-    for (int d = 0; d < 3; ++d) F[d] += S(i, dem::DemSolver::drag_visc + d);
+    for (int d = 0; d < 3; ++d) F[d] += S(i, DragState::visc + d);
   return Vec3{F[0], F[1], F[2]};
 }
 
@@ -138,10 +138,9 @@ TEST(CouplingStep, MomentumIsExchangedExactlyAndTheStiffDragStaysBounded) {
   {
     HostGrains h(dem.grains().capacity(), "copy");
     deep_copy_grains(h, dem.grains());
-    auto S = Kokkos::create_mirror_view_and_copy(HostSpace(), dem.drag_state());
+    auto S = Kokkos::create_mirror_view_and_copy(HostSpace(), cf.drag()->view());
     double worst = 0;
-    for (int i = 0; i < h.n_owned; ++i)
-      worst = std::max(worst, S(i, dem::DemSolver::drag_beta) * dt / h.m(i));
+    for (int i = 0; i < h.n_owned; ++i) worst = std::max(worst, S(i, DragState::beta) * dt / h.m(i));
     std::printf("largest beta dt / m per DEM step: %.3g\n", worst);
     EXPECT_GT(worst, 2.0);  // above 2 an explicit (held) drag diverges
   }
@@ -156,7 +155,7 @@ TEST(CouplingStep, MomentumIsExchangedExactlyAndTheStiffDragStaysBounded) {
     const Vec3 after = grain_momentum(dem);
     // The held viscous force V div(tau) is the grains' share of the stress, which the fluid's
     // eps div(tau) leaves out: it is not returned (coupled_fluid.cpp, grain_impulse).
-    const Vec3 Pv = T * held_viscous_force(dem);
+    const Vec3 Pv = T * held_viscous_force(dem, cf);
     cf.exchange(dem, T);
     const Vec3 got = fluid_received(cf, T);
     Pf_total = Pf_total + got;
@@ -202,8 +201,8 @@ TEST(CouplingStep, SingleSphereSettlesAtTheDallavalleSlipThroughTheWholeChain) {
   // The slip the drag saw at the last exchange: v - u_f at the grain, and eps there.
   HostGrains h(1, "copy");
   deep_copy_grains(h, dem.grains());
-  auto S = Kokkos::create_mirror_view_and_copy(HostSpace(), dem.drag_state());
-  const double vz = h.v(0, 2), ufz = S(0, dem::DemSolver::drag_up + 2);
+  auto S = Kokkos::create_mirror_view_and_copy(HostSpace(), cf.drag()->view());
+  const double vz = h.v(0, 2), ufz = S(0, DragState::up + 2);
   ScalarView<> eg("eps", 1);
   interpolate_scalar(cf.fluid().grid(), cp.smoothing, dem.grains().x, 1, cf.fluid().void_fraction(), eg);
   const double eps = Kokkos::create_mirror_view_and_copy(HostSpace(), eg)(0);
@@ -224,10 +223,10 @@ TEST(CouplingStep, SingleSphereSettlesAtTheDallavalleSlipThroughTheWholeChain) {
   EXPECT_NEAR(slip / ut, 1.0, 0.02);  // SPEC's 2 %
   // The work the fluid forces did on the grain is its whole change of mechanical energy (no
   // contacts): m v^2 / 2 + m g (z - z0) - W = 0 to round-off of the per-kick count.
-  const double E = 0.5 * h.m(0) * vz * vz + h.m(0) * g0 * (h.x(0, 2) - 0.15) - dem.fluid_work();
+  const double E = 0.5 * h.m(0) * vz * vz + h.m(0) * g0 * (h.x(0, 2) - 0.15) - cf.fluid_work();
   std::printf("energy: kinetic %.6e, potential %.6e, fluid work %.6e J, closure %.2e J\n",
-              0.5 * h.m(0) * vz * vz, h.m(0) * g0 * (h.x(0, 2) - 0.15), dem.fluid_work(), E);
-  EXPECT_LT(std::fabs(E), 1e-6 * std::fabs(dem.fluid_work()));
+              0.5 * h.m(0) * vz * vz, h.m(0) * g0 * (h.x(0, 2) - 0.15), cf.fluid_work(), E);
+  EXPECT_LT(std::fabs(E), 1e-6 * std::fabs(cf.fluid_work()));
   EXPECT_GT(eps, 0.99);
 }
 
