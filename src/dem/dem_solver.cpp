@@ -6,6 +6,7 @@
 #include <cstdio>
 #include <stdexcept>
 
+#include "kernels/dem/contact_walk.hpp"
 #include "kernels/dem/hertz_mindlin.hpp"
 #include "kernels/dem/wall_geometry.hpp"
 
@@ -135,8 +136,9 @@ void DemSolver::set_grains(const HostGrains& hg) {
   g_tmp_ = Grains(cap, "hdz::dem::grains_tmp");
   deep_copy_grains(g_, hg);
   const int nw = static_cast<int>(params_.walls.size());
-  wall_hist_ = Kokkos::View<double**, MemSpace>("hdz::dem::wall_history", cap, 6 * nw);
-  wall_hist_tmp_ = Kokkos::View<double**, MemSpace>("hdz::dem::wall_history_tmp", cap, 6 * nw);
+  wall_hist_ = Kokkos::View<double**, MemSpace>("hdz::dem::wall_history", cap, WallHistory::columns(nw));
+  wall_hist_tmp_ =
+      Kokkos::View<double**, MemSpace>("hdz::dem::wall_history_tmp", cap, WallHistory::columns(nw));
   wall_touch_ = IntView<>("hdz::dem::wall_touch", cap);
   wall_touch_tmp_ = IntView<>("hdz::dem::wall_touch_tmp", cap);
   wall_cand_ = IntView<>("hdz::dem::wall_candidates", cap);
@@ -206,14 +208,14 @@ void DemSolver::update_wall_mask() {
   const std::uint32_t removed = wall_mask_ & ~mask;
   if (removed && step_ > 0) {
     // A removed wall leaves no history behind.
-    auto wh = wall_hist_;
+    const WallHistory wh{wall_hist_};
     auto wt = wall_touch_;
     const int nw = static_cast<int>(params_.walls.size());
     Kokkos::parallel_for(
         "hdz::dem::clear_wall_history", Kokkos::RangePolicy<ExecSpace>(0, g_.n_owned), KOKKOS_LAMBDA(int i) {
           for (int w = 0; w < nw; ++w)
             if ((removed >> w) & 1u) {
-              for (int k = 0; k < 6; ++k) wh(i, 6 * w + k) = 0;
+              wh.clear(i, w);
               wt(i) &= ~(1 << w);
             }
         });
@@ -493,20 +495,18 @@ void DemSolver::contact_kernel(bool update_history) {
   auto r = g_.r;
   auto m = g_.m;
   auto mat = g_.mat;
-  auto offsets = list_.offsets;
-  auto nb = list_.neighbors;
+  const ContactWalk walk{list_.offsets, list_.neighbors, static_cast<int>(params_.walls.size())};
   auto shear = list_.shear;
   auto roll = list_.roll;
   auto overlap = list_.overlap;
   auto coeff = coeff_;
   auto walls = walls_;
   auto wall_mat = wall_mat_;
-  auto wh = wall_hist_;
+  const WallHistory wh{wall_hist_};
   auto wt = wall_touch_;
   auto wc = wall_cand_;
   auto fs = f_scatter_;
   auto ts = t_scatter_;
-  const int nw = static_cast<int>(params_.walls.size());
   const std::uint32_t mask = wall_mask_;
   const double dt = params_.dt;
   const Vec3 g = params_.gravity;
@@ -537,132 +537,125 @@ void DemSolver::contact_kernel(bool update_history) {
         const int mati = mat(i);
         Vec3 Fi = mi * g + load3(ff, i);
         Vec3 Ti{};
-        for (int s = offsets(i); s < offsets(i + 1); ++s) {
-          const int j = nb(s);
-          const Vec3 d = xi - load3(x, j);
-          const double rj = r(j);
-          const double radsum = ri + rj;
-          const double rsq = dot(d, d);
-          if (rsq >= radsum * radsum) {
-            // Out of touch: the springs of this pair start afresh at the next contact.
-            if (update_history && overlap(s) != 0.0) {
-              overlap(s) = 0.0;
-              store3(shear, s, Vec3{});
-              if (with_roll) store3(roll, s, Vec3{});
-            }
-            continue;
-          }
-          const double rr = math::sqrt(rsq);
-          const double mj = m(j);
-          ContactState st;
-          st.en = (1.0 / rr) * d;
-          st.delta = radsum - rr;
-          st.reff = ri * rj / radsum;
-          st.meff = mi * mj / (mi + mj);
-          st.ri = ri;
-          st.rj = rj;
-          st.vi = vi;
-          st.vj = load3(v, j);
-          st.wi = wi;
-          st.wj = load3(w, j);
-          Vec3 sh = load3(shear, s);
-          Vec3 ro = with_roll ? load3(roll, s) : Vec3{};
-          const ContactResult c = hertz_mindlin(coeff(mati, mat(j)), st, dt, rolling, sh, ro);
-          // The overlap is the touch flag and the contact export (also at setup, so that the
-          // first contact snapshot and elastic energy see the initial contacts).
-          overlap(s) = st.delta;
-          if (update_history) {
-            store3(shear, s, sh);
-            if (with_roll) store3(roll, s, ro);
-          }
-          if (half_step) {
-            acc.v[0] += c.diss.normal;
-            acc.v[1] += c.diss.sliding;
-            acc.v[2] += c.diss.rolling;
-          }
-          if (exact) {
-            // Rate forces to the work count (i and j sides); spring cut-backs counted here.
-            acc.v[1] += c.cap.sliding;
-            acc.v[2] += c.cap.rolling;
-            const Vec3 fnd = c.fn_damp * st.en;
-            const Vec3 ent = cross(st.en, c.ft_damp);
-            const double dj[12] = {-fnd.x,       -fnd.y,       -fnd.z,      -c.ft_damp.x,
-                                   -c.ft_damp.y, -c.ft_damp.z, -rj * ent.x, -rj * ent.y,
-                                   -rj * ent.z,  -c.m_rate.x,  -c.m_rate.y, -c.m_rate.z};
-            const double di[12] = {fnd.x,       fnd.y,       fnd.z,       c.ft_damp.x,
-                                   c.ft_damp.y, c.ft_damp.z, -ri * ent.x, -ri * ent.y,
-                                   -ri * ent.z, c.m_rate.x,  c.m_rate.y,  c.m_rate.z};
-            auto da = dsc.access();
-            for (int k = 0; k < 12; ++k) {
-              Di[k] += di[k];
-              da(j, k) += dj[k];
-            }
-          }
-          Fi = Fi + c.F;
-          Ti = Ti + c.Ti;
-          fa(j, 0) -= c.F.x;
-          fa(j, 1) -= c.F.y;
-          fa(j, 2) -= c.F.z;
-          ta(j, 0) += c.Tj.x;
-          ta(j, 1) += c.Tj.y;
-          ta(j, 2) += c.Tj.z;
-        }
+        int touch = wt(i);
         // Walls: the same law with j of infinite radius and mass, at rest. Only the walls
         // within r + skin at the last list build can be touched (wall neighbour list).
-        int touch = wt(i);
         const std::uint32_t cand = static_cast<std::uint32_t>(wc(i)) & mask;
-        for (int q = 0; q < nw; ++q) {
-          if (!((cand >> q) & 1u)) continue;
-          Vec3 en;
-          const double delta = wall_overlap(walls(q), xi, ri, en);
-          if (delta <= 0.0) {
-            if (update_history && ((touch >> q) & 1)) {
-              for (int k = 0; k < 6; ++k) wh(i, 6 * q + k) = 0.0;
-              touch &= ~(1 << q);
-            }
-            continue;
-          }
-          ContactState st;
-          st.en = en;
-          st.delta = delta;
-          st.reff = ri;
-          st.meff = mi;
-          st.ri = ri;
-          st.rj = 0.0;
-          st.vi = vi;
-          st.vj = Vec3{};
-          st.wi = wi;
-          st.wj = Vec3{};
-          Vec3 sh{wh(i, 6 * q), wh(i, 6 * q + 1), wh(i, 6 * q + 2)};
-          Vec3 ro{wh(i, 6 * q + 3), wh(i, 6 * q + 4), wh(i, 6 * q + 5)};
-          const ContactResult c = hertz_mindlin(coeff(mati, wall_mat(q)), st, dt, rolling, sh, ro);
-          if (update_history) {
-            wh(i, 6 * q) = sh.x;
-            wh(i, 6 * q + 1) = sh.y;
-            wh(i, 6 * q + 2) = sh.z;
-            wh(i, 6 * q + 3) = ro.x;
-            wh(i, 6 * q + 4) = ro.y;
-            wh(i, 6 * q + 5) = ro.z;
-          }
-          if (half_step) {
-            acc.v[0] += c.diss.normal;
-            acc.v[1] += c.diss.sliding;
-            acc.v[2] += c.diss.rolling;
-          }
-          if (exact) {
-            acc.v[1] += c.cap.sliding;
-            acc.v[2] += c.cap.rolling;
-            const Vec3 fnd = c.fn_damp * en;
-            const Vec3 ent = cross(en, c.ft_damp);
-            const double di[12] = {fnd.x,       fnd.y,       fnd.z,       c.ft_damp.x,
-                                   c.ft_damp.y, c.ft_damp.z, -ri * ent.x, -ri * ent.y,
-                                   -ri * ent.z, c.m_rate.x,  c.m_rate.y,  c.m_rate.z};
-            for (int k = 0; k < 12; ++k) Di[k] += di[k];
-          }
-          touch |= (1 << q);
-          Fi = Fi + c.F;
-          Ti = Ti + c.Ti;
-        }
+        walk(
+            i, cand,
+            [&](int s, int j) HDZ_INLINE_LAMBDA {
+              const Vec3 d = xi - load3(x, j);
+              const double rj = r(j);
+              const double radsum = ri + rj;
+              const double rsq = dot(d, d);
+              if (rsq >= radsum * radsum) {
+                // Out of touch: the springs of this pair start afresh at the next contact.
+                if (update_history && overlap(s) != 0.0) {
+                  overlap(s) = 0.0;
+                  store3(shear, s, Vec3{});
+                  if (with_roll) store3(roll, s, Vec3{});
+                }
+                return;
+              }
+              const double rr = math::sqrt(rsq);
+              const double mj = m(j);
+              ContactState st;
+              st.en = (1.0 / rr) * d;
+              st.delta = radsum - rr;
+              st.reff = ri * rj / radsum;
+              st.meff = mi * mj / (mi + mj);
+              st.ri = ri;
+              st.rj = rj;
+              st.vi = vi;
+              st.vj = load3(v, j);
+              st.wi = wi;
+              st.wj = load3(w, j);
+              Vec3 sh = load3(shear, s);
+              Vec3 ro = with_roll ? load3(roll, s) : Vec3{};
+              const ContactResult c = hertz_mindlin(coeff(mati, mat(j)), st, dt, rolling, sh, ro);
+              // The overlap is the touch flag and the contact export (also at setup, so that the
+              // first contact snapshot and elastic energy see the initial contacts).
+              overlap(s) = st.delta;
+              if (update_history) {
+                store3(shear, s, sh);
+                if (with_roll) store3(roll, s, ro);
+              }
+              if (half_step) {
+                acc.v[0] += c.diss.normal;
+                acc.v[1] += c.diss.sliding;
+                acc.v[2] += c.diss.rolling;
+              }
+              if (exact) {
+                // Rate forces to the work count (i and j sides); spring cut-backs counted here.
+                acc.v[1] += c.cap.sliding;
+                acc.v[2] += c.cap.rolling;
+                const Vec3 fnd = c.fn_damp * st.en;
+                const Vec3 ent = cross(st.en, c.ft_damp);
+                const double dj[12] = {-fnd.x,       -fnd.y,       -fnd.z,      -c.ft_damp.x,
+                                       -c.ft_damp.y, -c.ft_damp.z, -rj * ent.x, -rj * ent.y,
+                                       -rj * ent.z,  -c.m_rate.x,  -c.m_rate.y, -c.m_rate.z};
+                const double di[12] = {fnd.x,       fnd.y,       fnd.z,       c.ft_damp.x,
+                                       c.ft_damp.y, c.ft_damp.z, -ri * ent.x, -ri * ent.y,
+                                       -ri * ent.z, c.m_rate.x,  c.m_rate.y,  c.m_rate.z};
+                auto da = dsc.access();
+                for (int k = 0; k < 12; ++k) {
+                  Di[k] += di[k];
+                  da(j, k) += dj[k];
+                }
+              }
+              Fi = Fi + c.F;
+              Ti = Ti + c.Ti;
+              fa(j, 0) -= c.F.x;
+              fa(j, 1) -= c.F.y;
+              fa(j, 2) -= c.F.z;
+              ta(j, 0) += c.Tj.x;
+              ta(j, 1) += c.Tj.y;
+              ta(j, 2) += c.Tj.z;
+            },
+            [&](int q) HDZ_INLINE_LAMBDA {
+              Vec3 en;
+              const double delta = wall_overlap(walls(q), xi, ri, en);
+              if (delta <= 0.0) {
+                if (update_history && ((touch >> q) & 1)) {
+                  wh.clear(i, q);
+                  touch &= ~(1 << q);
+                }
+                return;
+              }
+              ContactState st;
+              st.en = en;
+              st.delta = delta;
+              st.reff = ri;
+              st.meff = mi;
+              st.ri = ri;
+              st.rj = 0.0;
+              st.vi = vi;
+              st.vj = Vec3{};
+              st.wi = wi;
+              st.wj = Vec3{};
+              Vec3 sh = wh.shear(i, q);
+              Vec3 ro = wh.roll(i, q);
+              const ContactResult c = hertz_mindlin(coeff(mati, wall_mat(q)), st, dt, rolling, sh, ro);
+              if (update_history) wh.store(i, q, sh, ro);
+              if (half_step) {
+                acc.v[0] += c.diss.normal;
+                acc.v[1] += c.diss.sliding;
+                acc.v[2] += c.diss.rolling;
+              }
+              if (exact) {
+                acc.v[1] += c.cap.sliding;
+                acc.v[2] += c.cap.rolling;
+                const Vec3 fnd = c.fn_damp * en;
+                const Vec3 ent = cross(en, c.ft_damp);
+                const double di[12] = {fnd.x,       fnd.y,       fnd.z,       c.ft_damp.x,
+                                       c.ft_damp.y, c.ft_damp.z, -ri * ent.x, -ri * ent.y,
+                                       -ri * ent.z, c.m_rate.x,  c.m_rate.y,  c.m_rate.z};
+                for (int k = 0; k < 12; ++k) Di[k] += di[k];
+              }
+              touch |= (1 << q);
+              Fi = Fi + c.F;
+              Ti = Ti + c.Ti;
+            });
         wt(i) = touch;
         store3(f, i, Fi);
         store3(t, i, Ti);
@@ -717,55 +710,50 @@ ElasticEnergy DemSolver::elastic_energy() const {
   auto x = g_.x;
   auto r = g_.r;
   auto mat = g_.mat;
-  auto offsets = list_.offsets;
-  auto nb = list_.neighbors;
+  const ContactWalk walk{list_.offsets, list_.neighbors, static_cast<int>(params_.walls.size())};
   auto shear = list_.shear;
   auto roll = list_.roll;
   auto overlap = list_.overlap;
   auto coeff = coeff_;
   auto walls = walls_;
   auto wall_mat = wall_mat_;
-  auto wh = wall_hist_;
+  const WallHistory wh{wall_hist_};
   auto wt = wall_touch_;
-  const int nw = static_cast<int>(params_.walls.size());
   const std::uint32_t mask = wall_mask_;
   const RollingModel rolling = params_.rolling;
   const bool with_roll = rolling == RollingModel::epsd2;
   Sum3 e;
   // The overlaps, springs and touch flags are those of the last force computation, i.e. of the
-  // current positions (the analysis is called between steps).
+  // current positions (the analysis is called between steps): the pairs in touch by their stored
+  // overlap, the walls by their touch flags.
   Kokkos::parallel_reduce(
       "hdz::dem::elastic_energy", Kokkos::RangePolicy<ExecSpace>(0, g_.n_owned),
       KOKKOS_LAMBDA(int i, Sum3& acc) {
         const double ri = r(i);
         const int mati = mat(i);
-        for (int s = offsets(i); s < offsets(i + 1); ++s) {
-          const double delta = overlap(s);
-          if (!(delta > 0.0)) continue;
-          const int j = nb(s);
-          const double rj = r(j);
-          const Vec3 ro = with_roll ? load3(roll, s) : Vec3{};
-          const ElasticEnergy c = contact_elastic_energy(coeff(mati, mat(j)), ri * rj / (ri + rj), delta,
-                                                         rolling, load3(shear, s), ro);
-          acc.v[0] += c.normal;
-          acc.v[1] += c.tangential;
-          acc.v[2] += c.rolling;
-        }
-        const std::uint32_t touch = static_cast<std::uint32_t>(wt(i)) & mask;
-        if (touch == 0) return;
         const Vec3 xi = load3(x, i);
-        for (int q = 0; q < nw; ++q) {
-          if (!((touch >> q) & 1u)) continue;
-          Vec3 en;
-          const double delta = wall_overlap(walls(q), xi, ri, en);
-          const Vec3 sh{wh(i, 6 * q), wh(i, 6 * q + 1), wh(i, 6 * q + 2)};
-          const Vec3 ro{wh(i, 6 * q + 3), wh(i, 6 * q + 4), wh(i, 6 * q + 5)};
-          const ElasticEnergy c =
-              contact_elastic_energy(coeff(mati, wall_mat(q)), ri, delta, rolling, sh, ro);
-          acc.v[0] += c.normal;
-          acc.v[1] += c.tangential;
-          acc.v[2] += c.rolling;
-        }
+        walk(
+            i, static_cast<std::uint32_t>(wt(i)) & mask,
+            [&](int s, int j) HDZ_INLINE_LAMBDA {
+              const double delta = overlap(s);
+              if (!(delta > 0.0)) return;
+              const double rj = r(j);
+              const Vec3 ro = with_roll ? load3(roll, s) : Vec3{};
+              const ElasticEnergy c = contact_elastic_energy(coeff(mati, mat(j)), ri * rj / (ri + rj), delta,
+                                                             rolling, load3(shear, s), ro);
+              acc.v[0] += c.normal;
+              acc.v[1] += c.tangential;
+              acc.v[2] += c.rolling;
+            },
+            [&](int q) HDZ_INLINE_LAMBDA {
+              Vec3 en;
+              const double delta = wall_overlap(walls(q), xi, ri, en);
+              const ElasticEnergy c = contact_elastic_energy(coeff(mati, wall_mat(q)), ri, delta, rolling,
+                                                             wh.shear(i, q), wh.roll(i, q));
+              acc.v[0] += c.normal;
+              acc.v[1] += c.tangential;
+              acc.v[2] += c.rolling;
+            });
       },
       Kokkos::Sum<Sum3>(e));
   Kokkos::Profiling::popRegion();
@@ -788,24 +776,25 @@ Vec3 DemSolver::momentum() const {
 double DemSolver::max_overlap_ratio() const {
   auto x = g_.x;
   auto r = g_.r;
-  auto offsets = list_.offsets;
-  auto nb = list_.neighbors;
+  const ContactWalk walk{list_.offsets, list_.neighbors, static_cast<int>(params_.walls.size())};
   auto overlap = list_.overlap;
   auto walls = walls_;
-  const int nw = static_cast<int>(params_.walls.size());
   const std::uint32_t mask = wall_mask_;
   double mx = 0;
+  // The pairs by their stored overlap, every active wall by its geometry now.
   Kokkos::parallel_reduce(
       "hdz::dem::max_overlap", Kokkos::RangePolicy<ExecSpace>(0, g_.n_owned),
       KOKKOS_LAMBDA(int i, double& a) {
-        for (int s = offsets(i); s < offsets(i + 1); ++s)
-          if (overlap(s) > 0) a = math::fmax(a, overlap(s) / math::fmin(r(i), r(nb(s))));
-        for (int q = 0; q < nw; ++q) {
-          if (!((mask >> q) & 1u)) continue;
-          Vec3 en;
-          const double d = wall_overlap(walls(q), load3(x, i), r(i), en);
-          if (d > 0) a = math::fmax(a, d / r(i));
-        }
+        walk(
+            i, mask,
+            [&](int s, int j) HDZ_INLINE_LAMBDA {
+              if (overlap(s) > 0) a = math::fmax(a, overlap(s) / math::fmin(r(i), r(j)));
+            },
+            [&](int q) HDZ_INLINE_LAMBDA {
+              Vec3 en;
+              const double d = wall_overlap(walls(q), load3(x, i), r(i), en);
+              if (d > 0) a = math::fmax(a, d / r(i));
+            });
       },
       Kokkos::Max<double>(mx));
   return mx;
