@@ -70,7 +70,7 @@ struct GrainPass {
   Kokkos::View<int*, MemSpace> id_offsets;
   int n_groups = 0;
   // scatter target; the gauge bins' tops (maxima) are the last nb values of the reduction
-  Kokkos::Experimental::ScatterView<double*, Kokkos::LayoutRight, ExecSpace> acc;
+  ScatterOf<Kokkos::View<double*, Kokkos::LayoutRight, MemSpace>> acc;
   int off_gauge = 0, off_hist = 0, off_tensor = 0, off_top = 0;
 
   KOKKOS_INLINE_FUNCTION bool is_max(int k) const { return k == front_slot || k >= off_top; }

@@ -8,9 +8,9 @@
 #include <vector>
 
 #include <Kokkos_Core.hpp>
-#include <Kokkos_ScatterView.hpp>
 
 #include "src/analysis/analysis_types.hpp"
+#include "src/core_base/scatter_reduce.hpp"
 #include "src/dem/dem_solver.hpp"
 #include "src/dem/grains.hpp"
 
@@ -73,7 +73,7 @@ class InSituAnalysis {
 
  private:
   using FlatView = Kokkos::View<double*, Kokkos::LayoutRight, MemSpace>;
-  using FlatScatter = Kokkos::Experimental::ScatterView<double*, Kokkos::LayoutRight, ExecSpace>;
+  using FlatScatter = ScatterOf<FlatView>;
 
   AnalysisGeometry geom_;
   AnalysisParams params_;

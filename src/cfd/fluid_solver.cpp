@@ -9,36 +9,9 @@
 #include "kernels/cfd/upwind_tvd.hpp"
 #include "kernels/cfd/viscous_stress.hpp"
 #include "src/cfd/launch.hpp"
+#include "src/core_base/scatter_reduce.hpp"
 
 namespace hdz::cfd {
-namespace detail {
-/// Two sums in one reduction (the CG update's r.r and r.z).
-struct Sum2 {
-  double v[2];
-  KOKKOS_INLINE_FUNCTION Sum2() { v[0] = v[1] = 0.0; }
-  KOKKOS_INLINE_FUNCTION Sum2& operator+=(const Sum2& o) {
-    v[0] += o.v[0];
-    v[1] += o.v[1];
-    return *this;
-  }
-  KOKKOS_INLINE_FUNCTION void operator+=(const volatile Sum2& o) volatile {
-    v[0] += o.v[0];
-    v[1] += o.v[1];
-  }
-};
-}  // namespace detail
-}  // namespace hdz::cfd
-
-namespace Kokkos {
-template <>
-struct reduction_identity<hdz::cfd::detail::Sum2> {
-  KOKKOS_FORCEINLINE_FUNCTION static hdz::cfd::detail::Sum2 sum() { return hdz::cfd::detail::Sum2(); }
-};
-}  // namespace Kokkos
-
-namespace hdz::cfd {
-
-using detail::Sum2;
 
 namespace {
 

@@ -2,21 +2,19 @@
 // fraction, and the interpolation back to the grains (see void_fraction.hpp).
 #include "src/coupling/void_fraction.hpp"
 
-#include <Kokkos_ScatterView.hpp>
 #include <cmath>
 #include <stdexcept>
 #include <string>
 
 #include "kernels/coupling/smoothing_kernel.hpp"
+#include "src/core_base/scatter_reduce.hpp"
 
 namespace hdz {
 namespace coupling {
 
 namespace {
-using Scatter1 =
-    Kokkos::Experimental::ScatterView<double***, typename cfd::Field3<>::array_layout, ExecSpace>;
-using Scatter3 =
-    Kokkos::Experimental::ScatterView<double*** [3], typename CellVec3<>::array_layout, ExecSpace>;
+using Scatter1 = ScatterOf<cfd::Field3<>>;
+using Scatter3 = ScatterOf<CellVec3<>>;
 }  // namespace
 
 void check_smoothing(const cfd::MacGrid& g, const SmoothingParams& sp) {

@@ -9,59 +9,10 @@
 #include "kernels/dem/contact_walk.hpp"
 #include "kernels/dem/hertz_mindlin.hpp"
 #include "kernels/dem/wall_geometry.hpp"
+#include "src/core_base/scatter_reduce.hpp"
 
 namespace hdz {
 namespace dem {
-namespace detail {
-/// Three sums in one reduction (Kokkos 3.4 needs the volatile join).
-struct Sum6 {
-  double v[6];
-  KOKKOS_INLINE_FUNCTION Sum6() {
-    for (int k = 0; k < 6; ++k) v[k] = 0;
-  }
-  KOKKOS_INLINE_FUNCTION Sum6& operator+=(const Sum6& o) {
-    for (int k = 0; k < 6; ++k) v[k] += o.v[k];
-    return *this;
-  }
-  KOKKOS_INLINE_FUNCTION void operator+=(const volatile Sum6& o) volatile {
-    for (int k = 0; k < 6; ++k) v[k] += o.v[k];
-  }
-};
-
-struct Sum3 {
-  double v[3];
-  KOKKOS_INLINE_FUNCTION Sum3() { v[0] = v[1] = v[2] = 0; }
-  KOKKOS_INLINE_FUNCTION Sum3& operator+=(const Sum3& o) {
-    v[0] += o.v[0];
-    v[1] += o.v[1];
-    v[2] += o.v[2];
-    return *this;
-  }
-  KOKKOS_INLINE_FUNCTION void operator+=(const volatile Sum3& o) volatile {
-    v[0] += o.v[0];
-    v[1] += o.v[1];
-    v[2] += o.v[2];
-  }
-};
-}  // namespace detail
-}  // namespace dem
-}  // namespace hdz
-
-namespace Kokkos {
-template <>
-struct reduction_identity<hdz::dem::detail::Sum3> {
-  KOKKOS_FORCEINLINE_FUNCTION static hdz::dem::detail::Sum3 sum() { return hdz::dem::detail::Sum3(); }
-};
-template <>
-struct reduction_identity<hdz::dem::detail::Sum6> {
-  KOKKOS_FORCEINLINE_FUNCTION static hdz::dem::detail::Sum6 sum() { return hdz::dem::detail::Sum6(); }
-};
-}  // namespace Kokkos
-
-namespace hdz {
-namespace dem {
-using detail::Sum3;
-using detail::Sum6;
 
 namespace {
 // A View of V's shape with the default layout of memory space MS (host mirrors of GPU Views are

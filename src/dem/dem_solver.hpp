@@ -2,13 +2,13 @@
 // velocity Verlet, Hertz-Mindlin contacts, walls, neighbour list, outflow, checkpoints).
 #pragma once
 
-#include <Kokkos_ScatterView.hpp>
 #include <cstdint>
 #include <memory>
 #include <string>
 #include <utility>
 #include <vector>
 
+#include "src/core_base/scatter_reduce.hpp"
 #include "src/dem/dem_params.hpp"
 #include "src/dem/grains.hpp"
 #include "src/dem/half_kick.hpp"
@@ -144,13 +144,11 @@ class DemSolver {
   std::shared_ptr<HalfKick> kick_;  // the velocity half kicks, when another component takes them
   Vec3View<> x_ref_;
   Vec3View<> f_pair_, t_pair_;  // scatter targets of the j-side contributions
-  using Scatter3 =
-      Kokkos::Experimental::ScatterView<double* [3], typename Vec3View<>::array_layout, ExecSpace>;
+  using Scatter3 = ScatterOf<Vec3View<>>;
   Scatter3 f_scatter_, t_scatter_;
   // Per grain, the rate-dissipative forces and torques of the last compute_forces (DissView):
   // their work with the end-of-step velocities is counted in integrate_final.
-  using Scatter12 =
-      Kokkos::Experimental::ScatterView<double* [12], typename Vec3View<>::array_layout, ExecSpace>;
+  using Scatter12 = ScatterOf<DissView>;
   DissView diss_force_, diss_pair_;
   Scatter12 diss_scatter_;
   bool diss_ready_ = false;             // diss_force_ holds the forces of this step, not yet counted
