@@ -8,6 +8,7 @@
 
 #include <Kokkos_Core.hpp>
 
+#include "kernels/dem/sphere.hpp"
 #include "src/core_base/types.hpp"
 
 namespace hdz::analysis {
@@ -20,8 +21,8 @@ enum class Normalization : int {
 /// Space dimension D of the temperature definition.
 constexpr double temperature_dimension = 3.0;
 
-/// Moment of inertia of a solid sphere, I = 2 m r^2 / 5.
-KOKKOS_INLINE_FUNCTION double sphere_inertia(double m, double r) { return 0.4 * m * r * r; }
+/// Moment of inertia of a solid sphere, I = 2 m r^2 / 5 (kernels/dem/sphere.hpp).
+using dem::sphere_inertia;
 
 /// The prefactor C of the temperatures for a window of n grains with total mass sum_m.
 KOKKOS_INLINE_FUNCTION double temperature_prefactor(Normalization norm, double n, double sum_m) {

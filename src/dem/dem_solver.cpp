@@ -8,6 +8,7 @@
 
 #include "kernels/dem/contact_walk.hpp"
 #include "kernels/dem/hertz_mindlin.hpp"
+#include "kernels/dem/sphere.hpp"
 #include "kernels/dem/wall_geometry.hpp"
 #include "src/core_base/scatter_reduce.hpp"
 
@@ -194,7 +195,7 @@ void DemSolver::integrate_initial() {
       "hdz::dem::integrate_initial", Kokkos::RangePolicy<ExecSpace>(0, g_.n_owned),
       KOKKOS_LAMBDA(int i, double& mx) {
         const double dtfm = dtf / m(i);
-        const double dtirotate = dtf / (0.4 * r(i) * r(i) * m(i));
+        const double dtirotate = dtf / sphere_inertia_kick_order(m(i), r(i));
         double d2 = 0;
         for (int d = 0; d < 3; ++d) {
           if (!hooked) v(i, d) += dtfm * f(i, d);
@@ -225,7 +226,7 @@ void DemSolver::integrate_final() {
   Kokkos::parallel_for(
       "hdz::dem::integrate_final", Kokkos::RangePolicy<ExecSpace>(0, g_.n_owned), KOKKOS_LAMBDA(int i) {
         const double dtfm = dtf / m(i);
-        const double dtirotate = dtf / (0.4 * r(i) * r(i) * m(i));
+        const double dtirotate = dtf / sphere_inertia_kick_order(m(i), r(i));
         for (int d = 0; d < 3; ++d) {
           if (!hooked) v(i, d) += dtfm * f(i, d);
           w(i, d) += dtirotate * t(i, d);
@@ -265,7 +266,7 @@ void DemSolver::count_dissipative_work(bool setup) {
   Kokkos::parallel_reduce(
       "hdz::dem::dissipative_work", Kokkos::RangePolicy<ExecSpace>(0, g_.n_owned),
       KOKKOS_LAMBDA(int i, Sum6& acc) {
-        const double qm = q / m(i), qi = q / (0.4 * r(i) * r(i) * m(i));
+        const double qm = q / m(i), qi = q / sphere_inertia_kick_order(m(i), r(i));
         const Vec3 vi = load3(v, i), wi = load3(w, i);
         const Vec3 dv = qm * load3(f, i), dw = qi * load3(t, i);  // (dt/4m) F_tot, (dt/4I) T_tot
         const Vec3 fn{df(i, 0), df(i, 1), df(i, 2)}, ft{df(i, 3), df(i, 4), df(i, 5)};
@@ -649,7 +650,7 @@ Energies DemSolver::energies() const {
       KOKKOS_LAMBDA(int i, Sum3& a) {
         const Vec3 vi = load3(v, i), wi = load3(w, i);
         a.v[0] += 0.5 * m(i) * dot(vi, vi);
-        a.v[1] += 0.5 * 0.4 * m(i) * r(i) * r(i) * dot(wi, wi);
+        a.v[1] += 0.5 * sphere_inertia(m(i), r(i)) * dot(wi, wi);
         a.v[2] -= m(i) * dot(g, load3(x, i));
       },
       Kokkos::Sum<Sum3>(s));
