@@ -11,7 +11,7 @@
 
 #include "src/analysis/analysis_types.hpp"
 #include "src/core_base/scatter_reduce.hpp"
-#include "src/dem/dem_solver.hpp"
+#include "src/dem/contact_list.hpp"
 #include "src/dem/grains.hpp"
 
 namespace hdz::analysis {

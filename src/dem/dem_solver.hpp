@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "src/core_base/scatter_reduce.hpp"
+#include "src/dem/contact_list.hpp"
 #include "src/dem/dem_params.hpp"
 #include "src/dem/grains.hpp"
 #include "src/dem/half_kick.hpp"
@@ -26,15 +27,6 @@ struct Energies {
 struct OutflowStats {
   std::int64_t grains_removed = 0;
   double mass_removed = 0;  ///< [kg]
-};
-
-/// Grain-grain contacts for the analysis: row i of the CSR half list holds slots
-/// [offsets(i), offsets(i+1)); slot s pairs i with neighbors(s) and is a contact when
-/// overlap(s) > 0; the normal is (x_i - x_j)/|x_i - x_j|.
-struct ContactList {
-  IntView<> offsets, neighbors;
-  ScalarView<> overlap;
-  int n_grains = 0;
 };
 
 /// The complete state on the host, enough to resume bit for bit.
