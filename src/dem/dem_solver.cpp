@@ -1,66 +1,19 @@
-// DemSolver implementation: LIGGGHTS nve/sphere velocity Verlet, the contact loop over the
-// Verlet half list and the walls, neighbour maintenance (outflow, re-sort, rebuild), reductions
-// and checkpoints.
+// DemSolver implementation: LIGGGHTS nve/sphere velocity Verlet, neighbour maintenance (outflow,
+// re-sort, rebuild), the dynamic reductions and checkpoints. The contact kernel and the reductions
+// over the contacts are in dem_solver_contacts.cpp.
 #include "src/dem/dem_solver.hpp"
 
 #include <cstdio>
 #include <stdexcept>
 
+#include "kernels/dem/contact_walk.hpp"
 #include "kernels/dem/hertz_mindlin.hpp"
+#include "kernels/dem/sphere.hpp"
 #include "kernels/dem/wall_geometry.hpp"
+#include "src/core_base/scatter_reduce.hpp"
 
 namespace hdz {
 namespace dem {
-namespace detail {
-/// Three sums in one reduction (Kokkos 3.4 needs the volatile join).
-struct Sum6 {
-  double v[6];
-  KOKKOS_INLINE_FUNCTION Sum6() {
-    for (int k = 0; k < 6; ++k) v[k] = 0;
-  }
-  KOKKOS_INLINE_FUNCTION Sum6& operator+=(const Sum6& o) {
-    for (int k = 0; k < 6; ++k) v[k] += o.v[k];
-    return *this;
-  }
-  KOKKOS_INLINE_FUNCTION void operator+=(const volatile Sum6& o) volatile {
-    for (int k = 0; k < 6; ++k) v[k] += o.v[k];
-  }
-};
-
-struct Sum3 {
-  double v[3];
-  KOKKOS_INLINE_FUNCTION Sum3() { v[0] = v[1] = v[2] = 0; }
-  KOKKOS_INLINE_FUNCTION Sum3& operator+=(const Sum3& o) {
-    v[0] += o.v[0];
-    v[1] += o.v[1];
-    v[2] += o.v[2];
-    return *this;
-  }
-  KOKKOS_INLINE_FUNCTION void operator+=(const volatile Sum3& o) volatile {
-    v[0] += o.v[0];
-    v[1] += o.v[1];
-    v[2] += o.v[2];
-  }
-};
-}  // namespace detail
-}  // namespace dem
-}  // namespace hdz
-
-namespace Kokkos {
-template <>
-struct reduction_identity<hdz::dem::detail::Sum3> {
-  KOKKOS_FORCEINLINE_FUNCTION static hdz::dem::detail::Sum3 sum() { return hdz::dem::detail::Sum3(); }
-};
-template <>
-struct reduction_identity<hdz::dem::detail::Sum6> {
-  KOKKOS_FORCEINLINE_FUNCTION static hdz::dem::detail::Sum6 sum() { return hdz::dem::detail::Sum6(); }
-};
-}  // namespace Kokkos
-
-namespace hdz {
-namespace dem {
-using detail::Sum3;
-using detail::Sum6;
 
 namespace {
 // A View of V's shape with the default layout of memory space MS (host mirrors of GPU Views are
@@ -135,8 +88,9 @@ void DemSolver::set_grains(const HostGrains& hg) {
   g_tmp_ = Grains(cap, "hdz::dem::grains_tmp");
   deep_copy_grains(g_, hg);
   const int nw = static_cast<int>(params_.walls.size());
-  wall_hist_ = Kokkos::View<double**, MemSpace>("hdz::dem::wall_history", cap, 6 * nw);
-  wall_hist_tmp_ = Kokkos::View<double**, MemSpace>("hdz::dem::wall_history_tmp", cap, 6 * nw);
+  wall_hist_ = Kokkos::View<double**, MemSpace>("hdz::dem::wall_history", cap, WallHistory::columns(nw));
+  wall_hist_tmp_ =
+      Kokkos::View<double**, MemSpace>("hdz::dem::wall_history_tmp", cap, WallHistory::columns(nw));
   wall_touch_ = IntView<>("hdz::dem::wall_touch", cap);
   wall_touch_tmp_ = IntView<>("hdz::dem::wall_touch_tmp", cap);
   wall_cand_ = IntView<>("hdz::dem::wall_candidates", cap);
@@ -146,8 +100,7 @@ void DemSolver::set_grains(const HostGrains& hg) {
   f_scatter_ = Scatter3(f_pair_);
   t_scatter_ = Scatter3(t_pair_);
   allocate_dissipation(cap);
-  drag_ = drag_tmp_ = Kokkos::View<double**, MemSpace>();
-  fluid_work_ = 0;
+  kick_.reset();
   list_ = NeighborList();
   step_ = 0;
   last_sort_step_ = 0;
@@ -208,14 +161,14 @@ void DemSolver::update_wall_mask() {
   const std::uint32_t removed = wall_mask_ & ~mask;
   if (removed && step_ > 0) {
     // A removed wall leaves no history behind.
-    auto wh = wall_hist_;
+    const WallHistory wh{wall_hist_};
     auto wt = wall_touch_;
     const int nw = static_cast<int>(params_.walls.size());
     Kokkos::parallel_for(
         "hdz::dem::clear_wall_history", Kokkos::RangePolicy<ExecSpace>(0, g_.n_owned), KOKKOS_LAMBDA(int i) {
           for (int w = 0; w < nw; ++w)
             if ((removed >> w) & 1u) {
-              for (int k = 0; k < 6; ++k) wh(i, 6 * w + k) = 0;
+              wh.clear(i, w);
               wt(i) &= ~(1 << w);
             }
         });
@@ -235,18 +188,18 @@ void DemSolver::integrate_initial() {
   auto xr = x_ref_;
   const double dt = params_.dt, dtf = 0.5 * params_.dt;
   const double x_end = params_.x_end;
-  const bool drag = drag_enabled();
-  if (drag) drag_half_kick();  // the velocity half kick, with the implicit drag
+  const bool hooked = kick_ != nullptr;
+  if (hooked) take_half_kick();  // the velocity half kick, taken by the hook (the fluid's drag)
   double d2max = 0;
   // LIGGGHTS fix nve/sphere initial_integrate; the displacement since the last build rides along.
   Kokkos::parallel_reduce(
       "hdz::dem::integrate_initial", Kokkos::RangePolicy<ExecSpace>(0, g_.n_owned),
       KOKKOS_LAMBDA(int i, double& mx) {
         const double dtfm = dtf / m(i);
-        const double dtirotate = dtf / (0.4 * r(i) * r(i) * m(i));
+        const double dtirotate = dtf / sphere_inertia_kick_order(m(i), r(i));
         double d2 = 0;
         for (int d = 0; d < 3; ++d) {
-          if (!drag) v(i, d) += dtfm * f(i, d);
+          if (!hooked) v(i, d) += dtfm * f(i, d);
           x(i, d) += dt * v(i, d);
           w(i, d) += dtirotate * t(i, d);
           const double dd = x(i, d) - xr(i, d);
@@ -269,14 +222,14 @@ void DemSolver::integrate_final() {
   auto m = g_.m;
   auto r = g_.r;
   const double dtf = 0.5 * params_.dt;
-  const bool drag = drag_enabled();
-  if (drag) drag_half_kick();
+  const bool hooked = kick_ != nullptr;
+  if (hooked) take_half_kick();
   Kokkos::parallel_for(
       "hdz::dem::integrate_final", Kokkos::RangePolicy<ExecSpace>(0, g_.n_owned), KOKKOS_LAMBDA(int i) {
         const double dtfm = dtf / m(i);
-        const double dtirotate = dtf / (0.4 * r(i) * r(i) * m(i));
+        const double dtirotate = dtf / sphere_inertia_kick_order(m(i), r(i));
         for (int d = 0; d < 3; ++d) {
-          if (!drag) v(i, d) += dtfm * f(i, d);
+          if (!hooked) v(i, d) += dtfm * f(i, d);
           w(i, d) += dtirotate * t(i, d);
         }
       });
@@ -285,74 +238,10 @@ void DemSolver::integrate_final() {
   Kokkos::Profiling::popRegion();
 }
 
-void DemSolver::total_fluid_force(Vec3View<>& out) const {
-  if (out.extent(0) < static_cast<std::size_t>(g_.capacity()))
-    out = Vec3View<>("hdz::dem::total_fluid_force", g_.capacity());
-  auto ff = g_.f_fluid;
-  auto v = g_.v;
-  auto S = drag_;
-  const bool drag = drag_enabled();
-  Kokkos::parallel_for(
-      "hdz::dem::total_fluid_force", Kokkos::RangePolicy<ExecSpace>(0, g_.n_owned), KOKKOS_LAMBDA(int i) {
-        for (int d = 0; d < 3; ++d)
-          out(i, d) = ff(i, d) + (drag ? S(i, drag_beta) * (S(i, drag_up + d) - v(i, d)) : 0.0);
-      });
-}
-
-void DemSolver::enable_drag() {
-  drag_ = Kokkos::View<double**, MemSpace>("hdz::dem::drag", g_.capacity(), static_cast<int>(drag_cols));
-  drag_tmp_ =
-      Kokkos::View<double**, MemSpace>("hdz::dem::drag_tmp", g_.capacity(), static_cast<int>(drag_cols));
-}
-
-// One velocity half kick h = dt/2 with the held drag taken implicitly. The grain (mass m, velocity
-// v, the other forces F of the step) and its partner, the share m_f of the fluid's mass that the
-// exchange assigned to it (velocity u_p), exchange the drag beta (u_p - v) by backward Euler:
-//   v' = v + h F/m + J/m,  u_p' = u_p - J/m_f,  J = h beta (u_p' - v'),
-// so (u_p' - v') = (u_p - v - h F/m) / (1 + h beta (1/m + 1/m_f)). The pair's momentum is exact,
-// the relative velocity cannot overshoot however stiff the drag (beta dt / m is 10^2 - 10^5 in the
-// slurry), and the impulses J summed over the exchange interval are what the fluid receives back.
-// The work of the fluid forces is counted exactly per kick: m (v'^2 - v^2)/2 = (h F + J).(v + v')/2,
-// of which (h F_fluid + J).(v + v')/2 is theirs. The contact damping and friction of the kick are
-// counted the same way, h F_diss.(v + v')/2 (count_dissipative_work leaves the translational part
-// to this kick when the drag is on: its reconstruction of the kick, v' - v = h F/m, does not hold
-// once the drag takes J/m out of it, and the wet budget drifted by watts).
-void DemSolver::drag_half_kick() {
-  auto v = g_.v;
-  auto f = g_.f;
-  auto ff = g_.f_fluid;
-  auto m = g_.m;
-  auto S = drag_;
-  auto df = diss_force_;
-  const bool count = df.extent(0) > 0;
-  const double h = 0.5 * params_.dt;
-  Sum6 sum;
-  Kokkos::parallel_reduce(
-      "hdz::dem::drag_half_kick", Kokkos::RangePolicy<ExecSpace>(0, g_.n_owned),
-      KOKKOS_LAMBDA(int i, Sum6& acc) {
-        const double mi = m(i), beta = S(i, drag_beta), imf = S(i, drag_inv_mf);
-        const double den = 1.0 + h * beta * (1.0 / mi + imf);
-        for (int d = 0; d < 3; ++d) {
-          const double a = f(i, d) / mi;
-          const double rel = (S(i, drag_up + d) - v(i, d) - h * a) / den;
-          const double J = h * beta * rel;
-          const double v0 = v(i, d);
-          const double v1 = v0 + h * a + J / mi;
-          v(i, d) = v1;
-          S(i, drag_up + d) -= J * imf;
-          S(i, drag_impulse + d) += J;
-          const double vm = 0.5 * (v0 + v1);
-          acc.v[0] += (h * ff(i, d) + J) * vm;
-          if (count) {
-            acc.v[1] -= h * df(i, d) * vm;      // normal damping
-            acc.v[2] -= h * df(i, 3 + d) * vm;  // tangential damping and sliding
-          }
-        }
-      },
-      Kokkos::Sum<Sum6>(sum));
-  fluid_work_ += sum.v[0];
-  dissipated_[0] += sum.v[1];
-  dissipated_[1] += sum.v[2];
+void DemSolver::take_half_kick() {
+  const KickDissipation d = kick_->half_kick(g_, 0.5 * params_.dt, diss_force_);
+  dissipated_[0] += d.normal;
+  dissipated_[1] += d.sliding;
 }
 
 // The kinetic energy that a force F of step n+1 (acting on v, and a torque on w) changes over its
@@ -372,13 +261,13 @@ void DemSolver::count_dissipative_work(bool setup) {
   auto r = g_.r;
   auto df = diss_force_;
   const double q = 0.25 * params_.dt;
-  // With the drag on, the half kicks count the translational part themselves (drag_half_kick).
-  const double tr_on = drag_enabled() ? 0.0 : 1.0;
+  // With a half-kick hook, the kicks count the translational part themselves (half_kick.hpp).
+  const double tr_on = kick_ ? 0.0 : 1.0;
   Sum6 sum;
   Kokkos::parallel_reduce(
       "hdz::dem::dissipative_work", Kokkos::RangePolicy<ExecSpace>(0, g_.n_owned),
       KOKKOS_LAMBDA(int i, Sum6& acc) {
-        const double qm = q / m(i), qi = q / (0.4 * r(i) * r(i) * m(i));
+        const double qm = q / m(i), qi = q / sphere_inertia_kick_order(m(i), r(i));
         const Vec3 vi = load3(v, i), wi = load3(w, i);
         const Vec3 dv = qm * load3(f, i), dw = qi * load3(t, i);  // (dt/4m) F_tot, (dt/4I) T_tot
         const Vec3 fn{df(i, 0), df(i, 1), df(i, 2)}, ft{df(i, 3), df(i, 4), df(i, 5)};
@@ -417,9 +306,6 @@ void DemSolver::apply_order(const IntView<>& old_index, int n_new) {
   auto wt = wall_touch_;
   auto wt2 = wall_touch_tmp_;
   const int ncol = static_cast<int>(wall_hist_.extent(1));
-  auto dg = drag_;
-  auto dg2 = drag_tmp_;
-  const int ndrag = static_cast<int>(drag_.extent(1));
   Kokkos::parallel_for(
       "hdz::dem::gather_grains", Kokkos::RangePolicy<ExecSpace>(0, n_new), KOKKOS_LAMBDA(int i) {
         const int o = old_index(i);
@@ -436,7 +322,6 @@ void DemSolver::apply_order(const IntView<>& old_index, int n_new) {
         d.mat(i) = s.mat(o);
         d.gid(i) = s.gid(o);
         for (int k = 0; k < ncol; ++k) wh2(i, k) = wh(o, k);
-        for (int k = 0; k < ndrag; ++k) dg2(i, k) = dg(o, k);
         wt2(i) = wt(o);
       });
   g_tmp_.n_owned = n_new;
@@ -444,8 +329,8 @@ void DemSolver::apply_order(const IntView<>& old_index, int n_new) {
   std::swap(g_, g_tmp_);
   std::swap(wall_hist_, wall_hist_tmp_);
   std::swap(wall_touch_, wall_touch_tmp_);
-  std::swap(drag_, drag_tmp_);
   g_tmp_.n_owned = 0;
+  if (kick_) kick_->gather(old_index, n_new);
 }
 
 void DemSolver::rebuild(bool allow_sort) {
@@ -537,220 +422,6 @@ void DemSolver::update_wall_candidates() {
       });
 }
 
-void DemSolver::compute_forces() { compute_forces_impl(true); }
-
-void DemSolver::compute_forces_impl(bool update_history) {
-  Kokkos::Profiling::pushRegion("hdz::dem::compute_forces");
-  // The counting mode is a template argument: a runtime switch in the innermost loop cost 13-15 %
-  // of the contact kernel with the count off (registers kept for the unused per-grain sums).
-  if (!params_.track_dissipation)
-    contact_kernel<DissCount::none>(update_history);
-  else if (params_.exact_dissipation)
-    contact_kernel<DissCount::end_of_step>(update_history);
-  else
-    contact_kernel<DissCount::half_step>(update_history);
-  Kokkos::Profiling::popRegion();
-}
-
-template <DemSolver::DissCount Count>
-void DemSolver::contact_kernel(bool update_history) {
-  auto x = g_.x;
-  auto v = g_.v;
-  auto w = g_.w;
-  auto f = g_.f;
-  auto t = g_.t;
-  auto ff = g_.f_fluid;
-  auto r = g_.r;
-  auto m = g_.m;
-  auto mat = g_.mat;
-  auto offsets = list_.offsets;
-  auto nb = list_.neighbors;
-  auto shear = list_.shear;
-  auto roll = list_.roll;
-  auto overlap = list_.overlap;
-  auto coeff = coeff_;
-  auto walls = walls_;
-  auto wall_mat = wall_mat_;
-  auto wh = wall_hist_;
-  auto wt = wall_touch_;
-  auto wc = wall_cand_;
-  auto fs = f_scatter_;
-  auto ts = t_scatter_;
-  const int nw = static_cast<int>(params_.walls.size());
-  const std::uint32_t mask = wall_mask_;
-  const double dt = params_.dt;
-  const Vec3 g = params_.gravity;
-  const RollingModel rolling = params_.rolling;
-  const bool with_roll = rolling == RollingModel::epsd2;
-  f_scatter_.reset();
-  t_scatter_.reset();
-  // Exact count: the rate forces are kept per grain for count_dissipative_work, also at setup
-  // (no history update), where the second half kick of the initial force is counted and the
-  // cut-back losses are not.
-  constexpr bool track = Count != DissCount::none;
-  constexpr bool exact = Count == DissCount::end_of_step;
-  const bool half_step = Count == DissCount::half_step && update_history;
-  auto dfv = diss_force_;
-  auto dsc = diss_scatter_;
-  if (exact) diss_scatter_.reset();
-  Sum3 diss;
-  Kokkos::parallel_reduce(
-      "hdz::dem::contact_forces", Kokkos::RangePolicy<ExecSpace>(0, g_.n_owned),
-      KOKKOS_LAMBDA(int i, Sum3& acc) {
-        auto fa = fs.access();
-        auto ta = ts.access();
-        double Di[12] = {0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0};  // i's rate-dissipative forces
-        const Vec3 xi = load3(x, i);
-        const Vec3 vi = load3(v, i);
-        const Vec3 wi = load3(w, i);
-        const double ri = r(i), mi = m(i);
-        const int mati = mat(i);
-        Vec3 Fi = mi * g + load3(ff, i);
-        Vec3 Ti{};
-        for (int s = offsets(i); s < offsets(i + 1); ++s) {
-          const int j = nb(s);
-          const Vec3 d = xi - load3(x, j);
-          const double rj = r(j);
-          const double radsum = ri + rj;
-          const double rsq = dot(d, d);
-          if (rsq >= radsum * radsum) {
-            // Out of touch: the springs of this pair start afresh at the next contact.
-            if (update_history && overlap(s) != 0.0) {
-              overlap(s) = 0.0;
-              store3(shear, s, Vec3{});
-              if (with_roll) store3(roll, s, Vec3{});
-            }
-            continue;
-          }
-          const double rr = math::sqrt(rsq);
-          const double mj = m(j);
-          ContactState st;
-          st.en = (1.0 / rr) * d;
-          st.delta = radsum - rr;
-          st.reff = ri * rj / radsum;
-          st.meff = mi * mj / (mi + mj);
-          st.ri = ri;
-          st.rj = rj;
-          st.vi = vi;
-          st.vj = load3(v, j);
-          st.wi = wi;
-          st.wj = load3(w, j);
-          Vec3 sh = load3(shear, s);
-          Vec3 ro = with_roll ? load3(roll, s) : Vec3{};
-          const ContactResult c = hertz_mindlin(coeff(mati, mat(j)), st, dt, rolling, sh, ro);
-          // The overlap is the touch flag and the contact export (also at setup, so that the
-          // first contact snapshot and elastic energy see the initial contacts).
-          overlap(s) = st.delta;
-          if (update_history) {
-            store3(shear, s, sh);
-            if (with_roll) store3(roll, s, ro);
-          }
-          if (half_step) {
-            acc.v[0] += c.diss.normal;
-            acc.v[1] += c.diss.sliding;
-            acc.v[2] += c.diss.rolling;
-          }
-          if (exact) {
-            // Rate forces to the work count (i and j sides); spring cut-backs counted here.
-            acc.v[1] += c.cap.sliding;
-            acc.v[2] += c.cap.rolling;
-            const Vec3 fnd = c.fn_damp * st.en;
-            const Vec3 ent = cross(st.en, c.ft_damp);
-            const double dj[12] = {-fnd.x,       -fnd.y,       -fnd.z,      -c.ft_damp.x,
-                                   -c.ft_damp.y, -c.ft_damp.z, -rj * ent.x, -rj * ent.y,
-                                   -rj * ent.z,  -c.m_rate.x,  -c.m_rate.y, -c.m_rate.z};
-            const double di[12] = {fnd.x,       fnd.y,       fnd.z,       c.ft_damp.x,
-                                   c.ft_damp.y, c.ft_damp.z, -ri * ent.x, -ri * ent.y,
-                                   -ri * ent.z, c.m_rate.x,  c.m_rate.y,  c.m_rate.z};
-            auto da = dsc.access();
-            for (int k = 0; k < 12; ++k) {
-              Di[k] += di[k];
-              da(j, k) += dj[k];
-            }
-          }
-          Fi = Fi + c.F;
-          Ti = Ti + c.Ti;
-          fa(j, 0) -= c.F.x;
-          fa(j, 1) -= c.F.y;
-          fa(j, 2) -= c.F.z;
-          ta(j, 0) += c.Tj.x;
-          ta(j, 1) += c.Tj.y;
-          ta(j, 2) += c.Tj.z;
-        }
-        // Walls: the same law with j of infinite radius and mass, at rest. Only the walls
-        // within r + skin at the last list build can be touched (wall neighbour list).
-        int touch = wt(i);
-        const std::uint32_t cand = static_cast<std::uint32_t>(wc(i)) & mask;
-        for (int q = 0; q < nw; ++q) {
-          if (!((cand >> q) & 1u)) continue;
-          Vec3 en;
-          const double delta = wall_overlap(walls(q), xi, ri, en);
-          if (delta <= 0.0) {
-            if (update_history && ((touch >> q) & 1)) {
-              for (int k = 0; k < 6; ++k) wh(i, 6 * q + k) = 0.0;
-              touch &= ~(1 << q);
-            }
-            continue;
-          }
-          ContactState st;
-          st.en = en;
-          st.delta = delta;
-          st.reff = ri;
-          st.meff = mi;
-          st.ri = ri;
-          st.rj = 0.0;
-          st.vi = vi;
-          st.vj = Vec3{};
-          st.wi = wi;
-          st.wj = Vec3{};
-          Vec3 sh{wh(i, 6 * q), wh(i, 6 * q + 1), wh(i, 6 * q + 2)};
-          Vec3 ro{wh(i, 6 * q + 3), wh(i, 6 * q + 4), wh(i, 6 * q + 5)};
-          const ContactResult c = hertz_mindlin(coeff(mati, wall_mat(q)), st, dt, rolling, sh, ro);
-          if (update_history) {
-            wh(i, 6 * q) = sh.x;
-            wh(i, 6 * q + 1) = sh.y;
-            wh(i, 6 * q + 2) = sh.z;
-            wh(i, 6 * q + 3) = ro.x;
-            wh(i, 6 * q + 4) = ro.y;
-            wh(i, 6 * q + 5) = ro.z;
-          }
-          if (half_step) {
-            acc.v[0] += c.diss.normal;
-            acc.v[1] += c.diss.sliding;
-            acc.v[2] += c.diss.rolling;
-          }
-          if (exact) {
-            acc.v[1] += c.cap.sliding;
-            acc.v[2] += c.cap.rolling;
-            const Vec3 fnd = c.fn_damp * en;
-            const Vec3 ent = cross(en, c.ft_damp);
-            const double di[12] = {fnd.x,       fnd.y,       fnd.z,       c.ft_damp.x,
-                                   c.ft_damp.y, c.ft_damp.z, -ri * ent.x, -ri * ent.y,
-                                   -ri * ent.z, c.m_rate.x,  c.m_rate.y,  c.m_rate.z};
-            for (int k = 0; k < 12; ++k) Di[k] += di[k];
-          }
-          touch |= (1 << q);
-          Fi = Fi + c.F;
-          Ti = Ti + c.Ti;
-        }
-        wt(i) = touch;
-        store3(f, i, Fi);
-        store3(t, i, Ti);
-        if (exact)
-          for (int k = 0; k < 12; ++k) dfv(i, k) = Di[k];
-      },
-      Kokkos::Sum<Sum3>(diss));
-  // j-side contributions, summed per thread copy in a fixed order (deterministic).
-  Kokkos::Experimental::contribute(f, f_scatter_);
-  Kokkos::Experimental::contribute(t, t_scatter_);
-  // The j sides, added to the i sides as for f and t (deterministic order).
-  if (exact) Kokkos::Experimental::contribute(dfv, diss_scatter_);
-  if (track && update_history) {
-    for (int k = 0; k < 3; ++k) dissipated_[k] += diss.v[k];
-    diss_ready_ = exact;
-  }
-}
-
 void DemSolver::step() {
   integrate_initial();
   neighbour_update();
@@ -775,71 +446,11 @@ Energies DemSolver::energies() const {
       KOKKOS_LAMBDA(int i, Sum3& a) {
         const Vec3 vi = load3(v, i), wi = load3(w, i);
         a.v[0] += 0.5 * m(i) * dot(vi, vi);
-        a.v[1] += 0.5 * 0.4 * m(i) * r(i) * r(i) * dot(wi, wi);
+        a.v[1] += 0.5 * sphere_inertia(m(i), r(i)) * dot(wi, wi);
         a.v[2] -= m(i) * dot(g, load3(x, i));
       },
       Kokkos::Sum<Sum3>(s));
   return Energies{s.v[0], s.v[1], s.v[2]};
-}
-
-ElasticEnergy DemSolver::elastic_energy() const {
-  Kokkos::Profiling::pushRegion("hdz::dem::elastic_energy");
-  auto x = g_.x;
-  auto r = g_.r;
-  auto mat = g_.mat;
-  auto offsets = list_.offsets;
-  auto nb = list_.neighbors;
-  auto shear = list_.shear;
-  auto roll = list_.roll;
-  auto overlap = list_.overlap;
-  auto coeff = coeff_;
-  auto walls = walls_;
-  auto wall_mat = wall_mat_;
-  auto wh = wall_hist_;
-  auto wt = wall_touch_;
-  const int nw = static_cast<int>(params_.walls.size());
-  const std::uint32_t mask = wall_mask_;
-  const RollingModel rolling = params_.rolling;
-  const bool with_roll = rolling == RollingModel::epsd2;
-  Sum3 e;
-  // The overlaps, springs and touch flags are those of the last force computation, i.e. of the
-  // current positions (the analysis is called between steps).
-  Kokkos::parallel_reduce(
-      "hdz::dem::elastic_energy", Kokkos::RangePolicy<ExecSpace>(0, g_.n_owned),
-      KOKKOS_LAMBDA(int i, Sum3& acc) {
-        const double ri = r(i);
-        const int mati = mat(i);
-        for (int s = offsets(i); s < offsets(i + 1); ++s) {
-          const double delta = overlap(s);
-          if (!(delta > 0.0)) continue;
-          const int j = nb(s);
-          const double rj = r(j);
-          const Vec3 ro = with_roll ? load3(roll, s) : Vec3{};
-          const ElasticEnergy c = contact_elastic_energy(coeff(mati, mat(j)), ri * rj / (ri + rj), delta,
-                                                         rolling, load3(shear, s), ro);
-          acc.v[0] += c.normal;
-          acc.v[1] += c.tangential;
-          acc.v[2] += c.rolling;
-        }
-        const std::uint32_t touch = static_cast<std::uint32_t>(wt(i)) & mask;
-        if (touch == 0) return;
-        const Vec3 xi = load3(x, i);
-        for (int q = 0; q < nw; ++q) {
-          if (!((touch >> q) & 1u)) continue;
-          Vec3 en;
-          const double delta = wall_overlap(walls(q), xi, ri, en);
-          const Vec3 sh{wh(i, 6 * q), wh(i, 6 * q + 1), wh(i, 6 * q + 2)};
-          const Vec3 ro{wh(i, 6 * q + 3), wh(i, 6 * q + 4), wh(i, 6 * q + 5)};
-          const ElasticEnergy c =
-              contact_elastic_energy(coeff(mati, wall_mat(q)), ri, delta, rolling, sh, ro);
-          acc.v[0] += c.normal;
-          acc.v[1] += c.tangential;
-          acc.v[2] += c.rolling;
-        }
-      },
-      Kokkos::Sum<Sum3>(e));
-  Kokkos::Profiling::popRegion();
-  return ElasticEnergy{e.v[0], e.v[1], e.v[2]};
 }
 
 Vec3 DemSolver::momentum() const {
@@ -855,59 +466,8 @@ Vec3 DemSolver::momentum() const {
   return Vec3{s.v[0], s.v[1], s.v[2]};
 }
 
-double DemSolver::max_overlap_ratio() const {
-  auto x = g_.x;
-  auto r = g_.r;
-  auto offsets = list_.offsets;
-  auto nb = list_.neighbors;
-  auto overlap = list_.overlap;
-  auto walls = walls_;
-  const int nw = static_cast<int>(params_.walls.size());
-  const std::uint32_t mask = wall_mask_;
-  double mx = 0;
-  Kokkos::parallel_reduce(
-      "hdz::dem::max_overlap", Kokkos::RangePolicy<ExecSpace>(0, g_.n_owned),
-      KOKKOS_LAMBDA(int i, double& a) {
-        for (int s = offsets(i); s < offsets(i + 1); ++s)
-          if (overlap(s) > 0) a = math::fmax(a, overlap(s) / math::fmin(r(i), r(nb(s))));
-        for (int q = 0; q < nw; ++q) {
-          if (!((mask >> q) & 1u)) continue;
-          Vec3 en;
-          const double d = wall_overlap(walls(q), load3(x, i), r(i), en);
-          if (d > 0) a = math::fmax(a, d / r(i));
-        }
-      },
-      Kokkos::Max<double>(mx));
-  return mx;
-}
-
-int DemSolver::n_contacts() const {
-  auto overlap = list_.overlap;
-  int c = 0;
-  Kokkos::parallel_reduce(
-      "hdz::dem::count_contacts", Kokkos::RangePolicy<ExecSpace>(0, list_.n_slots),
-      KOKKOS_LAMBDA(int s, int& a) { a += overlap(s) > 0 ? 1 : 0; }, c);
-  return c;
-}
-
-int DemSolver::n_wall_contacts() const {
-  auto wt = wall_touch_;
-  int c = 0;
-  Kokkos::parallel_reduce(
-      "hdz::dem::count_wall_contacts", Kokkos::RangePolicy<ExecSpace>(0, g_.n_owned),
-      KOKKOS_LAMBDA(int i, int& a) {
-        for (int b = wt(i); b; b &= b - 1) ++a;
-      },
-      c);
-  return c;
-}
-
 Dissipation DemSolver::dissipated() const {
   return Dissipation{dissipated_[0], dissipated_[1], dissipated_[2]};
-}
-
-ContactList DemSolver::contacts() const {
-  return ContactList{list_.offsets, list_.neighbors, list_.overlap, g_.n_owned};
 }
 
 DemCheckpoint DemSolver::save() const {
@@ -930,8 +490,6 @@ DemCheckpoint DemSolver::save() const {
     c.dissipation_pending[k] = diss_pending_[k];
   }
   c.outflow = outflow_;
-  c.drag = host_copy(drag_);
-  c.fluid_work = fluid_work_;
   return c;
 }
 
@@ -966,21 +524,7 @@ void DemSolver::restore(const DemCheckpoint& c) {
     diss_pending_[k] = c.dissipation_pending[k];
   }
   outflow_ = c.outflow;
-  drag_ = Kokkos::View<double**, MemSpace>();
-  drag_tmp_ = Kokkos::View<double**, MemSpace>();
-  if (c.drag.extent(1) > 0) {
-    enable_drag();
-    if (c.drag.extent(0) != drag_.extent(0) || c.drag.extent(1) != drag_.extent(1))
-      throw std::runtime_error("hdz::dem: the checkpoint's drag state has " +
-                               std::to_string(c.drag.extent(1)) + " columns, this hdz keeps " +
-                               std::to_string(drag_.extent(1)) +
-                               " (a checkpoint of an older hdz: start the wet run again)");
-    auto dh = Kokkos::create_mirror_view(drag_);
-    for (size_t i = 0; i < c.drag.extent(0); ++i)
-      for (size_t k = 0; k < c.drag.extent(1); ++k) dh(i, k) = c.drag(i, k);
-    Kokkos::deep_copy(drag_, dh);
-  }
-  fluid_work_ = c.fluid_work;
+  kick_.reset();
   rebuild_requested_ = false;
   max_disp2_ = 0;
   wall_mask_ = 0;

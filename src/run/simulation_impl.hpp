@@ -58,7 +58,7 @@ struct Simulation::Impl {
   std::unique_ptr<coupling::CoupledFluid> cpl;
   long long coupling_interval = 0;
   std::vector<double> fluid_field_times;
-  Vec3View<> fluid_force;  // the tracked grains' F^f in a wet run (DemSolver::total_fluid_force)
+  Vec3View<> fluid_force;  // the tracked grains' F^f in a wet run (coupling::DragState::total_fluid_force)
   size_t next_fluid_field = 0;
   double slurry_volume0 = 0;
   io::H5File out;

@@ -172,7 +172,7 @@ void Simulation::Impl::write_summary(const RunResult& r, bool interrupted) {
     js << "  \"fluid_slurry_volume_rel_change\": "
        << json_number((vol + cpl->drained_volume() - slurry_volume0) / slurry_volume0) << ",\n";
     js << "  \"fluid_front_m\": " << json_number(fl.front_position()) << ",\n";
-    js << "  \"fluid_work_on_grains_J\": " << json_number(dem->fluid_work()) << ",\n";
+    js << "  \"fluid_work_on_grains_J\": " << json_number(cpl->fluid_work()) << ",\n";
   }
   {
     std::lock_guard<std::mutex> lock(head_mutex);

@@ -20,7 +20,7 @@ void Simulation::Impl::resume(const dem::DemParams& params) {
   if (prm.fluid.enabled) {
     if (!c.fluid) throw std::runtime_error("--resume: the checkpoint holds no fluid state");
     setup_fluid(c.dem.grains);
-    cpl->restore(*c.fluid);
+    cpl->restore(*dem, *c.fluid);
     slurry_volume0 = c.slurry_volume0;
   }
   resume_analysis_state = c.analysis_state;
@@ -114,7 +114,7 @@ long long Simulation::Impl::select_and_replay() {
   const double t_sel = dem->time();
   RunCheckpoint c = read_checkpoint(replay_path);
   dem->restore(c.dem);
-  if (cpl && c.fluid) cpl->restore(*c.fluid);
+  if (cpl && c.fluid) cpl->restore(*dem, *c.fluid);
   skip_past_fluid_fields();
   post->load_state(c.analysis_state);
   {

@@ -52,8 +52,8 @@ void Simulation::Impl::exchange(long long step) {
 // Device phase: contacts and window sums of the current state; host phase on the worker.
 void Simulation::Impl::analysis_sync(long long step) {
   // The fabric reads the DEM's neighbour rows in place: no contact snapshot is gathered.
-  if (dem->drag_enabled()) {  // the tracked grains' F^f: held forces plus the drag
-    dem->total_fluid_force(fluid_force);
+  if (cpl && cpl->drag()) {  // the tracked grains' F^f: held forces plus the drag
+    cpl->drag()->total_fluid_force(dem->grains(), fluid_force);
     ana->set_fluid_force(fluid_force);
   }
   auto frame = std::make_shared<analysis::AnalysisFrame>(
@@ -63,7 +63,7 @@ void Simulation::Impl::analysis_sync(long long step) {
   frame->energy_in.dissipated_sliding = diss.sliding;
   frame->energy_in.dissipated_rolling = diss.rolling;
   frame->energy_in.elastic = dem->elastic_energy().total();
-  frame->energy_in.work_fluid = dem->fluid_work();
+  frame->energy_in.work_fluid = cpl ? cpl->fluid_work() : 0.0;
   const bool fields = field_steps.count(step) > 0;
   std::shared_ptr<HostGrains> particles;
   if (fields) {
