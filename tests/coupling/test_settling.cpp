@@ -9,9 +9,11 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <memory>
 #include <vector>
 
 #include "kernels/coupling/fluid_forces.hpp"
+#include "src/coupling/drag_state.hpp"
 #include "tests/dem/dem_test_util.hpp"
 
 using namespace hdz;
@@ -76,11 +78,11 @@ double cap_shear_rate(const cfd::HerschelBulkley& hb) {
 
 /// One grain settling from rest through the DEM's own stepping with the coupling's drag path: the
 /// buoyancy held in f_fluid, the Di Felice beta held over each exchange interval and taken
-/// implicitly in every half kick (DemSolver::drag_half_kick), re-evaluated at every exchange from
-/// the grain's slip, as CoupledFluid::evaluate_grain_forces does; here the fluid is quiescent and
-/// unbounded (u_f = 0, eps = 1, no partner mass: 1/m_f = 0). Step a twentieth of the response time
-/// m / (dF/du) at u_t, an exchange every ten steps, 60 response times plus the free-fall time
-/// m u_t / W. Returns the settling speed and the largest speed on the way.
+/// implicitly in every half kick (coupling::DragState::half_kick, through the DEM's HalfKick hook),
+/// re-evaluated at every exchange from the grain's slip, as CoupledFluid::evaluate_grain_forces does; here
+/// the fluid is quiescent and unbounded (u_f = 0, eps = 1, no partner mass: 1/m_f = 0). Step a twentieth of
+/// the response time m / (dF/du) at u_t, an exchange every ten steps, 60 response times plus the free-fall
+/// time m u_t / W. Returns the settling speed and the largest speed on the way.
 struct Settled {
   double u = 0, u_max = 0;
   long steps = 0;
@@ -98,7 +100,8 @@ Settled settle_with_dem(const SettlingCase& c) {
   prm.track_dissipation = false;
   dem::DemSolver s(
       prm, dem::test::make_grains({dem::test::Sphere{{0, 0, 0}, {0, 0, 0}, {0, 0, 0}, c.r, rho_grain}}));
-  s.enable_drag();
+  auto drag = std::make_shared<coupling::DragState>(1);
+  s.set_half_kick(drag);
   {
     auto ff = Kokkos::create_mirror_view_and_copy(HostSpace(), s.grains().f_fluid);
     store3(ff, 0, buoyancy(c.rho_f, volume(c.r), Vec3{0, 0, -g0}));
@@ -109,10 +112,10 @@ Settled settle_with_dem(const SettlingCase& c) {
     auto v = Kokkos::create_mirror_view_and_copy(HostSpace(), s.grains().v);
     const double slip = norm(load3(v, 0));
     out.u_max = std::max(out.u_max, slip);
-    auto S = Kokkos::create_mirror_view_and_copy(HostSpace(), s.drag_state());
+    auto S = Kokkos::create_mirror_view_and_copy(HostSpace(), drag->view());
     const double mu = c.slurry ? slurry_viscosity(c.hb, grain_shear_rate(slip, c.r)) : c.mu;
-    S(0, dem::DemSolver::drag_beta) = di_felice_beta(1.0, c.rho_f, mu, c.r, slip);
-    Kokkos::deep_copy(s.drag_state(), S);
+    S(0, coupling::DragState::beta) = di_felice_beta(1.0, c.rho_f, mu, c.r, slip);
+    Kokkos::deep_copy(drag->view(), S);
     s.run(interval);
     out.steps += interval;
   }

@@ -14,6 +14,7 @@
 #include <string>
 #include <vector>
 
+#include "src/dem/grains_from_import.hpp"
 #include "src/io/grain_import.hpp"
 #include "tests/dem/dem_test_util.hpp"
 
@@ -76,7 +77,7 @@ DemParams fixture_params() {
 HostGrains import_state() {
   io::GrainImportOptions opt;
   opt.type_to_material = {{1, 0}};
-  return io::to_host_grains(io::import_grains(data_dir + "/state.data", opt));
+  return to_host_grains(io::import_grains(data_dir + "/state.data", opt));
 }
 
 /// Largest per-grain differences from LIGGGHTS' dump, each on the grain's own scale: force by its
