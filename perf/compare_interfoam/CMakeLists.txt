@@ -3,5 +3,10 @@ add_executable(hdz_hbdambreak ${CMAKE_CURRENT_SOURCE_DIR}/hdz_hbdambreak.cpp)
 target_link_libraries(hdz_hbdambreak PRIVATE hdz::cfd hdz_warnings)
 set_target_properties(hdz_hbdambreak PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/perf)
 # Tiny smoke run (a coarse grid, a few steps) so the program never rots.
-add_test(NAME hdz_hbdambreak_smoke COMMAND hdz_hbdambreak --nx 16 --ny 2 --nz 6 --steps 3)
+# Checked, not only run (perf/check_smoke.cmake): the column height, the front and the largest
+# speed where three steps leave them.
+add_test(NAME hdz_hbdambreak_smoke
+         COMMAND ${CMAKE_COMMAND} "-DCMD=$<TARGET_FILE:hdz_hbdambreak>;--nx;16;--ny;2;--nz;6;--steps;3"
+                 "-DCHECKS=column_height=0.6000:1e-3;front=0.400000:1e-5;max_speed=0.0013:0.05"
+                 -P ${CMAKE_SOURCE_DIR}/perf/check_smoke.cmake)
 set_tests_properties(hdz_hbdambreak_smoke PROPERTIES LABELS perf)

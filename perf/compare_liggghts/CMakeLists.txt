@@ -3,7 +3,12 @@ add_executable(hdz_dambreak hdz_dambreak.cpp)
 target_link_libraries(hdz_dambreak PRIVATE hdz::dem hdz_warnings)
 set_target_properties(hdz_dambreak PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/perf)
 # Tiny smoke run (a 10 x 6 x 10 lattice, 200 steps) so the program never rots.
-add_test(NAME hdz_dambreak_smoke COMMAND hdz_dambreak --nsettle 100 --nmeasure 100 --lattice 10 6 10)
+# The smoke runs check what they compute (perf/check_smoke.cmake): the grain count kept, the
+# energies finite and at the values printed at 1 and 2 threads (identical there).
+add_test(NAME hdz_dambreak_smoke
+         COMMAND ${CMAKE_COMMAND} "-DCMD=$<TARGET_FILE:hdz_dambreak>;--nsettle;100;--nmeasure;100;--lattice;10;6;10"
+                 "-DCHECKS=grains=600:0;ke=1.730118e-07:1e-5;rke=1.114794e-10:1e-5;contacts=856:0"
+                 -P ${CMAKE_SOURCE_DIR}/perf/check_smoke.cmake)
 set_tests_properties(hdz_dambreak_smoke PROPERTIES LABELS perf)
 
 # Second comparison: both codes start from one LIGGGHTS data file of a random, moving,
@@ -18,6 +23,9 @@ set_target_properties(hdz_imported PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_B
 add_test(NAME gen_imported_smoke
          COMMAND gen_imported --n 300 --seed 7 --out ${CMAKE_CURRENT_BINARY_DIR}/imported_smoke.data)
 add_test(NAME hdz_imported_smoke
-         COMMAND hdz_imported --data ${CMAKE_CURRENT_BINARY_DIR}/imported_smoke.data --nsteps 50)
+         COMMAND ${CMAKE_COMMAND}
+                 "-DCMD=$<TARGET_FILE:hdz_imported>;--data;${CMAKE_CURRENT_BINARY_DIR}/imported_smoke.data;--nsteps;50"
+                 "-DCHECKS=grains=300:0;ke0=1.53714554e-01:1e-8;ke=1.53711932e-01:1e-7;rke=5.07504615e-03:1e-7"
+                 -P ${CMAKE_SOURCE_DIR}/perf/check_smoke.cmake)
 set_tests_properties(gen_imported_smoke PROPERTIES LABELS perf FIXTURES_SETUP imported_smoke_data)
 set_tests_properties(hdz_imported_smoke PROPERTIES LABELS perf FIXTURES_REQUIRED imported_smoke_data)
