@@ -148,7 +148,8 @@ if(HDZ_ENABLE_TESTS)
         set_source_files_properties(${files} DIRECTORY ${d} PROPERTIES ${property})
       endif()
     endfunction()
-    hdz_cuda_test_sources(core "COMPILE_OPTIONS;--host-only" test_scene.cpp test_h5file.cpp test_task_graph.cpp)
+    # (test_scene.cpp resolves scenes into the solvers' parameter structs, which include Kokkos.)
+    hdz_cuda_test_sources(core "COMPILE_OPTIONS;--host-only" test_h5file.cpp test_task_graph.cpp)
     hdz_cuda_test_sources(dem "SKIP_UNITY_BUILD_INCLUSION;ON" test_impacts.cpp)        # Sphere, make_grains
     hdz_cuda_test_sources(coupling "SKIP_UNITY_BUILD_INCLUSION;ON" test_settling.cpp)  # g0
   endif()
