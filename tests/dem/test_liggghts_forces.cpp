@@ -14,6 +14,7 @@
 #include <string>
 #include <vector>
 
+#include "perf/compare_liggghts/anchor_params.hpp"
 #include "src/dem/grains_from_import.hpp"
 #include "src/io/grain_import.hpp"
 #include "tests/dem/dem_test_util.hpp"
@@ -54,18 +55,10 @@ std::map<long, std::map<long, DumpRow>> read_dump(const std::string& path) {
   return out;
 }
 
+// The anchor scene's physics (the fixture's physics.in is the anchor's), in the fixture's own
+// small box.
 DemParams fixture_params() {
-  DemParams p;
-  p.materials = {Material{7e10, 0.3, 2650, false}, Material{7e11, 0.3, 2650, true}};
-  p.set_pair(0, 0, 0.4, 0.7, 0.15);
-  p.set_pair(0, 1, 0.4, 0.5, 0.15);
-  p.set_pair(1, 1, 0.4, 0.5, 0.15);
-  p.rolling = RollingModel::cdt;
-  p.dt = 5e-7;
-  p.skin = 0.002;
-  p.sort_interval = 0;
-  p.gravity = Vec3{9.81 * 0.30901699, 0.0, -9.81 * 0.95105652};
-  p.track_dissipation = false;
+  DemParams p = liggghts_anchor_params(/*sort_interval=*/0);
   p.walls = {WallSpec::plane("bed", Vec3{0, 0, 0}, Vec3{0, 0, 1}),
              WallSpec::plane("side1", Vec3{0, 0, 0}, Vec3{0, 1, 0}),
              WallSpec::plane("side2", Vec3{0, 0.04, 0}, Vec3{0, -1, 0}),
