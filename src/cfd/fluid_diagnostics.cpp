@@ -68,16 +68,7 @@ double FluidSolver::max_divergence() const {
       "hdz::cfd::max_divergence", cell_policy(g),
       KOKKOS_LAMBDA(int i, int j, int k, double& acc) {
         if (solid(i, j, k)) return;
-        double s = 0.0;
-        for (int d = 0; d < 3; ++d) {
-          if (g.flat(d)) continue;
-          int P[3] = {i, j, k};
-          P[d] += 1;
-          s += (face_value(g, U.c[d], M.c[d], d, P[0], P[1], P[2]) *
-                    face_value(g, EF.c[d], M.c[d], d, P[0], P[1], P[2]) -
-                face_value(g, U.c[d], M.c[d], d, i, j, k) * face_value(g, EF.c[d], M.c[d], d, i, j, k)) /
-               g.h[d];
-        }
+        double s = volume_flux_divergence(g, U, EF, M, i, j, k);
         acc = math::fmax(acc, math::fabs(s));
       },
       Kokkos::Max<double>(m));

@@ -1,5 +1,6 @@
 // Private pieces shared by the fluid solver's source files (src/cfd/*.cpp): the launch extents of the
-// MAC grid's cell, face and edge fields and the face density every stage reads. Not part of the
+// MAC grid's cell, face and edge fields, the face density every stage reads and the volume-flux
+// divergence. Not part of the
 // interface (src/cfd/fluid_solver.hpp is).
 #pragma once
 
@@ -33,6 +34,25 @@ KOKKOS_INLINE_FUNCTION double face_density(const MacGrid& g, const Field3<>& rho
   if (rr < 0.0) return rl;
   if (rl < 0.0) return rr;
   return 0.5 * (rl + rr);
+}
+
+// div(eps u) of cell (i, j, k): the net volume flux of the face velocities U through the faces
+// with volume fractions EF, per unit volume. The projection's right-hand side and the largest
+// divergence of a step use it, so both measure the same thing.
+KOKKOS_INLINE_FUNCTION double volume_flux_divergence(const MacGrid& g, const FaceSet<>& U,
+                                                     const FaceSet<>& EF, const MaskSet& M, int i, int j,
+                                                     int k) {
+  double s = 0.0;
+  for (int d = 0; d < 3; ++d) {
+    if (g.flat(d)) continue;
+    int P[3] = {i, j, k};
+    P[d] += 1;
+    s += (face_value(g, U.c[d], M.c[d], d, P[0], P[1], P[2]) *
+              face_value(g, EF.c[d], M.c[d], d, P[0], P[1], P[2]) -
+          face_value(g, U.c[d], M.c[d], d, i, j, k) * face_value(g, EF.c[d], M.c[d], d, i, j, k)) /
+         g.h[d];
+  }
+  return s;
 }
 
 }  // namespace hdz::cfd::detail

@@ -61,16 +61,7 @@ void FluidSolver::pressure_projection(double dt /* the increment is solved as dt
           phi(i, j, k) = 0.0;
           return;
         }
-        double s = 0.0;
-        for (int d = 0; d < 3; ++d) {
-          if (g.flat(d)) continue;
-          int P[3] = {i, j, k};
-          P[d] += 1;
-          s += (face_value(g, US.c[d], M.c[d], d, P[0], P[1], P[2]) *
-                    face_value(g, EF.c[d], M.c[d], d, P[0], P[1], P[2]) -
-                face_value(g, US.c[d], M.c[d], d, i, j, k) * face_value(g, EF.c[d], M.c[d], d, i, j, k)) /
-               g.h[d];
-        }
+        double s = volume_flux_divergence(g, US, EF, M, i, j, k);
         // Mixture inertia: the held grains will also carry the velocity change shared so far
         // (DL + u** - u_pre), phth times it, which the realized d eps/dt does not contain yet.
         const int C[3] = {i, j, k};
