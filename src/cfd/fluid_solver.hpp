@@ -152,6 +152,13 @@ class FluidSolver {
   void set_mixture_inertia(const Field3<>& lam, const Field3<>& phth);
   bool mixture_inertia() const { return mixture_; }
   Kokkos::View<double*** [3], MemSpace>& drag_force_density() { return fpd_; } void reset_mixture_delta();
+  /// An exchange drag implicit in the fluid velocity (the cfdem coupling scheme): the momentum
+  /// equation gains -(K_sl / eps) (u - U_s) per unit fluid volume... in the viscous step's units,
+  /// (rho/dt + k) u** - div(2 mu D u**) = (rho/dt) u* + k U_s with k = K_sl / eps [kg/(m^3 s)] and
+  /// ku = k U_s, cell-centred (averaged to the faces as the density is). Stays until cleared.
+  void set_implicit_drag(const Field3<>& k, const Kokkos::View<double*** [3], MemSpace>& ku);
+  void clear_implicit_drag() { implicit_drag_ = false; }
+  bool implicit_drag() const { return implicit_drag_; }
   /// The accumulated velocity change of the fluid's own forces at the cell centres (mean of the two
   /// faces of each axis; wall faces count as 0) into out.
   void mixture_delta(const Kokkos::View<double*** [3], MemSpace>& out);
@@ -276,6 +283,8 @@ class FluidSolver {
   Kokkos::View<double***[3], MemSpace> fp_, fpd_;
   FaceSet<> u_, us_, eps_face_, flux_, vflux_, u_pre_, mix_delta_;
   bool mixture_ = false;
+  Field3<> kdrag_, kdrag_u_[3];  // the implicit exchange drag (set_implicit_drag)
+  bool implicit_drag_ = false;
   FaceSet<> cg_r_, cg_z_, cg_p_, cg_q_, diag_;
   FaceSet<> visc_inc_;      // u** - u* of the last viscous solve (its warm start)
   double visc_inc_dt_ = 0;  // the step it was made with (0: none yet)

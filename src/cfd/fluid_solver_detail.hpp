@@ -25,6 +25,26 @@ inline Ext3 edge_policy(const MacGrid& g, int f) {
   return x;
 }
 
+// Mean of a cell field over the fluid cells of the two beside the face (D; I) (0 if neither):
+// the implicit exchange drag's coefficients, which may be negative (k U_s).
+KOKKOS_INLINE_FUNCTION double face_fluid_mean(const MacGrid& g, const Flag3<>& solid, const Field3<>& f,
+                                              int D, const int* I) {
+  int L[3] = {I[0], I[1], I[2]};
+  L[D] -= 1;
+  double s = 0.0;
+  int c = 0;
+  const int* C[2] = {I, L};
+  for (int q = 0; q < 2; ++q) {
+    if (!cell_fluid(g, solid, C[q][0], C[q][1], C[q][2])) continue;
+    int W[3] = {C[q][0], C[q][1], C[q][2]};
+    for (int e = 0; e < 3; ++e)
+      if (g.periodic[e]) W[e] = wrap_index(W[e], g.n[e]);
+    s += f(W[0], W[1], W[2]);
+    ++c;
+  }
+  return c ? s / c : 0.0;
+}
+
 // Density of the face (D; I): mean of the two cells (the open top face: the cell below).
 KOKKOS_INLINE_FUNCTION double face_density(const MacGrid& g, const Field3<>& rho, int D, const int* I) {
   int L[3] = {I[0], I[1], I[2]};

@@ -273,6 +273,28 @@ void FluidSolver::set_mixture_inertia(const Field3<>& lam, const Field3<>& phth)
   update_density();
 }
 
+void FluidSolver::set_implicit_drag(const Field3<>& k, const Kokkos::View<double*** [3], MemSpace>& ku) {
+  const int nx = g_.n[0], ny = g_.n[1], nz = g_.n[2];
+  if (kdrag_.extent(0) == 0) {
+    kdrag_ = Field3<>("hdz::cfd::exchange_drag", nx, ny, nz);
+    const char* names[3] = {"x", "y", "z"};
+    for (int d = 0; d < 3; ++d)
+      kdrag_u_[d] = Field3<>("hdz::cfd::exchange_drag_u" + std::string(names[d]), nx, ny, nz);
+  }
+  Kokkos::deep_copy(kdrag_, k);
+  const Field3<> u0 = kdrag_u_[0], u1 = kdrag_u_[1], u2 = kdrag_u_[2];
+  const auto src = ku;
+  Kokkos::parallel_for(
+      "hdz::cfd::exchange_drag_velocity",
+      Kokkos::MDRangePolicy<ExecSpace, Kokkos::Rank<3>>({0, 0, 0}, {nx, ny, nz}),
+      KOKKOS_LAMBDA(int i, int j, int k) {
+        u0(i, j, k) = src(i, j, k, 0);
+        u1(i, j, k) = src(i, j, k, 1);
+        u2(i, j, k) = src(i, j, k, 2);
+      });
+  implicit_drag_ = true;
+}
+
 void FluidSolver::reset_mixture_delta() {
   for (int d = 0; d < 3; ++d)
     if (mix_delta_.c[d].extent(0)) Kokkos::deep_copy(mix_delta_.c[d], 0.0);

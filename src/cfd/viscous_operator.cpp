@@ -120,7 +120,7 @@ KOKKOS_INLINE_FUNCTION double shifted(const Field3<>& f, int i, int j, int k, in
 template <int D>
 double viscous_apply_dir(const MacGrid& g, const MaskSet& M, const Field3<>& rho, const FaceSet<>& X,
                          const Field3<>& tc, const Field3<>& te1, const Field3<>& te2, const Field3<>& y,
-                         double idt) {
+                         double idt, const Field3<>& kd, const Flag3<>& solid) {
   constexpr int E1 = (D + 1) % 3, E2 = (D + 2) % 3;
   const Field3<> q = X.c[D];
   const Flag3<> m = M.c[D];
@@ -128,6 +128,7 @@ double viscous_apply_dir(const MacGrid& g, const MaskSet& M, const Field3<>& rho
   const bool pD = g.periodic[D], p1 = g.periodic[E1], p2 = g.periodic[E2];
   const int nD = g.n[D], n1 = g.n[E1], n2 = g.n[E2];
   const double ihD = 1.0 / g.h[D], ih1 = 1.0 / g.h[E1], ih2 = 1.0 / g.h[E2];
+  const bool hk = kd.extent(0) > 0;  // the implicit exchange drag (FluidSolver::set_implicit_drag)
   double xy = 0.0;
   reduce3(
       "hdz::cfd::viscous_apply", face_policy(g, D),
@@ -143,7 +144,9 @@ double viscous_apply_dir(const MacGrid& g, const MaskSet& M, const Field3<>& rho
         if (!f1) div += (shifted<E1>(te1, i, j, k, 1, p1, n1) - te1(i, j, k)) * ih1;
         if (!f2) div += (shifted<E2>(te2, i, j, k, 1, p2, n2) - te2(i, j, k)) * ih2;
         const double xv = q(i, j, k);
-        const double yv = face_density(g, rho, D, I) * idt * xv - div;
+        const double ro = hk ? face_density(g, rho, D, I) * idt + face_fluid_mean(g, solid, kd, D, I)
+                             : face_density(g, rho, D, I) * idt;
+        const double yv = ro * xv - div;
         y(i, j, k) = yv;
         acc += xv * yv;
       },
@@ -169,10 +172,14 @@ double FluidSolver::apply_viscous(const FaceSet<>& x, const FaceSet<>& y, double
   const MacGrid g = g_;
   const MaskSet M{{mask_[0], mask_[1], mask_[2]}};
   const double idt = 1.0 / dt;
+  const Field3<> kd = implicit_drag_ ? kdrag_ : Field3<>();
   // Families: xy = 0, xz = 1, yz = 2; component D reads the families (D, D+1) and (D, D+2).
-  return viscous_apply_dir<0>(g, M, rho_, x, tau_cell_[0], tau_edge_[0], tau_edge_[1], y.c[0], idt) +
-         viscous_apply_dir<1>(g, M, rho_, x, tau_cell_[1], tau_edge_[2], tau_edge_[0], y.c[1], idt) +
-         viscous_apply_dir<2>(g, M, rho_, x, tau_cell_[2], tau_edge_[1], tau_edge_[2], y.c[2], idt);
+  return viscous_apply_dir<0>(g, M, rho_, x, tau_cell_[0], tau_edge_[0], tau_edge_[1], y.c[0], idt, kd,
+                              solid_) +
+         viscous_apply_dir<1>(g, M, rho_, x, tau_cell_[1], tau_edge_[2], tau_edge_[0], y.c[1], idt, kd,
+                              solid_) +
+         viscous_apply_dir<2>(g, M, rho_, x, tau_cell_[2], tau_edge_[1], tau_edge_[2], y.c[2], idt, kd,
+                              solid_);
 }
 
 void FluidSolver::apply_viscous_facewise(const FaceSet<>& x, const FaceSet<>& y, double dt, double bc) {
@@ -183,6 +190,8 @@ void FluidSolver::apply_viscous_facewise(const FaceSet<>& x, const FaceSet<>& y,
   const FaceSet<> X = x;
   const MaskSet S{{interior_[0], interior_[1], interior_[2]}};
   const double idt = 1.0 / dt;
+  const bool hk = implicit_drag_;
+  const Field3<> kd = kdrag_;
   for (int d = 0; d < 3; ++d) {
     const int D = d;
     const Field3<> yd = y.c[d];
@@ -195,7 +204,9 @@ void FluidSolver::apply_viscous_facewise(const FaceSet<>& x, const FaceSet<>& y,
           const int I[3] = {i, j, k};
           const double div = S.c[D](i, j, k) ? viscous_divergence_interior(g, X, mu, D, i, j, k)
                                              : viscous_divergence(g, X, M, mu, solid, D, I, bc);
-          yd(i, j, k) = face_density(g, rho, D, I) * idt * X.c[D](i, j, k) - div;
+          const double ro = hk ? face_density(g, rho, D, I) * idt + face_fluid_mean(g, solid, kd, D, I)
+                               : face_density(g, rho, D, I) * idt;
+          yd(i, j, k) = ro * X.c[D](i, j, k) - div;
         });
   }
 }

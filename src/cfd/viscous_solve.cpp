@@ -112,6 +112,9 @@ void FluidSolver::viscous_solve(double dt) {
           });
     }
   }
+  // The implicit exchange drag (set_implicit_drag): k on the diagonal, k U_s on the right.
+  const bool hk = implicit_drag_;
+  const Field3<> kd = kdrag_, ku0 = kdrag_u_[0], ku1 = kdrag_u_[1], ku2 = kdrag_u_[2];
   // Initial residual r = (rho/dt) u* - A(x0), the lid and the open-top velocities included (bc=1).
   apply_viscous(warm ? cg_z_ : us_, cg_q_, dt, 1.0);
   double bnorm2 = 0.0;
@@ -129,8 +132,13 @@ void FluidSolver::viscous_solve(double dt) {
             return;
           }
           const int I[3] = {i, j, k};
-          const double ro = face_density(g, rho, D, I) * idt;
-          const double b = ro * x(i, j, k);
+          double ro = face_density(g, rho, D, I) * idt;
+          double b = ro * x(i, j, k);
+          if (hk) {
+            const Field3<>& kuD = D == 0 ? ku0 : (D == 1 ? ku1 : ku2);
+            b += face_fluid_mean(g, solid, kuD, D, I);
+            ro += face_fluid_mean(g, solid, kd, D, I);
+          }
           acc += b * b;
           if (warm) x(i, j, k) = z(i, j, k);
           r(i, j, k) = b - q(i, j, k);
@@ -178,6 +186,8 @@ void FluidSolver::build_viscous_preconditioner(double dt) {
   const Field3<> mu = mu_, rho = rho_;
   const Flag3<> solid = solid_;
   const double idt = 1.0 / dt;
+  const bool hk = implicit_drag_;
+  const Field3<> kd = kdrag_;
   for (int d = 0; d < 3; ++d) {
     const int D = d;
     const Flag3<> m = mask_[d];
@@ -233,7 +243,10 @@ void FluidSolver::build_viscous_preconditioner(double dt) {
     for3(
         "hdz::cfd::viscous_mg_shift", face_policy(g, d), KOKKOS_LAMBDA(int i, int j, int k) {
           const int I[3] = {i, j, k};
-          sh(i, j, k) = m(i, j, k) == face_unknown ? face_density(g, rho, D, I) * idt : 0.0;
+          const double kf = hk ? face_fluid_mean(g, solid, kd, D, I) : 0.0;
+          sh(i, j, k) = m(i, j, k) == face_unknown
+                            ? (hk ? face_density(g, rho, D, I) * idt + kf : face_density(g, rho, D, I) * idt)
+                            : 0.0;
         });
     mg.update_coefficients();
   }

@@ -16,6 +16,8 @@ using dem::DemSolver;
 CoupledFluid::CoupledFluid(const cfd::FluidParams& fp, const CouplingParams& cp)
     : fp_(fp), cp_(cp), fluid_(std::make_unique<cfd::FluidSolver>(fp)) {
   if (cp_.interval < 1) throw std::invalid_argument("hdz::coupling: the coupling interval must be >= 1 step");
+  // The cfdem scheme has no fluid partner, so nothing for the mixture inertia to share.
+  if (cfdem()) cp_.mixture_inertia = false;
   const auto& g = fluid_->grid();
   check_smoothing(g, cp_.smoothing);
   solid_ = cfd::Field3<>("hdz::coupling::solid_volume", g.n[0], g.n[1], g.n[2]);
@@ -35,7 +37,7 @@ void CoupledFluid::start(DemSolver& dem) {
   auto& gr = dem.grains();
   const auto& g = fluid_->grid();
   if (!drag_ || dem.half_kick() != drag_.get()) {
-    drag_ = std::make_shared<DragState>(dem.grains().capacity());
+    drag_ = make_drag_state(dem.grains().capacity());
     dem.set_half_kick(drag_);
   }
   build_kernel_table(g, cp_.smoothing, gr.x, gr.n_owned, table_);
@@ -45,7 +47,18 @@ void CoupledFluid::start(DemSolver& dem) {
   fluid_->void_fraction_changed();
   fluid_->set_coupled(true);
   fluid_->reset_void_fraction_history();
-  evaluate_grain_forces(dem, static_cast<double>(cp_.interval) * dem.params().dt, true);
+  const double T = static_cast<double>(cp_.interval) * dem.params().dt;
+  if (cfdem()) {
+    evaluate_cfdem_forces(dem, T, true, fluid_->void_fraction(), nullptr);
+    return;
+  }
+  evaluate_grain_forces(dem, T, true);
+}
+
+std::shared_ptr<DragState> CoupledFluid::make_drag_state(int capacity) const {
+  auto d = std::make_shared<DragState>(capacity, cfdem() ? DragState::n_cols_cfdem : DragState::n_cols);
+  if (cfdem()) d->set_theta(cp_.cfdem.particle == ParticleDrag::per_step ? cp_.cfdem.theta : 1.0);
+  return d;
 }
 
 void CoupledFluid::cell_fluid_mass(const cfd::Field3<>& eps, const cfd::Field3<>& out) {
@@ -139,6 +152,9 @@ void CoupledFluid::deposit_impulse(DemSolver& dem, double T, const cfd::Field3<>
   // With mixture inertia the drag's part (the impulses of the half kicks) goes to its own field: it
   // acts on the fluid's mass alone, the held forces' reaction on the mixture's inertia.
   Vec3View<> PD("hdz::coupling::drag_impulse", mix ? n : 0);
+  // The cfdem scheme with the semi-implicit fluid side: the drag reaches the fluid through its
+  // exchange coefficient (cfdem_scheme.cpp), so only the held forces other than drag return here.
+  const bool no_drag = cfdem() && cp_.cfdem.fluid == FluidDrag::semi_implicit;
   Kokkos::parallel_for(
       "hdz::coupling::grain_impulse", Kokkos::RangePolicy<ExecSpace>(0, n), KOKKOS_LAMBDA(int i) {
         const double iN = N(i) > 0.0 ? 1.0 / N(i) : 0.0;
@@ -146,6 +162,8 @@ void CoupledFluid::deposit_impulse(DemSolver& dem, double T, const cfd::Field3<>
           if (mix) {
             P(i, d) = T * (ff(i, d) - S(i, DragState::visc + d)) * iN;
             PD(i, d) = S(i, DragState::impulse + d) * iN;
+          } else if (no_drag) {
+            P(i, d) = T * (ff(i, d) - S(i, DragState::visc + d) - S(i, DragState::drag_held + d)) * iN;
           } else {
             P(i, d) = (T * (ff(i, d) - S(i, DragState::visc + d)) + S(i, DragState::impulse + d)) * iN;
           }
@@ -222,21 +240,8 @@ double CoupledFluid::share_mixture_delta(DemSolver& dem) {
   return work;
 }
 
-ExchangeStats CoupledFluid::exchange(DemSolver& dem, double T) {
-  ExchangeStats st;
-  Kokkos::Timer timer;
-  auto& gr = dem.grains();
+void CoupledFluid::advance_fluid(double T, ExchangeStats& st) {
   const auto& g = fluid_->grid();
-  Kokkos::deep_copy(eps_old_, fluid_->void_fraction());
-  build_kernel_table(g, cp_.smoothing, gr.x, gr.n_owned, table_);
-  mask_ = fluid_weights(table_, fluid_->solid(), inv_w_);
-  deposit_volume(table_, gr.r, solid_, mask_);
-  st.clipped_cells = void_fraction(g, cp_.smoothing, solid_, eps_new_);
-  deposit_impulse(dem, T, eps_new_);
-  Kokkos::fence();
-  st.seconds_transfer = timer.seconds();
-  timer.reset();
-
   // Sub-steps: as many as the fluid's stability limit asks (the void fraction is moved linearly
   // from the old to the new deposit across them, so d eps/dt is spread evenly).
   const double dt_stable = fluid_->stable_dt();
@@ -264,6 +269,25 @@ ExchangeStats CoupledFluid::exchange(DemSolver& dem, double T) {
   st.dt_fluid = dts;
   st.drained = fluid_->drain_beyond(cp_.drain_x);
   drained_ += st.drained;
+}
+
+ExchangeStats CoupledFluid::exchange(DemSolver& dem, double T) {
+  if (cfdem()) return exchange_cfdem(dem, T);
+  ExchangeStats st;
+  Kokkos::Timer timer;
+  auto& gr = dem.grains();
+  const auto& g = fluid_->grid();
+  Kokkos::deep_copy(eps_old_, fluid_->void_fraction());
+  build_kernel_table(g, cp_.smoothing, gr.x, gr.n_owned, table_);
+  mask_ = fluid_weights(table_, fluid_->solid(), inv_w_);
+  deposit_volume(table_, gr.r, solid_, mask_);
+  st.clipped_cells = void_fraction(g, cp_.smoothing, solid_, eps_new_);
+  deposit_impulse(dem, T, eps_new_);
+  Kokkos::fence();
+  st.seconds_transfer = timer.seconds();
+  timer.reset();
+
+  advance_fluid(T, st);
   if (cp_.mixture_inertia) {
     share_mixture_delta(dem);
     auto th = held_;
@@ -276,6 +300,7 @@ ExchangeStats CoupledFluid::exchange(DemSolver& dem, double T) {
   st.seconds_fluid = timer.seconds();
   timer.reset();
   st.vm_limited = evaluate_grain_forces(dem, T, false);
+  drag_stiffness(dem, T, DragState::beta, st);
   Kokkos::fence();
   st.seconds_transfer += timer.seconds();
   ++exchanges_;
@@ -363,44 +388,7 @@ int CoupledFluid::evaluate_grain_forces(DemSolver& dem, double T, bool first) {
   // grain), so that the feedback factor stays at most vm_mass_limit (0.5 by default: the error
   // halves every exchange). Where it acts it is reported (ExchangeStats::vm_limited).
   ScalarView<> vs("hdz::coupling::vm_scale", n);
-  int vm_limited = 0;
-  if (vm) {
-    Kokkos::parallel_for(
-        "hdz::coupling::added_mass", Kokkos::RangePolicy<ExecSpace>(0, n), KOKKOS_LAMBDA(int i) {
-          const double a = ag(i) < 0.0 ? 0.0 : (ag(i) > 1.0 ? 1.0 : ag(i));
-          const double rho_f = a * rs + (1.0 - a) * ra;
-          const double vol = (4.0 / 3.0) * M_PI * r(i) * r(i) * r(i);
-          const Vec3 up = load3(v, i), uu = load3(uf, i);
-          const Vec3 vp{S(i, DragState::v_prev), S(i, DragState::v_prev + 1), S(i, DragState::v_prev + 2)};
-          const Vec3 fq{S(i, DragState::uf_prev), S(i, DragState::uf_prev + 1), S(i, DragState::uf_prev + 2)};
-          const Vec3 arel = iT * (up - vp) - iT * (uu - fq);
-          kv(i) = 0.5 * virtual_mass_coefficient(norm(up - uu), norm(arel), r(i)) * rho_f * vol;
-        });
-    deposit_scalar(table_, kv, 1.0, cell_k_, mask_);
-    auto R = scalar_;
-    auto A = cell_k_;
-    auto M = cell_mass_;
-    auto solid = fluid_->solid();
-    const double lim = cp_.vm_mass_limit;
-    // With the mixture inertia the reaction acts on the fluid plus its held grains, M_c + L_c
-    // (L_c = lam eps V_c of the exchange just made), so the feedback factor is A / (M_c + L_c).
-    const bool mix = cp_.mixture_inertia && fluid_->mixture_inertia();
-    auto lam = lam_;
-    auto ef = fluid_->void_fraction();
-    const double vcell = g.cell_volume();
-    Kokkos::parallel_for(
-        "hdz::coupling::vm_scale_cells",
-        Kokkos::MDRangePolicy<ExecSpace, Kokkos::Rank<3>>({0, 0, 0}, {g.n[0], g.n[1], g.n[2]}),
-        KOKKOS_LAMBDA(int i, int j, int k) {
-          const double ac = A(i, j, k);
-          const double mc = M(i, j, k) + (mix && !solid(i, j, k) ? lam(i, j, k) * ef(i, j, k) * vcell : 0.0);
-          R(i, j, k) = (ac > lim * mc && !solid(i, j, k)) ? lim * mc / ac : 1.0;
-        });
-    interpolate_scalar(table_, scalar_, vs, mask_);
-    Kokkos::parallel_reduce(
-        "hdz::coupling::vm_limited", Kokkos::RangePolicy<ExecSpace>(0, n),
-        KOKKOS_LAMBDA(int i, int& c) { c += vs(i) < 1.0 - 1e-12 ? 1 : 0; }, vm_limited);
-  }
+  const int vm_limited = vm ? virtual_mass_scale(dem, T, uf, ag, vs) : 0;
   // 4. Held forces (buoyancy, virtual mass, viscous) and the drag state of the next interval.
   auto f = gr.f;
   auto ff = gr.f_fluid;
@@ -448,6 +436,56 @@ int CoupledFluid::evaluate_grain_forces(DemSolver& dem, double T, bool first) {
   return vm_limited;
 }
 
+int CoupledFluid::virtual_mass_scale(DemSolver& dem, double T, const Vec3View<>& uf, const ScalarView<>& ag,
+                                     const ScalarView<>& vs) {
+  auto& gr = dem.grains();
+  const int n = gr.n_owned;
+  const auto& g = fluid_->grid();
+  const double rs = fp_.rho_slurry, ra = fp_.rho_air;
+  const double iT = 1.0 / T;
+  auto v = gr.v;
+  auto r = gr.r;
+  auto S = drag_->view();
+  ScalarView<> kv("hdz::coupling::added_mass", n);
+  int vm_limited = 0;
+  Kokkos::parallel_for(
+      "hdz::coupling::added_mass", Kokkos::RangePolicy<ExecSpace>(0, n), KOKKOS_LAMBDA(int i) {
+        const double a = ag(i) < 0.0 ? 0.0 : (ag(i) > 1.0 ? 1.0 : ag(i));
+        const double rho_f = a * rs + (1.0 - a) * ra;
+        const double vol = (4.0 / 3.0) * M_PI * r(i) * r(i) * r(i);
+        const Vec3 up = load3(v, i), uu = load3(uf, i);
+        const Vec3 vp{S(i, DragState::v_prev), S(i, DragState::v_prev + 1), S(i, DragState::v_prev + 2)};
+        const Vec3 fq{S(i, DragState::uf_prev), S(i, DragState::uf_prev + 1), S(i, DragState::uf_prev + 2)};
+        const Vec3 arel = iT * (up - vp) - iT * (uu - fq);
+        kv(i) = 0.5 * virtual_mass_coefficient(norm(up - uu), norm(arel), r(i)) * rho_f * vol;
+      });
+  deposit_scalar(table_, kv, 1.0, cell_k_, mask_);
+  auto R = scalar_;
+  auto A = cell_k_;
+  auto M = cell_mass_;
+  auto solid = fluid_->solid();
+  const double lim = cp_.vm_mass_limit;
+  // With the mixture inertia the reaction acts on the fluid plus its held grains, M_c + L_c
+  // (L_c = lam eps V_c of the exchange just made), so the feedback factor is A / (M_c + L_c).
+  const bool mix = cp_.mixture_inertia && fluid_->mixture_inertia();
+  auto lam = lam_;
+  auto ef = fluid_->void_fraction();
+  const double vcell = g.cell_volume();
+  Kokkos::parallel_for(
+      "hdz::coupling::vm_scale_cells",
+      Kokkos::MDRangePolicy<ExecSpace, Kokkos::Rank<3>>({0, 0, 0}, {g.n[0], g.n[1], g.n[2]}),
+      KOKKOS_LAMBDA(int i, int j, int k) {
+        const double ac = A(i, j, k);
+        const double mc = M(i, j, k) + (mix && !solid(i, j, k) ? lam(i, j, k) * ef(i, j, k) * vcell : 0.0);
+        R(i, j, k) = (ac > lim * mc && !solid(i, j, k)) ? lim * mc / ac : 1.0;
+      });
+  interpolate_scalar(table_, scalar_, vs, mask_);
+  Kokkos::parallel_reduce(
+      "hdz::coupling::vm_limited", Kokkos::RangePolicy<ExecSpace>(0, n),
+      KOKKOS_LAMBDA(int i, int& c) { c += vs(i) < 1.0 - 1e-12 ? 1 : 0; }, vm_limited);
+  return vm_limited;
+}
+
 CoupledState CoupledFluid::save() const {
   CoupledState s;
   s.fluid = fluid_->save_state();
@@ -468,7 +506,7 @@ void CoupledFluid::restore(DemSolver& dem, const CoupledState& s) {
   // The DEM's restore has detached the half kick of the grains before; this state is theirs now.
   drag_.reset();
   if (s.drag.extent(1) > 0) {
-    drag_ = std::make_shared<DragState>(dem.grains().capacity());
+    drag_ = make_drag_state(dem.grains().capacity());
     drag_->restore(s.drag, s.fluid_work);
     dem.set_half_kick(drag_);
   }

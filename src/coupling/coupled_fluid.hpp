@@ -27,8 +27,47 @@
 namespace hdz {
 namespace coupling {
 
+/// Which numerical method couples grains and fluid (docs/coupling_schemes.md).
+enum class CouplingScheme {
+  /// hdz's own: the drag taken implicitly per half kick against each grain's share of the fluid
+  /// mass, the impulses returned exactly, the mixture inertia (coupled_fluid.cpp).
+  converged,
+  /// The reference stack's (CFDEMcoupling with LIGGGHTS): the drag coefficient from the fluid's
+  /// cell fields at the exchange, the particle side held or re-evaluated per step against the
+  /// held fluid velocity, the fluid side implicit in the exchange coefficient (cfdem_scheme.cpp).
+  cfdem
+};
+/// cfdem scheme, particle side.
+enum class ParticleDrag {
+  held,     ///< the drag force computed at the exchange and held for the N_c steps
+  per_step  ///< beta and u_f held, the grain's current velocity in every half kick
+};
+/// cfdem scheme, fluid side.
+enum class FluidDrag {
+  semi_implicit,    ///< -K_sl (u - U_s) implicit in u, U_s the cells' beta-weighted grain velocity
+  explicit_impulse  ///< the grains' drag impulses returned as a force (momentum exact)
+};
+
+struct CfdemParams {
+  ParticleDrag particle = ParticleDrag::held;
+  FluidDrag fluid = FluidDrag::semi_implicit;
+  /// per_step: implicitness theta of each half kick's drag against the held fluid velocity
+  /// (0: explicit, the current velocity; 0.5: Crank–Nicolson; 1: backward Euler).
+  double theta = 0.0;
+  /// Drag form: model B, SPEC's eps^(1 - chi) (true), or model A, eps^(2 - chi) (false).
+  bool model_b = true;
+  /// Read u_f, eps, alpha and the viscosity at the grain's cell centre (false, the reference
+  /// stack's default) or interpolated with the smoothing kernel (true).
+  bool interpolate = false;
+  /// A grain faster than this after an interval [m/s] stops the run as diverged (with the grains'
+  /// K = beta T / m and cells in the message). The flows of SPEC move at a few m/s.
+  double divergence_speed = 100.0;
+};
+
 struct CouplingParams {
   int interval = 100;  ///< N_c: DEM steps per exchange
+  CouplingScheme scheme = CouplingScheme::converged;
+  CfdemParams cfdem;
   SmoothingParams smoothing;
   bool virtual_mass = true;
   bool viscous_force = true;
@@ -52,6 +91,9 @@ struct ExchangeStats {
   int vm_limited = 0;     ///< grains whose virtual mass was scaled down by vm_mass_limit
   double held_mass = 0;   ///< mixture inertia: the grains' mass held to the fluid, sum theta_i m_i [kg]
   double drained = 0;     ///< slurry removed at the outflow in this exchange [m^3]
+  /// The drag's stiffness over the interval, K = beta T / m, over the grains in fluid: largest,
+  /// and the shares of grains above 1 (a held drag overshoots) and above 2 (it diverges).
+  double K_max = 0, K_over1 = 0, K_over2 = 0;
   double seconds_transfer = 0, seconds_fluid = 0;
   cfd::FluidStepStats last;  ///< counters of the last fluid sub-step
 };
@@ -72,6 +114,7 @@ class CoupledFluid {
   cfd::FluidSolver& fluid() { return *fluid_; }
   const cfd::FluidSolver& fluid() const { return *fluid_; }
   const CouplingParams& params() const { return cp_; }
+  bool cfdem() const { return cp_.scheme == CouplingScheme::cfdem; }
 
   /// Start of a run: the void fraction from the grains, the coupled mode on, and the forces for
   /// the first interval (from the fluid as it is). Hands the DEM's half kicks to the drag state.
@@ -104,12 +147,34 @@ class CoupledFluid {
   double share_mixture_delta(dem::DemSolver& dem);
   /// The fluid mass of every cell, rho eps V_c (zero in solid cells), into out.
   void cell_fluid_mass(const cfd::Field3<>& eps, const cfd::Field3<>& out);
+  /// The fluid's T in as many sub-steps as its stability asks (eps moved linearly from the old to
+  /// the new deposit across them), then the outflow's drain.
+  void advance_fluid(double T, ExchangeStats& st);
+  /// The virtual mass's stability limit: vs_i = the scale of grain i's virtual mass (see .cpp);
+  /// returns how many grains were scaled down. Needs cell_mass_ of the fluid as it is.
+  int virtual_mass_scale(dem::DemSolver& dem, double T, const Vec3View<>& uf, const ScalarView<>& ag,
+                         const ScalarView<>& vs);
+  // The cfdem scheme (cfdem_scheme.cpp).
+  ExchangeStats exchange_cfdem(dem::DemSolver& dem, double T);
+  /// The grains' forces for the next interval from the fluid as it is now (eps: the void fraction
+  /// at the grains' positions now); fills st's K statistics.
+  int evaluate_cfdem_forces(dem::DemSolver& dem, double T, bool first, const cfd::Field3<>& eps,
+                            ExchangeStats* st);
+  /// st's K = beta T / m statistics from the drag state's column `column` of beta (over the owned
+  /// grains: the largest, the shares above 1 and 2).
+  void drag_stiffness(dem::DemSolver& dem, double T, int column, ExchangeStats& st) const;
+  /// The fluid's implicit drag fields K_sl / eps and K_sl U_s / eps from the held coefficients.
+  void deposit_exchange_coefficient(dem::DemSolver& dem, const cfd::Field3<>& eps);
+  /// Throws a diagnosis when a grain left the interval non-finite or faster than
+  /// CfdemParams::divergence_speed.
+  void check_divergence(dem::DemSolver& dem, double T);
 
  private:
   cfd::FluidParams fp_;
   CouplingParams cp_;
   std::unique_ptr<cfd::FluidSolver> fluid_;
   std::shared_ptr<DragState> drag_;  // the DEM's half kick while coupled
+  std::shared_ptr<DragState> make_drag_state(int capacity) const;
   cfd::Field3<> solid_, eps_old_, eps_new_, scalar_, cell_mass_, lam_, phth_;
   cfd::Field3<> cell_k_;  // a deposited per-grain scalar (drag coefficients, added or held mass)
   CellVec3<> cell_u_, cell_div_tau_, cell_delta_;
@@ -117,6 +182,8 @@ class CoupledFluid {
   ScalarView<> kernel_mass_, held_;  // N_i = sum_c w_ic M_c, and theta_i (mixture inertia)
   CellMask mask_;                    // the barrier's cells, kept out of every transfer (void_fraction.hpp)
   ScalarView<> inv_w_;
+  cfd::Field3<> ksl_;  // cfdem: K_sl / eps per cell [kg/(m^3 s)]
+  CellVec3<> ksl_u_;   // cfdem: K_sl U_s / eps per cell
   std::int64_t exchanges_ = 0;
   double drained_ = 0;
 };

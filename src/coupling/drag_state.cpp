@@ -10,9 +10,8 @@
 namespace hdz {
 namespace coupling {
 
-DragState::DragState(int capacity)
-    : s_("hdz::coupling::drag", capacity, static_cast<int>(n_cols)),
-      s_tmp_("hdz::coupling::drag_tmp", capacity, static_cast<int>(n_cols)) {}
+DragState::DragState(int capacity, int columns)
+    : s_("hdz::coupling::drag", capacity, columns), s_tmp_("hdz::coupling::drag_tmp", capacity, columns) {}
 
 // One velocity half kick h = dt/2 with the held drag taken implicitly. The grain (mass m, velocity
 // v, the other forces F of the step) and its partner, the share m_f of the fluid's mass that the
@@ -26,6 +25,11 @@ DragState::DragState(int capacity)
 // counted the same way, h F_diss.(v + v')/2 (the DEM's count_dissipative_work leaves the
 // translational part to this kick: its reconstruction of the kick, v' - v = h F/m, does not hold
 // once the drag takes J/m out of it, and the wet budget drifted by watts).
+// With an implicitness theta < 1 (the cfdem scheme's per-step drag, m_f infinite: inv_mf = 0 and
+// u_p the held fluid velocity) the impulse is J = h beta [(1 - theta)(u_p - v) + theta (u_p' - v')],
+// so (u_p - v - theta h F/m) / (1 + theta h beta (1/m + 1/m_f)) takes the place of the relative
+// velocity: theta = 0 is the explicit drag at the kick's start velocity. theta = 1 multiplies by
+// exactly 1, so the converged scheme's kicks are unchanged to the bit.
 dem::KickDissipation DragState::half_kick(const Grains& g, double h, const dem::DissView& diss) {
   auto v = g.v;
   auto f = g.f;
@@ -34,15 +38,16 @@ dem::KickDissipation DragState::half_kick(const Grains& g, double h, const dem::
   auto S = s_;
   auto df = diss;
   const bool count = df.extent(0) > 0;
+  const double th = theta_ * h;
   Sum6 sum;
   Kokkos::parallel_reduce(
       "hdz::coupling::drag_half_kick", Kokkos::RangePolicy<ExecSpace>(0, g.n_owned),
       KOKKOS_LAMBDA(int i, Sum6& acc) {
         const double mi = m(i), b = S(i, beta), imf = S(i, inv_mf);
-        const double den = 1.0 + h * b * (1.0 / mi + imf);
+        const double den = 1.0 + th * b * (1.0 / mi + imf);
         for (int d = 0; d < 3; ++d) {
           const double a = f(i, d) / mi;
-          const double rel = (S(i, up + d) - v(i, d) - h * a) / den;
+          const double rel = (S(i, up + d) - v(i, d) - th * a) / den;
           const double J = h * b * rel;
           const double v0 = v(i, d);
           const double v1 = v0 + h * a + J / mi;

@@ -20,13 +20,22 @@ class DragState final : public dem::HalfKick {
     v_prev = 8,    ///< 8-10: grain velocity at the last exchange (virtual mass)
     uf_prev = 11,  ///< 11-13: fluid velocity at the grain at the last exchange (virtual mass)
     visc = 14,     ///< 14-16: the held viscous force V div(tau) [N] (its reaction is not returned)
-    n_cols = 17
+    n_cols = 17,
+    // The cfdem scheme's extra columns (a converged run keeps 17, and its checkpoints their shape).
+    beta_x = 17,     ///< the exchange's drag coefficient beta [kg/s], whatever the particle side does with it
+    drag_held = 18,  ///< 18-20: cfdem held: the drag force beta (u_f - v) held for the interval [N]
+    n_cols_cfdem = 21
   };
   using View = Kokkos::View<double**, MemSpace>;
   using HostView = Kokkos::View<double**, HostSpace>;
 
   /// Zeroed state for `capacity` grains: no drag until the first exchange fills it.
-  explicit DragState(int capacity);
+  explicit DragState(int capacity, int columns = n_cols);
+
+  /// Implicitness of the half kick's drag: 1 (backward Euler, the converged scheme) or, for the
+  /// cfdem scheme's per-step drag, 0 (explicit) to 1.
+  void set_theta(double theta) { theta_ = theta; }
+  double theta() const { return theta_; }
 
   View& view() { return s_; }
   const View& view() const { return s_; }
@@ -51,6 +60,7 @@ class DragState final : public dem::HalfKick {
 
  private:
   View s_, s_tmp_;
+  double theta_ = 1.0;
   double fluid_work_ = 0;
 };
 

@@ -265,7 +265,36 @@ void resolve_fluid(const Scene& s, const GeometryParams& geo, const GrainParams&
   c.vm_mass_limit = s.real("fluid.vm_mass_limit");
   c.viscous_force = s.boolean("fluid.viscous_force");
   c.mixture_inertia = s.boolean("fluid.mixture_inertia");
-  const std::string m = s.string("fluid.drag_shear_rate");
+  const bool cfdem = s.string("fluid.coupling_scheme") == "cfdem";
+  c.scheme = cfdem ? coupling::CouplingScheme::cfdem : coupling::CouplingScheme::converged;
+  if (cfdem) {
+    if (s.given("fluid.mixture_inertia") && c.mixture_inertia)
+      throw SceneError(
+          s.name() +
+          ": key 'fluid.mixture_inertia' = true with fluid.coupling_scheme = \"cfdem\": the cfdem "
+          "scheme has no fluid partner to share the fluid's forces with (allowed: false)");
+    c.mixture_inertia = false;
+    auto& cf = c.cfdem;
+    cf.particle = s.string("fluid.cfdem_particle_drag") == "per_step" ? coupling::ParticleDrag::per_step
+                                                                      : coupling::ParticleDrag::held;
+    cf.fluid = s.string("fluid.cfdem_fluid_drag") == "explicit" ? coupling::FluidDrag::explicit_impulse
+                                                                : coupling::FluidDrag::semi_implicit;
+    cf.theta = s.real("fluid.cfdem_theta");
+    cf.model_b = s.string("fluid.cfdem_drag_model") == "B";
+    cf.interpolate = s.boolean("fluid.cfdem_interpolation");
+    cf.divergence_speed = s.real("fluid.cfdem_divergence_speed");
+  } else {
+    for (const char* k :
+         {"fluid.cfdem_particle_drag", "fluid.cfdem_fluid_drag", "fluid.cfdem_theta",
+          "fluid.cfdem_drag_model", "fluid.cfdem_interpolation", "fluid.cfdem_divergence_speed"})
+      if (s.given(k))
+        throw SceneError(s.name() + ": key '" + k +
+                         "' is set but fluid.coupling_scheme is \"converged\" (allowed: with "
+                         "fluid.coupling_scheme = \"cfdem\" only)");
+  }
+  // The reference stack reads the drag's viscosity from the fluid's own cell field.
+  const std::string m =
+      cfdem && !s.given("fluid.drag_shear_rate") ? std::string("cell") : s.string("fluid.drag_shear_rate");
   c.drag_shear_rate = m == "slip"   ? coupling::DragShearRate::slip
                       : m == "cell" ? coupling::DragShearRate::cell
                                     : coupling::DragShearRate::combined;
@@ -290,6 +319,7 @@ void resolve_fluid(const Scene& s, const GeometryParams& geo, const GrainParams&
   // interval and 3e-4 s is accepted on reduced M (N_c = 10 there; 3e-3 s gives 107 times the
   // grains' kinetic energy at 0.3 s); without it the error is first order and large above 1e-4 s.
   const double T = cs.exchange_duration;
+  if (cfdem) return;  // its stiffness K = beta T / m is logged per exchange instead
   const bool mix = c.mixture_inertia;
   const double T_ok = mix ? 3e-4 : 1e-4;
   if (T > T_ok * (1.0 + 1e-9)) {

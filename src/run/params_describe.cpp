@@ -144,6 +144,16 @@ std::string describe(const Scene& s, const RunParams& p) {
       "rate %s\n",
       yes_no(cp.virtual_mass), cp.vm_mass_limit, yes_no(cp.viscous_force), yes_no(cp.mixture_inertia),
       drag_shear_rate_name(cp.drag_shear_rate));
+    if (cp.scheme == coupling::CouplingScheme::cfdem) {
+      const auto& cf = cp.cfdem;
+      L("  scheme cfdem: particle drag %s (theta %g), fluid drag %s, Di Felice model %s, fluid read at the "
+        "grain's %s; a grain above %g m/s stops the run\n",
+        cf.particle == coupling::ParticleDrag::held ? "held" : "per_step", cf.theta,
+        cf.fluid == coupling::FluidDrag::semi_implicit ? "semi_implicit" : "explicit", cf.model_b ? "B" : "A",
+        cf.interpolate ? "kernel" : "cell", cf.divergence_speed);
+    } else {
+      L("  scheme converged\n");
+    }
   }
 
   const auto& an = p.analysis;

@@ -32,6 +32,9 @@ void Simulation::Impl::exchange(long long step) {
   out.append("/fluid/series/seconds_transfer", st.seconds_transfer);
   out.append("/fluid/series/vm_limited", st.vm_limited);
   out.append("/fluid/series/held_mass", st.held_mass);
+  out.append("/fluid/series/K_max", st.K_max);
+  out.append("/fluid/series/K_over1", st.K_over1);
+  out.append("/fluid/series/K_over2", st.K_over2);
   if (!std::isfinite(vol)) {
     char buf[300];
     std::snprintf(
