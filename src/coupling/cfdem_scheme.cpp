@@ -33,13 +33,16 @@ using dem::DemSolver;
 
 namespace {
 
-/// Cell (i, j, k) of a point, clamped to the grid (grains above the top read the top cells).
+/// Cell (i, j, k) of a point, clamped to the grid (grains above the top read the top cells; the
+/// clamp is made in floating point, so a diverged grain's position cannot overflow the cast).
 KOKKOS_INLINE_FUNCTION void cell_of(const cfd::MacGrid& g, const Vec3& x, int* c) {
   const double p[3] = {x.x, x.y, x.z};
   for (int d = 0; d < 3; ++d) {
-    int q = static_cast<int>(math::floor(p[d] / g.h[d]));
-    if (g.periodic[d]) q = ((q % g.n[d]) + g.n[d]) % g.n[d];
-    c[d] = q < 0 ? 0 : (q >= g.n[d] ? g.n[d] - 1 : q);
+    double q = math::floor(p[d] / g.h[d]);
+    const double n = g.n[d];
+    if (g.periodic[d] && q == q && math::fabs(q) < 1e15) q -= n * math::floor(q / n);
+    q = q == q ? q : 0.0;  // NaN
+    c[d] = static_cast<int>(q < 0.0 ? 0.0 : (q > n - 1.0 ? n - 1.0 : q));
   }
 }
 
