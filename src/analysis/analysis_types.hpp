@@ -65,6 +65,13 @@ struct AnalysisParams {
   double regime_level = 0.05;       ///< sub-regime limits where |dT_s/dx| = level * max
   double alpha_depth = 0.0;         ///< depth for alpha [m]; 0: the pre-impact (else current) h
   double arrest_fraction = 1e-3;    ///< the flow has stopped while E_kt < this fraction of its peak
+  // Front of the flowing body (docs/analysis.md, "Incoming flow"): the downstream-most point where
+  // the depth-integrated solid volume per unit bed area, in bins of front_dx along the channel,
+  // reaches front_solid_depth; its velocity a least-squares slope over a trailing window.
+  double front_dx = 0.0;           ///< bin length along the channel [m]; 0: the window
+  double front_solid_depth = 0.0;  ///< threshold of the solid depth sum V / (front_dx W) [m]; 0: the window
+  double front_window = 0.05;      ///< v_front(t): slope of the front position over this trailing time [s]
+  double front_pre_window = 0.2;   ///< pre-impact v_front: slope over this time up to the impact [s]
 };
 
 /// A tracked group: global ids chosen by the run loop (e.g. select_in_box at t_sel).
@@ -155,7 +162,10 @@ struct AnalysisFrame {
   std::vector<double> gauge_phi, gauge_mass, gauge_mvx, gauge_top;
   // raw: whole-system sums
   double E_kt = 0, E_kr = 0, E_p = 0, mass = 0, n_grains = 0;
-  double x_front = nan;  ///< max_i (x_i + r_i) [m]
+  double x_front = nan;  ///< max_i (x_i + r_i) [m], the leading grain
+  // raw: solid depth sum V / (front_dx W) per bin of front_dx along the channel from x = 0 [m]
+  double front_dx = 0;
+  std::vector<double> front_depth;
   std::vector<TracerSample> tracers;
   // given by the run loop before finalize
   EnergyInputs energy_in;
@@ -166,6 +176,10 @@ struct AnalysisFrame {
   Zone zone_s, zone_t, zone_r;
   FabricStats fabric;
   double h = nan, v = nan, N_Fr = nan, HB_over_h = nan;
+  double x_front_body = nan;  ///< front of the flowing body (robust, not the leading grain) [m]
+  double v_front = nan;       ///< its velocity: slope over the trailing front_window [m/s]
+  double v_front_lead = nan;  ///< the leading grain's (x_front) slope over the same window [m/s]
+  double N_Fr_front = nan;    ///< v_front / sqrt(g h cos theta), h at the gauge
   double Ts_max = nan, Tt_max = nan, Tr_max = nan, Ts_mean = nan, Tt_mean = nan, Tr_mean = nan;
   double Tr_share = nan;  ///< T_r^Avg / (T_t^Avg + T_r^Avg) over the dead zone region of interest
   std::vector<double> profile_x, profile_Ts;  ///< bottom-layer profile (non-empty windows)

@@ -69,9 +69,12 @@ struct GrainPass {
   Kokkos::View<std::int64_t*, MemSpace> ids;
   Kokkos::View<int*, MemSpace> id_offsets;
   int n_groups = 0;
+  // front bins along the channel: [b front_dx, (b + 1) front_dx) from x = 0
+  double front_dx = 0;
+  int n_front = 0;
   // scatter target; the gauge bins' tops (maxima) are the last nb values of the reduction
   ScatterOf<Kokkos::View<double*, Kokkos::LayoutRight, MemSpace>> acc;
-  int off_gauge = 0, off_hist = 0, off_tensor = 0, off_top = 0;
+  int off_gauge = 0, off_hist = 0, off_tensor = 0, off_front = 0, off_top = 0;
 
   KOKKOS_INLINE_FUNCTION bool is_max(int k) const { return k == front_slot || k >= off_top; }
   KOKKOS_INLINE_FUNCTION void init(value_type s) const {
@@ -140,6 +143,14 @@ struct GrainPass {
           a(q + 5) += mp * v(p, 0);
           a(q + 6) += mp * v(p, 2);
         }
+    }
+    // Front bin: the solid volume along the channel (the whole depth and width).
+    if (xp >= 0.0) {
+      const int b = static_cast<int>(xp / front_dx);
+      if (b < n_front) {
+        auto a = acc.access();
+        a(off_front + b) += vol;
+      }
     }
     // Gauge bin.
     if (math::fabs(xp - xg) <= half && zp >= 0.0) {
@@ -249,7 +260,14 @@ InSituAnalysis::InSituAnalysis(const AnalysisGeometry& geometry, const AnalysisP
   off_gauge_ = n_moments * nw;
   off_hist_ = off_gauge_ + n_gauge * gauge_bins_;
   off_tensor_ = off_hist_ + fabric_bins * fabric_cols_;
-  acc1_ = FlatView("hdz::analysis::pass1_sums", off_tensor_ + n_tensor * fabric_cols_);
+  // Front bins from the back of the channel to the map's downstream end.
+  if (params_.front_dx <= 0) params_.front_dx = window;
+  if (params_.front_solid_depth <= 0) params_.front_solid_depth = window;
+  front_dx_ = params_.front_dx;
+  front_bins_ =
+      std::max(1, static_cast<int>(std::ceil((geom_.x_B + params_.map_downstream) / front_dx_ - 1e-9)));
+  off_front_ = off_tensor_ + n_tensor * fabric_cols_;
+  acc1_ = FlatView("hdz::analysis::pass1_sums", off_front_ + front_bins_);
   acc2_ = FlatView("hdz::analysis::pass2_sums", 2 * nw);
   sv_acc1_ = FlatScatter(acc1_);
   sv_acc2_ = FlatScatter(acc2_);
@@ -354,6 +372,9 @@ void InSituAnalysis::grain_pass(const Grains& grains, const dem::ContactList* ro
   f.off_gauge = off_gauge_;
   f.off_hist = off_hist_;
   f.off_tensor = off_tensor_;
+  f.front_dx = front_dx_;
+  f.n_front = front_bins_;
+  f.off_front = off_front_;
   Kokkos::parallel_reduce("hdz::analysis::grain_pass", Kokkos::RangePolicy<ExecSpace>(0, n), f, sums_);
   if (snapshot) snapshot_fabric(grains, *snapshot);
   Kokkos::Experimental::contribute(acc1_, sv_acc1_);
@@ -508,6 +529,12 @@ void InSituAnalysis::collect(AnalysisFrame& frame) {
   const double* tensor = h1.data() + off_tensor_;
   frame.fabric_hist.assign(hist, hist + static_cast<std::size_t>(fabric_cols_) * fabric_bins);
   frame.fabric_tensor.assign(tensor, tensor + static_cast<std::size_t>(fabric_cols_) * n_tensor);
+
+  // Solid depth per front bin: the depth-integrated solid fraction, V / (front_dx W).
+  frame.front_dx = front_dx_;
+  frame.front_depth.resize(front_bins_);
+  const double area = front_dx_ * geom_.W;
+  for (int b = 0; b < front_bins_; ++b) frame.front_depth[b] = h1(off_front_ + b) / area;
   Kokkos::Profiling::popRegion();
 }
 

@@ -87,15 +87,18 @@ class InSituAnalysis {
   // Work arrays, allocated once (a call must not allocate on the run loop's critical path).
   // acc1_: pass-1 sums, one flat array so that one scatter serves them all: window moments
   // (n_windows x 7: count, mass, sum |u|, sum |w|, volume, m v_x, m v_z), gauge bins (x 3: volume,
-  // mass, m v_x), fabric histogram (columns x 36) and fabric tensor (columns x 3).
+  // mass, m v_x), fabric histogram (columns x 36), fabric tensor (columns x 3) and the solid
+  // volume per front bin along the channel (front_bins_ of front_dx_ from x = 0).
   // acc2_: pass-2 sums (n_windows x 2: sum m u'^2, sum I w'^2).
   FlatView acc1_, acc2_;
   FlatScatter sv_acc1_, sv_acc2_;
-  int off_gauge_ = 0, off_hist_ = 0, off_tensor_ = 0;
+  int off_gauge_ = 0, off_hist_ = 0, off_tensor_ = 0, off_front_ = 0;
   Kokkos::View<double*, HostSpace> sums_;       // result of the pass-1 reduction
   Kokkos::View<double*, HostSpace> gauge_top_;  // the gauge bins' tops, from sums_
   double fabric_dx_ = 0, gauge_dz_ = 0, gauge_len_ = 0;
   int fabric_cols_ = 0, gauge_bins_ = 0;
+  double front_dx_ = 0;
+  int front_bins_ = 0;
 };
 
 }  // namespace hdz::analysis

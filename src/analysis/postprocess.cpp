@@ -57,6 +57,8 @@ AnalysisPost::AnalysisPost(const AnalysisGeometry& geometry, const AnalysisParam
     : geom_(geometry), params_(params) {
   cos_t_ = std::cos(geom_.theta_deg * pi / 180.0);
   monitored_.resize(params_.monitored.size());
+  // The defaults InSituAnalysis resolves, for parameters not passed through it.
+  if (params_.front_solid_depth <= 0) params_.front_solid_depth = params_.window;
 }
 
 void AnalysisPost::finalize(AnalysisFrame& f) {
@@ -70,6 +72,28 @@ void AnalysisPost::finalize(AnalysisFrame& f) {
   gauge_flow(f, params_.gauge_phi_min, f.h, f.v);
   f.N_Fr = f.h > 0 && std::isfinite(f.v) ? f.v / std::sqrt(geom_.g * f.h * cos_t_) : nan;
   f.HB_over_h = f.h > 0 ? geom_.H_B / f.h : nan;
+
+  // Front of the flowing body and its velocity, the slope over the trailing front_window; the
+  // leading grain's slope beside it (docs/analysis.md, "Incoming flow").
+  f.x_front_body = body_front(f.front_depth, f.front_dx, params_.front_solid_depth);
+  front_t_.push_back(f.time);
+  front_x_.push_back(f.x_front_body);
+  front_lead_.push_back(f.x_front);
+  {
+    const double keep = std::max(params_.front_window, params_.front_pre_window);
+    std::size_t old = 0;
+    while (old < front_t_.size() && front_t_[old] < f.time - keep - 1e-12) ++old;
+    if (2 * old > front_t_.size()) {  // drop the stale prefix once it is the larger half
+      front_t_.erase(front_t_.begin(), front_t_.begin() + old);
+      front_x_.erase(front_x_.begin(), front_x_.begin() + old);
+      front_lead_.erase(front_lead_.begin(), front_lead_.begin() + old);
+    }
+  }
+  const double t_v = f.time - params_.front_window - 1e-12;
+  f.v_front = slope_since(front_t_, front_x_, t_v);
+  f.v_front_lead = slope_since(front_t_, front_lead_, t_v);
+  f.N_Fr_front = f.h > 0 && std::isfinite(f.v_front) ? f.v_front / std::sqrt(geom_.g * f.h * cos_t_) : nan;
+
   if (std::isnan(t_impact_)) {
     if (f.h > 0 && std::isfinite(f.v)) recent_.push_back({f.time, f.h, f.v});
     while (!recent_.empty() && recent_.front().t < f.time - params_.pre_impact_window)
@@ -86,6 +110,10 @@ void AnalysisPost::finalize(AnalysisFrame& f) {
         pre_v_ = sv;
         pre_fr_ = sv / std::sqrt(geom_.g * sh * cos_t_);
       }
+      const double t_pre = f.time - params_.front_pre_window - 1e-12;
+      pre_v_front_ = slope_since(front_t_, front_x_, t_pre);
+      pre_v_lead_ = slope_since(front_t_, front_lead_, t_pre);
+      pre_fr_front_ = pre_h_ > 0 ? pre_v_front_ / std::sqrt(geom_.g * pre_h_ * cos_t_) : nan;
     }
   }
 
@@ -228,7 +256,10 @@ struct ByteReader {
 };
 // 2: the last frame while the flow moved, the arrest and the map edge (a version-1 state loads
 // with the last frame in their place: the arrest is then detected afresh from the resumed frames).
-constexpr std::uint64_t kStateVersion = 2;
+// 3: the front history and the pre-impact front velocity (a version-2 state loads without them:
+// the front velocity restarts from the resumed frames, and the pre-impact one is NaN if the impact
+// was before the resume).
+constexpr std::uint64_t kStateVersion = 3;
 
 }  // namespace
 
@@ -270,6 +301,13 @@ void AnalysisPost::state_io(IO& io, Self& p, std::uint64_t version) {
   io.pod(p.t_arrest_);
   io.pod(p.L_d_at_map_edge_);
   io.pod(p.t_map_edge_);
+  if (version < 3) return;
+  io.vec(p.front_t_);
+  io.vec(p.front_x_);
+  io.vec(p.front_lead_);
+  io.pod(p.pre_v_front_);
+  io.pod(p.pre_fr_front_);
+  io.pod(p.pre_v_lead_);
 }
 
 std::vector<char> AnalysisPost::save_state() const {
@@ -311,6 +349,9 @@ std::map<std::string, double> AnalysisPost::summary() const {
   s["flow_h_pre_impact"] = pre_h_;
   s["flow_v_pre_impact"] = pre_v_;
   s["flow_N_Fr_pre_impact"] = pre_fr_;
+  s["flow_v_front_pre_impact"] = pre_v_front_;
+  s["flow_N_Fr_front_pre_impact"] = pre_fr_front_;
+  s["flow_v_front_lead_pre_impact"] = pre_v_lead_;
   s["flow_HB_over_h_pre_impact"] = pre_h_ > 0 ? geom_.H_B / pre_h_ : nan;
   s["fit_space_T_HDZ"] = z.fit_space.T_HDZ;
   s["fit_space_T_DGI"] = z.fit_space.T_DGI;
@@ -330,8 +371,8 @@ std::map<std::string, double> AnalysisPost::summary() const {
 
 std::string AnalysisPost::progress(const AnalysisFrame& f) {
   char buf[200];
-  std::snprintf(buf, sizeof buf, "L_d=%.3f m alpha=%.1f deg N_Fr=%.2f h=%.3f m closure=%.1e", f.zone_s.L_d,
-                f.zone_s.alpha_deg, f.N_Fr, f.h, f.energy_closure_rel);
+  std::snprintf(buf, sizeof buf, "L_d=%.3f m alpha=%.1f deg N_Fr=%.2f (front %.2f) h=%.3f m closure=%.1e",
+                f.zone_s.L_d, f.zone_s.alpha_deg, f.N_Fr, f.N_Fr_front, f.h, f.energy_closure_rel);
   return buf;
 }
 

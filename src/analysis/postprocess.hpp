@@ -57,6 +57,11 @@ class AnalysisPost {
   double pre_impact_h() const { return pre_h_; }
   double pre_impact_v() const { return pre_v_; }
   double pre_impact_N_Fr() const { return pre_fr_; }
+  /// Front velocity before impact: the slope of the body front over front_pre_window up to the
+  /// impact frame, and N_Fr from it with the pre-impact h; the leading grain's slope beside it.
+  double pre_impact_v_front() const { return pre_v_front_; }
+  double pre_impact_N_Fr_front() const { return pre_fr_front_; }
+  double pre_impact_v_front_lead() const { return pre_v_lead_; }
   const std::vector<double>& times() const { return times_; }
   /// The flow stopped (E_kt below arrest_fraction of its peak) at this time; NaN while it moves.
   double arrest_time() const { return t_arrest_; }
@@ -86,6 +91,9 @@ class AnalysisPost {
   };
   std::vector<GaugeSample> recent_;
   double t_impact_ = nan, pre_h_ = nan, pre_v_ = nan, pre_fr_ = nan;
+  // front history over the longer of front_window and front_pre_window: time, body front, leading grain
+  std::vector<double> front_t_, front_x_, front_lead_;
+  double pre_v_front_ = nan, pre_fr_front_ = nan, pre_v_lead_ = nan;
   // energy reference
   bool have_ref_ = false;
   double ref_budget_ = 0, energy_scale_ = 0, max_closure_rel_ = 0;

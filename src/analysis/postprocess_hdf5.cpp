@@ -39,6 +39,12 @@ void AnalysisPost::write_header(io::H5File& file) const {
   file.write_attr(a, "theta_deg", geom_.theta_deg);
   file.write_attr(a, "bottom_layer_zrel", params_.bottom_layer_zrel);
   file.write_attr(a, "regime_level", params_.regime_level);
+  file.write_attr(a, "gauge_phi_min", params_.gauge_phi_min);
+  file.write_attr(a, "pre_impact_window", params_.pre_impact_window);
+  file.write_attr(a, "front_dx", params_.front_dx);
+  file.write_attr(a, "front_solid_depth", params_.front_solid_depth);
+  file.write_attr(a, "front_window", params_.front_window);
+  file.write_attr(a, "front_pre_window", params_.front_pre_window);
   std::vector<double> mon;
   for (auto& m : params_.monitored) {
     mon.push_back(m.x_rel);
@@ -62,6 +68,10 @@ void AnalysisPost::write(const AnalysisFrame& f, io::H5File& file, bool fields) 
   file.append(ts + "N_Fr", f.N_Fr);
   file.append(ts + "HB_over_h", f.HB_over_h);
   file.append(ts + "x_front", f.x_front);
+  file.append(ts + "x_front_body", f.x_front_body);
+  file.append(ts + "v_front", f.v_front);
+  file.append(ts + "v_front_lead", f.v_front_lead);
+  file.append(ts + "N_Fr_front", f.N_Fr_front);
   file.append(ts + "Ts_max", f.Ts_max);
   file.append(ts + "Tt_max", f.Tt_max);
   file.append(ts + "Tr_max", f.Tr_max);
@@ -168,6 +178,9 @@ void AnalysisPost::write_run_end(io::H5File& file, double t_sel) const {
   file.write_attr("/analysis", "v_pre_impact", pre_v_);
   file.write_attr("/analysis", "N_Fr_pre_impact", pre_fr_);
   file.write_attr("/analysis", "HB_over_h_pre_impact", pre_h_ > 0 ? geom_.H_B / pre_h_ : nan);
+  file.write_attr("/analysis", "v_front_pre_impact", pre_v_front_);
+  file.write_attr("/analysis", "N_Fr_front_pre_impact", pre_fr_front_);
+  file.write_attr("/analysis", "v_front_lead_pre_impact", pre_v_lead_);
   for (std::size_t k = 0; k < monitored_.size(); ++k) {
     const SigmoidFit fit = fit_boltzmann(times_, monitored_[k]);
     const TransitionMetrics tm = transition_metrics(times_, monitored_[k], fit, params_.regime_level);

@@ -148,6 +148,37 @@ void gauge_flow(const AnalysisFrame& frame, double phi_min, double& h, double& v
   if (m > 0) v = mv / m;
 }
 
+double body_front(const std::vector<double>& depth, double dx, double threshold) {
+  const int n = static_cast<int>(depth.size());
+  for (int b = n - 1; b >= 0; --b) {
+    if (!(depth[b] >= threshold)) continue;
+    if (b == n - 1) return n * dx;
+    // depth[b] >= threshold > depth[b + 1]: the crossing between the two bin centres.
+    return (b + 0.5) * dx + dx * (depth[b] - threshold) / (depth[b] - depth[b + 1]);
+  }
+  return nan;
+}
+
+double slope_since(const std::vector<double>& t, const std::vector<double>& x, double t_from) {
+  const std::size_t k0 = static_cast<std::size_t>(std::lower_bound(t.begin(), t.end(), t_from) - t.begin());
+  double st = 0, sx = 0, n = 0;
+  for (std::size_t k = k0; k < t.size(); ++k)
+    if (std::isfinite(x[k])) {
+      st += t[k];
+      sx += x[k];
+      n += 1;
+    }
+  if (n < 2) return nan;
+  const double tm = st / n, xm = sx / n;
+  double stt = 0, stx = 0;
+  for (std::size_t k = k0; k < t.size(); ++k)
+    if (std::isfinite(x[k])) {
+      stt += (t[k] - tm) * (t[k] - tm);
+      stx += (t[k] - tm) * (x[k] - xm);
+    }
+  return stt > 0 ? stx / stt : nan;
+}
+
 std::vector<int> tracer_regimes(const std::vector<double>& t, const std::vector<double>& E_kt,
                                 const std::vector<double>& E_kr, int span) {
   const int n = static_cast<int>(t.size());

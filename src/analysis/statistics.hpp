@@ -26,6 +26,17 @@ FabricStats fabric_in_zone(const AnalysisFrame& frame, double L_d);
 /// Gauge flow depth h, depth-averaged velocity v (mass-weighted mean of v_x in the flowing body).
 void gauge_flow(const AnalysisFrame& frame, double phi_min, double& h, double& v);
 
+/// Front of the flowing body from the solid depth per bin along the channel (bin b covers
+/// [b dx, (b + 1) dx)): scanning up-slope from the last bin, the first bin whose solid depth reaches
+/// `threshold`, then linear between its centre and the next bin's centre downstream (whose depth
+/// is below it) to where the profile crosses the threshold. NaN if no bin reaches it; the last
+/// bin's downstream end if that bin does.
+double body_front(const std::vector<double>& depth, double dx, double threshold);
+
+/// Least-squares slope dx/dt over the samples with t >= t_from and finite x (centred sums); `t`
+/// ascending. NaN with fewer than two distinct times.
+double slope_since(const std::vector<double>& t, const std::vector<double>& x, double t_from);
+
 /// Flowing-layer regime of a tracked group from the signs of dE_kt/dt and dE_kr/dt:
 /// 0 unclassified, 1 impact-up, 2 roll-up, 3 heap-up, 4 overflow (SPEC.md section 5).
 std::vector<int> tracer_regimes(const std::vector<double>& t, const std::vector<double>& E_kt,

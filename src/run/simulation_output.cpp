@@ -110,17 +110,17 @@ std::string Simulation::Impl::headline_text() {
       buf, sizeof buf,
       "hdz: HDZ headline figures\n"
       "  impact of the front at t = %.3f s; pre-impact flow: h = %.4f m, v = %.3f m/s, N_Fr = %.2f, "
-      "H_B/h = %.2f\n"
+      "H_B/h = %.2f; front velocity v_front = %.3f m/s, N_Fr_front = %.2f\n"
       "  dead zone at t = %.4f s%s: L_d = %.3f m (largest while moving %.3f m%s), alpha = %.1f deg, "
       "rotational share %.3f\n"
       "  T_s(x) sigmoid on the bottom layer: x_i = %.3f m, d = %.3g m, R2 = %.3f, delta = %.3g m, Q = "
       "%.3g\n"
       "  fabric: principal direction %.1f deg, anisotropy %.3f; energy closure (largest, relative) %.3g",
       v("flow_t_impact"), v("flow_h_pre_impact"), v("flow_v_pre_impact"), v("flow_N_Fr_pre_impact"),
-      v("flow_HB_over_h_pre_impact"), v("hdz_time"), arrest.c_str(), v("hdz_L_d"), v("hdz_L_d_max"),
-      edge.c_str(), v("hdz_alpha_deg"), v("hdz_Tr_share"), v("fit_space_x_i"), v("fit_space_d"),
-      v("fit_space_R2"), v("fit_space_delta"), v("fit_space_Q"), v("fabric_principal_deg"),
-      v("fabric_anisotropy"), v("energy_closure_rel_max"));
+      v("flow_HB_over_h_pre_impact"), v("flow_v_front_pre_impact"), v("flow_N_Fr_front_pre_impact"),
+      v("hdz_time"), arrest.c_str(), v("hdz_L_d"), v("hdz_L_d_max"), edge.c_str(), v("hdz_alpha_deg"),
+      v("hdz_Tr_share"), v("fit_space_x_i"), v("fit_space_d"), v("fit_space_R2"), v("fit_space_delta"),
+      v("fit_space_Q"), v("fabric_principal_deg"), v("fabric_anisotropy"), v("energy_closure_rel_max"));
   return buf;
 }
 
