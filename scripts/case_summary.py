@@ -7,7 +7,13 @@ Each RUN is a run directory (summary.json and NAME.h5, or NAME.h5.partial while 
 run the keys are:
   x_B [m]                     barrier position (/analysis attribute of the run)
   N_Fr_pre, h_pre [m], v_pre [m/s], HB_over_h_pre, t_impact [s]
-                              the incoming flow at the gauge when the front passed (pre-impact)
+                              the incoming flow at the gauge when the front passed (pre-impact):
+                              v_pre the depth-averaged velocity at the gauge, N_Fr_pre from it
+  v_front_pre [m/s], N_Fr_front_pre
+                              the front velocity of the surge (slope of the body front over the
+                              0.2 s up to the impact) and N_Fr from it with h_pre (SPEC section 5);
+                              null for a run made before the analysis had them
+  v_front_lead_pre [m/s]      the leading grain's slope over the same time, for comparison
   L_d_final [m]               dead-zone length at the last analysis frame
   L_d_max [m]                 its largest value over the run
   L_d_map_limit [m], L_d_reached_map_edge
@@ -121,6 +127,9 @@ def run_summary(run):
         "h_pre": num(att.get("h_pre_impact")),
         "v_pre": num(att.get("v_pre_impact")),
         "HB_over_h_pre": num(att.get("HB_over_h_pre_impact")),
+        "v_front_pre": num(att.get("v_front_pre_impact")),
+        "N_Fr_front_pre": num(att.get("N_Fr_front_pre_impact")),
+        "v_front_lead_pre": num(att.get("v_front_lead_pre_impact")),
         "t_impact": num(t_imp),
         "L_d_final": num(L[-1]) if n else None,
         "L_d_max": num(np.nanmax(L)) if n else None,

@@ -215,12 +215,55 @@ def fig_timeseries(f, out):
         y = get(f, "timeseries/" + name)
         if y is not None:
             n = min(len(t), len(y))
-            ax.plot(t[:n], y[:n])
+            ax.plot(t[:n], y[:n], label="depth-averaged v" if name == "N_Fr" else None)
+        if name == "N_Fr":
+            # The front velocity's N_Fr beside it (SPEC section 5), where the file has it.
+            yf = get(f, "timeseries/N_Fr_front")
+            if yf is not None:
+                n = min(len(t), len(yf))
+                ax.plot(t[:n], yf[:n], label="front velocity")
+                ax.legend(loc="upper right", fontsize=8)
         ax.set_ylabel(label)
     for ax in axes[-1]:
         ax.set_xlabel("t [s]")
     fig.tight_layout()
     savefig(fig, out, "timeseries_Ld_alpha.png")
+
+
+def fig_front(f, out):
+    """The incoming surge: leading grain and body front against time, and their velocities beside the
+    depth-averaged velocity at the gauge (docs/analysis.md, "Incoming flow")."""
+    t = get(f, "timeseries/time")
+    xb = get(f, "timeseries/x_front_body")
+    if t is None or xb is None or len(xb) == 0:
+        note("no /timeseries/x_front_body (a run before the front velocity existed): no front figure")
+        return
+    an = f["analysis"].attrs
+    x_B = float(an["x_B"]) if "x_B" in an else np.nan
+    t_imp = float(an["t_impact"]) if "t_impact" in an else np.nan
+    fig, axes = plt.subplots(2, 1, figsize=(8, 6), sharex=True)
+    n = min(len(t), len(xb))
+    lead = get(f, "timeseries/x_front")
+    if lead is not None:
+        axes[0].plot(t[:n], lead[:n], lw=0.8, label="leading grain max(x + r)")
+    axes[0].plot(t[:n], xb[:n], label="body front (solid depth %.3g m)" % float(an.get("front_solid_depth", np.nan)))
+    if np.isfinite(x_B):
+        axes[0].axhline(x_B, color="k", lw=0.8, label="barrier face")
+    axes[0].set_ylabel("x [m]")
+    axes[0].legend(fontsize=8)
+    for name, lab in (("v_front_lead", "leading grain"), ("v_front", "body front"), ("v", "depth-averaged at the gauge")):
+        y = get(f, "timeseries/" + name)
+        if y is not None:
+            m = min(n, len(y))
+            axes[1].plot(t[:m], y[:m], lw=0.8 if name == "v_front_lead" else 1.2, label=lab)
+    axes[1].set_ylabel("v [m/s] (slopes over %.3g s)" % float(an.get("front_window", np.nan)))
+    axes[1].set_xlabel("t [s]")
+    for ax in axes:
+        if np.isfinite(t_imp):
+            ax.axvline(t_imp, color="gray", lw=0.7, ls=":")
+    axes[1].legend(fontsize=8)
+    fig.tight_layout()
+    savefig(fig, out, "front.png")
 
 
 def fig_roses(f, out):
@@ -397,13 +440,14 @@ def main(argv=None):
     ap.add_argument("run", help="run file (RUN.h5 or RUN.h5.partial)")
     ap.add_argument("--out", default=None, help="output folder (default: RUN_plots next to the file)")
     ap.add_argument("--figures", default="all",
-                    help="comma-separated subset of: maps,profile,timeseries,roses,monitored,tracers,energy,fluid")
+                    help="comma-separated subset of: maps,profile,timeseries,front,roses,monitored,tracers,energy,fluid")
     a = ap.parse_args(argv)
     out = a.out or os.path.splitext(a.run.replace(".partial", ""))[0] + "_plots"
     os.makedirs(out, exist_ok=True)
     f, tmp = open_run(a.run)
     try:
-        figures = {"maps": fig_maps, "profile": fig_profile, "timeseries": fig_timeseries, "roses": fig_roses,
+        figures = {"maps": fig_maps, "profile": fig_profile, "timeseries": fig_timeseries, "front": fig_front,
+                   "roses": fig_roses,
                    "monitored": fig_monitored, "tracers": fig_tracers, "energy": fig_energy, "fluid": fig_fluid}
         wanted = list(figures) if a.figures == "all" else [w.strip() for w in a.figures.split(",")]
         for fn in (figures[w] for w in wanted if w in figures):
