@@ -246,7 +246,7 @@ def fig_front(f, out):
     lead = get(f, "timeseries/x_front")
     if lead is not None:
         axes[0].plot(t[:n], lead[:n], lw=0.8, label="leading grain max(x + r)")
-    axes[0].plot(t[:n], xb[:n], label="body front (solid depth %.3g m)" % float(an.get("front_solid_depth", np.nan)))
+    axes[0].plot(t[:n], xb[:n], label="body front (%.3g m$^2$ of solid ahead per unit width)" % float(an.get("front_solid_area", np.nan)))
     if np.isfinite(x_B):
         axes[0].axhline(x_B, color="k", lw=0.8, label="barrier face")
     axes[0].set_ylabel("x [m]")

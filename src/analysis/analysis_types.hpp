@@ -65,13 +65,13 @@ struct AnalysisParams {
   double regime_level = 0.05;       ///< sub-regime limits where |dT_s/dx| = level * max
   double alpha_depth = 0.0;         ///< depth for alpha [m]; 0: the pre-impact (else current) h
   double arrest_fraction = 1e-3;    ///< the flow has stopped while E_kt < this fraction of its peak
-  // Front of the flowing body (docs/analysis.md, "Incoming flow"): the downstream-most point where
-  // the depth-integrated solid volume per unit bed area, in bins of front_dx along the channel,
-  // reaches front_solid_depth; its velocity a least-squares slope over a trailing window.
-  double front_dx = 0.0;           ///< bin length along the channel [m]; 0: the window
-  double front_solid_depth = 0.0;  ///< threshold of the solid depth sum V / (front_dx W) [m]; 0: the window
-  double front_window = 0.05;      ///< v_front(t): slope of the front position over this trailing time [s]
-  double front_pre_window = 0.2;   ///< pre-impact v_front: slope over this time up to the impact [s]
+  // Front of the flowing body (docs/analysis.md, "Incoming flow"): the point downstream of which
+  // the channel holds the solid volume front_solid_area x W (from the solid depth in bins of
+  // front_dx along the channel); its velocity a least-squares slope over a trailing window.
+  double front_dx = 0.0;          ///< bin length along the channel [m]; 0: the window
+  double front_solid_area = 0.0;  ///< solid volume per unit width ahead of the front [m^2]; 0: 4 window^2
+  double front_window = 0.05;     ///< v_front(t): slope of the front position over this trailing time [s]
+  double front_pre_window = 0.2;  ///< pre-impact v_front: slope over this time up to the impact [s]
 };
 
 /// A tracked group: global ids chosen by the run loop (e.g. select_in_box at t_sel).

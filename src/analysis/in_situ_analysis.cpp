@@ -262,7 +262,7 @@ InSituAnalysis::InSituAnalysis(const AnalysisGeometry& geometry, const AnalysisP
   off_tensor_ = off_hist_ + fabric_bins * fabric_cols_;
   // Front bins from the back of the channel to the map's downstream end.
   if (params_.front_dx <= 0) params_.front_dx = window;
-  if (params_.front_solid_depth <= 0) params_.front_solid_depth = window;
+  if (params_.front_solid_area <= 0) params_.front_solid_area = 4.0 * window * window;
   front_dx_ = params_.front_dx;
   front_bins_ =
       std::max(1, static_cast<int>(std::ceil((geom_.x_B + params_.map_downstream) / front_dx_ - 1e-9)));

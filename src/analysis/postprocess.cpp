@@ -58,7 +58,7 @@ AnalysisPost::AnalysisPost(const AnalysisGeometry& geometry, const AnalysisParam
   cos_t_ = std::cos(geom_.theta_deg * pi / 180.0);
   monitored_.resize(params_.monitored.size());
   // The defaults InSituAnalysis resolves, for parameters not passed through it.
-  if (params_.front_solid_depth <= 0) params_.front_solid_depth = params_.window;
+  if (params_.front_solid_area <= 0) params_.front_solid_area = 4.0 * params_.window * params_.window;
 }
 
 void AnalysisPost::finalize(AnalysisFrame& f) {
@@ -75,7 +75,7 @@ void AnalysisPost::finalize(AnalysisFrame& f) {
 
   // Front of the flowing body and its velocity, the slope over the trailing front_window; the
   // leading grain's slope beside it (docs/analysis.md, "Incoming flow").
-  f.x_front_body = body_front(f.front_depth, f.front_dx, params_.front_solid_depth);
+  f.x_front_body = body_front(f.front_depth, f.front_dx, params_.front_solid_area);
   front_t_.push_back(f.time);
   front_x_.push_back(f.x_front_body);
   front_lead_.push_back(f.x_front);

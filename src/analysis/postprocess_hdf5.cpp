@@ -42,7 +42,7 @@ void AnalysisPost::write_header(io::H5File& file) const {
   file.write_attr(a, "gauge_phi_min", params_.gauge_phi_min);
   file.write_attr(a, "pre_impact_window", params_.pre_impact_window);
   file.write_attr(a, "front_dx", params_.front_dx);
-  file.write_attr(a, "front_solid_depth", params_.front_solid_depth);
+  file.write_attr(a, "front_solid_area", params_.front_solid_area);
   file.write_attr(a, "front_window", params_.front_window);
   file.write_attr(a, "front_pre_window", params_.front_pre_window);
   std::vector<double> mon;

@@ -148,13 +148,14 @@ void gauge_flow(const AnalysisFrame& frame, double phi_min, double& h, double& v
   if (m > 0) v = mv / m;
 }
 
-double body_front(const std::vector<double>& depth, double dx, double threshold) {
-  const int n = static_cast<int>(depth.size());
-  for (int b = n - 1; b >= 0; --b) {
-    if (!(depth[b] >= threshold)) continue;
-    if (b == n - 1) return n * dx;
-    // depth[b] >= threshold > depth[b + 1]: the crossing between the two bin centres.
-    return (b + 0.5) * dx + dx * (depth[b] - threshold) / (depth[b] - depth[b + 1]);
+double body_front(const std::vector<double>& depth, double dx, double area) {
+  // A cumulative sum from the downstream end: monotone, so a fluctuation of one bin moves the front
+  // by that bin's share of `area`, not by the distance to the next bin above a level.
+  double ahead = 0;
+  for (int b = static_cast<int>(depth.size()) - 1; b >= 0; --b) {
+    const double a = depth[b] * dx;
+    if (a > 0 && ahead + a >= area) return (b + 1) * dx - (area - ahead) / depth[b];
+    ahead += a;
   }
   return nan;
 }

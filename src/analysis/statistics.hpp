@@ -27,11 +27,10 @@ FabricStats fabric_in_zone(const AnalysisFrame& frame, double L_d);
 void gauge_flow(const AnalysisFrame& frame, double phi_min, double& h, double& v);
 
 /// Front of the flowing body from the solid depth per bin along the channel (bin b covers
-/// [b dx, (b + 1) dx)): scanning up-slope from the last bin, the first bin whose solid depth reaches
-/// `threshold`, then linear between its centre and the next bin's centre downstream (whose depth
-/// is below it) to where the profile crosses the threshold. NaN if no bin reaches it; the last
-/// bin's downstream end if that bin does.
-double body_front(const std::vector<double>& depth, double dx, double threshold);
+/// [b dx, (b + 1) dx)): the point downstream of which the bins hold the solid area `area`
+/// (sum of depth x dx, accumulated up-slope from the last bin; each bin's solid spread evenly over
+/// it). NaN if all the bins together hold less.
+double body_front(const std::vector<double>& depth, double dx, double area);
 
 /// Least-squares slope dx/dt over the samples with t >= t_from and finite x (centred sums); `t`
 /// ascending. NaN with fewer than two distinct times.

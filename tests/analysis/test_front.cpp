@@ -1,6 +1,6 @@
-// Front of the flowing body (docs/analysis.md, "Incoming flow"): the solid-depth crossing on a
-// planted profile, and a synthetic surge of known speed with fast saltating grains ahead of it, whose
-// leading grain is not the front.
+// Front of the flowing body (docs/analysis.md, "Incoming flow"): the solid area accumulated from
+// the downstream end on a planted profile, and a synthetic surge of known speed with fast saltating grains
+// ahead of it, whose leading grain is not the front.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -11,15 +11,18 @@ using namespace hdz;
 using namespace hdz::analysis;
 using namespace hdz::analysis::test;
 
-TEST(BodyFront, CrossingBetweenBinCentres) {
+TEST(BodyFront, SolidAreaAccumulatedFromTheDownstreamEnd) {
   const double dx = 0.01;
-  // Bins 0..5; the last one at or above 1.0 scanning up-slope is bin 3 (2.0), bin 4 holds 0.5.
+  // Solid depth per bin; scanning up-slope the bins hold 0, 0.5 dx, 2 dx, ... of solid area.
   const std::vector<double> depth = {3.0, 0.2, 3.0, 2.0, 0.5, 0.0};
-  EXPECT_NEAR(body_front(depth, dx, 1.0), 3.5 * dx + dx * (2.0 - 1.0) / (2.0 - 0.5), 1e-15);
-  // A gap behind the body does not matter; a threshold above every bin gives NaN.
-  EXPECT_TRUE(std::isnan(body_front(depth, dx, 5.0)));
-  // The last bin at the threshold: its downstream end (the profile leaves the range).
-  EXPECT_NEAR(body_front({0.0, 1.0}, dx, 1.0), 2 * dx, 1e-15);
+  // 1.5 dx of area: bin 4 holds 0.5 dx, the remaining 1.0 dx is half of bin 3 (2 dx).
+  EXPECT_NEAR(body_front(depth, dx, 1.5 * dx), 4 * dx - 0.5 * dx, 1e-15);
+  // Exactly the last bins' content: the upstream end of bin 3.
+  EXPECT_NEAR(body_front(depth, dx, 2.5 * dx), 3 * dx, 1e-15);
+  // A gap does not stop the sum: 6 dx reaches into bin 0 (bins 1-4 hold 5.7 dx).
+  EXPECT_NEAR(body_front(depth, dx, 6.0 * dx), dx - 0.3 * dx / 3.0, 1e-15);
+  // More than the bins hold: NaN.
+  EXPECT_TRUE(std::isnan(body_front(depth, dx, 9.0 * dx)));
 }
 
 TEST(BodyFront, SlopeOfALineAndOfTheTrailingSamples) {
@@ -92,7 +95,7 @@ TEST(BodyFront, SyntheticSurgeOfKnownSpeed) {
   geom.x_B = 1.6;
   geom.x_gauge = 1.12;
   AnalysisParams p;
-  p.window = 0.008;  // front bins of 8 mm, threshold 8 mm of solid depth (the defaults)
+  p.window = 0.008;  // front bins of 8 mm, 4 window^2 = 2.56e-4 m^2 of solid area ahead (the defaults)
   InSituAnalysis an(geom, p, 0.0);
   AnalysisPost post(an.geometry(), an.params());
   // Surge: 2.0 m/s, 4 cm deep at solid fraction 0.5 (solid depth 2 cm, 2.5 times the threshold),
@@ -107,10 +110,11 @@ TEST(BodyFront, SyntheticSurgeOfKnownSpeed) {
     const double t = 1e-3 * k;
     auto frame = an.compute(make_grains(s.at(t, k)), ContactSnapshot{}, t, k);
     post.finalize(frame);
-    // The body front lies within one bin behind the true front: its position is quantized by the
-    // bins, not offset by the saltating grains.
+    // The body front lies behind the true front by the body's length that holds 4 dx^2 of solid
+    // area (the default), 1.6 dx at this surge's 2.5 dx of solid depth: not ahead, and within 3 dx.
     const double xf = s.xf0 + v0 * t;
-    EXPECT_LT(std::fabs(frame.x_front_body - xf), p.window) << "t = " << t;
+    EXPECT_LT(frame.x_front_body, xf) << "t = " << t;
+    EXPECT_GT(frame.x_front_body, xf - 3 * p.window) << "t = " << t;
     EXPECT_GT(frame.x_front, xf + 0.025);  // the leading grain is a saltating one
     if (t >= p.front_window) {             // a full trailing window
       worst_series = std::max(worst_series, std::fabs(frame.v_front - v0));
@@ -123,14 +127,14 @@ TEST(BodyFront, SyntheticSurgeOfKnownSpeed) {
   ASSERT_TRUE(std::isfinite(post.impact_time()));
   ASSERT_GT(post.impact_time(), p.front_pre_window);  // the pre-impact fit has its full window
   ASSERT_GT(n_series, 100);
-  // Tolerances. The position error has two parts: the fixed 8 mm bins (the crossing wobbles by a
-  // fraction of a bin as the body moves across them, period dx / v0 = 4 ms) and the jitter (about
-  // 60 grains per bin, so the bin's solid depth scatters by ~13 %). Measured over 8 seeds of this
-  // surge: the 0.05 s slopes within 0.10-0.13 % of v0 without jitter, 1.1 % with 4 mm; the 0.2 s
-  // pre-impact slope within 0.01 % and 0.11 %. The tolerances, 2 % and 0.3 %, are about twice the
-  // worst of those; a position error bounded by E gives at most 3 E / tau on a slope over tau.
-  EXPECT_LT(worst_series, 0.02 * v0);
-  EXPECT_NEAR(post.pre_impact_v_front(), v0, 0.003 * v0);
+  // Tolerances. The position error has two parts: the fixed 8 mm bins (each bin's solid is taken
+  // as spread evenly over it, so the front wobbles by a fraction of a bin as the body moves across
+  // them, period dx / v0 = 4 ms) and the jitter (about 60 grains per bin: the bins' contents
+  // scatter by ~13 %). Measured over 8 seeds of this surge: the 0.05 s slopes within 0.07 % of v0
+  // without jitter and 0.8 % with 4 mm; the 0.2 s pre-impact slope within 0.004 % and 0.05 %. The
+  // tolerances, 1.5 % and 0.1 %, are about twice the worst of those.
+  EXPECT_LT(worst_series, 0.015 * v0);
+  EXPECT_NEAR(post.pre_impact_v_front(), v0, 0.001 * v0);
   EXPECT_NEAR(post.pre_impact_N_Fr_front(),
               post.pre_impact_v_front() / std::sqrt(geom.g * post.pre_impact_h() * cos_t), 1e-12);
   EXPECT_NEAR(post.pre_impact_h(), h, 0.004);  // the highest grain top of the body at the gauge
