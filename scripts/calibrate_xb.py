@@ -9,9 +9,16 @@ definitions (src/analysis: gauge strip at x_B - 4 H_B, one window long, bins one
 the flowing body = the bins from the bed up with solid fraction >= 0.1, h = top of its highest
 grain, v = its mass-weighted mean down-slope velocity; the impact = the first snapshot whose
 front max(x + r) reaches x_B; the pre-impact values = the mean h and v over the snapshots of the
-0.05 s before it, N_Fr = v / sqrt(g h cos(theta))) and prints the table. Snapshots are coarser
-in time than the in-situ analysis (every 10 DEM steps), so the chosen x_B is then checked by the
-in-situ analysis of a run with the barrier in place.
+0.05 s before it, N_Fr = v / sqrt(g h cos(theta))), and the front velocity as the analysis
+measures it (SPEC section 5; docs/analysis.md "Incoming flow": the body front, the point
+downstream of which the channel holds 4 window^2 of solid area per unit width, from bins of one
+window along the channel; v_front the least-squares slope of the body front over the
+snapshots of the 0.2 s up to the impact; N_Fr_front = v_front / sqrt(g h_pre cos(theta))), and
+prints the table; `in_range` is judged on N_Fr_front and H_B/h (SPEC section 1). Snapshots are
+coarser in time than the in-situ analysis (every 10 DEM steps), so the chosen x_B is then checked
+by the in-situ analysis of a run with the barrier in place. A run with the barrier in place serves
+for the candidates up to its own x_B: upstream of the barrier the flow does not feel it before
+its front arrives.
 
 usage: calibrate_xb.py RUN.h5 [--xb 1.0:4.0:0.1] [--window 0.008] [--HB 0.12] [--slope 18]
 """
@@ -64,6 +71,41 @@ def gauge(x, v, r, xg, length, dz, nbins, width, rho, phi_min=0.1):
     return h, (mv / msum if msum > 0 else float("nan"))
 
 
+def solid_depth(x, r, dx, width, x_max):
+    """Solid depth V / (dx W) per bin of dx along the channel from x = 0 (the analysis' front bins)."""
+    nb = int(math.ceil(x_max / dx - 1e-9))
+    b = np.floor(x[:, 0] / dx).astype(int)
+    ok = (x[:, 0] >= 0) & (b < nb)
+    vol = 4.0 / 3.0 * math.pi * r**3
+    return np.bincount(b[ok], weights=vol[ok], minlength=nb) / (dx * width)
+
+
+def body_front(x, r, dx, width, x_max, area):
+    """The analysis' body front (src/analysis/statistics.cpp body_front) of one snapshot: the point
+    downstream of which the bins hold the solid area `area` per unit width."""
+    A = solid_depth(x, r, dx, width, x_max)
+    ahead = 0.0
+    for k in range(len(A) - 1, -1, -1):
+        a = A[k] * dx
+        if a > 0 and ahead + a >= area:
+            return (k + 1) * dx - (area - ahead) / A[k]
+        ahead += a
+    return float("nan")
+
+
+def level_front(x, r, dx, width, x_max, level):
+    """The first bin from downstream whose solid depth reaches `level`, linear between bin centres
+    (the definition the analysis does not use: compared in scripts/front_study.py)."""
+    A = solid_depth(x, r, dx, width, x_max)
+    idx = np.nonzero(A >= level)[0]
+    if len(idx) == 0:
+        return float("nan")
+    k = idx[-1]
+    if k == len(A) - 1:
+        return len(A) * dx
+    return (k + 0.5) * dx + dx * (A[k] - level) / (A[k] - A[k + 1])
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("run")
@@ -74,14 +116,22 @@ def main():
     ap.add_argument("--width", type=float, default=0.1)
     ap.add_argument("--rho", type=float, default=2650.0)
     ap.add_argument("--pre", type=float, default=0.05, help="pre-impact averaging window [s]")
+    ap.add_argument("--front-pre", type=float, default=0.2, help="pre-impact front-velocity fit window [s]")
+    ap.add_argument("--front-area", type=float, default=None,
+                    help="solid area per unit width ahead of the body front [m^2] (default: 4 window^2)")
     a = ap.parse_args()
+    thr = a.front_area if a.front_area else 4.0 * a.window**2
     lo, hi, st = (float(s) for s in a.xb.split(":"))
     cands = np.arange(lo, hi + 0.5 * st, st)
     snaps = list(snapshots(a.run))
     g, cos_t = 9.81, math.cos(math.radians(a.slope))
     nbins = int(math.ceil(4 * a.HB / a.window - 1e-9))
     print(f"# {len(snaps)} snapshots, t = {snaps[0][0]:.3f} .. {snaps[-1][0]:.3f} s")
-    print("# x_B[m]  x_gauge[m]  t_impact[s]  h_pre[m]  v_pre[m/s]  N_Fr_pre  H_B/h  frames  in_range")
+    # The body front of each snapshot (the channel from x = 0 to past the last candidate).
+    x_max = cands[-1] + 0.2
+    fronts = [(t, body_front(x, r, a.window, a.width, x_max, thr)) for t, x, v, r in snaps]
+    print("# x_B[m]  x_gauge[m]  t_impact[s]  h_pre[m]  v_pre[m/s]  N_Fr_pre  H_B/h  frames  "
+          "v_front[m/s]  N_Fr_front  fit_frames  in_range")
     for xb in cands:
         xg = xb - 4 * a.HB
         recent, t_imp = [], None
@@ -99,9 +149,16 @@ def main():
         hp = sum(s[1] for s in recent) / len(recent)
         vp = sum(s[2] for s in recent) / len(recent)
         fr = vp / math.sqrt(g * hp * cos_t)
-        ok = 3.0 <= fr <= 4.0 and 2.0 <= a.HB / hp <= 3.0
+        fit = [(t, xf) for t, xf in fronts if t_imp - a.front_pre - 1e-9 <= t <= t_imp + 1e-9 and math.isfinite(xf)]
+        # A fit needs its whole window inside the snapshots.
+        if len(fit) >= 3 and snaps[0][0] <= t_imp - a.front_pre + 1e-9:
+            vf = float(np.polyfit([p[0] for p in fit], [p[1] for p in fit], 1)[0])
+            frf = vf / math.sqrt(g * hp * cos_t)
+        else:
+            vf = frf = float("nan")
+        ok = 3.0 <= frf <= 4.0 and 2.0 <= a.HB / hp <= 3.0
         print(f"{xb:7.2f}  {xg:7.2f}  {t_imp:10.3f}  {hp:8.4f}  {vp:9.3f}  {fr:8.2f}  {a.HB / hp:5.2f}  "
-              f"{len(recent):6d}  {'yes' if ok else 'no'}")
+              f"{len(recent):6d}  {vf:11.3f}  {frf:10.2f}  {len(fit):10d}  {'yes' if ok else 'no'}")
 
 
 if __name__ == "__main__":

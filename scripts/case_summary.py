@@ -30,6 +30,11 @@ run the keys are:
   wall_s, simulated_s, grain_steps_per_s, threads, status
   config                      Young's modulus [Pa], step [s], grains, scene, its hash, build
 The top level repeats the keys of the --main run (default: the first) and lists all under "runs".
+
+--merge FILE starts from a published summary instead (its runs need not be on this machine): the
+runs given are added to its "runs" (a label already there is replaced), and --keys K1,K2 --from
+LABEL copies keys of the run LABEL to the top level and to the entry of the summary's main run,
+recording under "key_sources" which run each top-level key comes from (the main run's for the rest).
 """
 import argparse
 import json
@@ -169,6 +174,9 @@ def main():
     ap.add_argument("--main", default=None, help="label of the run whose keys go to the top level")
     ap.add_argument("--set", action="append", default=[], metavar="LABEL:KEY=VALUE",
                     help="record a configuration value of a run (e.g. '70 MPa:youngs_modulus_Pa=7e7')")
+    ap.add_argument("--merge", default=None, metavar="FILE", help="add to this published summary")
+    ap.add_argument("--keys", default="", help="with --merge: keys to copy from the run --from")
+    ap.add_argument("--from", dest="from_label", default=None, help="with --merge: label of that run")
     ap.add_argument("runs", nargs="+", metavar="LABEL=RUN")
     args = ap.parse_args()
     runs = {}
@@ -184,10 +192,26 @@ def main():
         except ValueError:
             pass
         runs[label]["config"][k] = v
-    main_label = args.main or next(iter(runs))
-    top = dict(runs[main_label])
-    top["main_run"] = main_label
-    top["runs"] = runs
+    if args.merge:
+        with open(args.merge) as f:
+            top = json.load(f)
+        main_label = top.get("main_run")
+        top.setdefault("runs", {}).update(runs)
+        keys = [k for k in args.keys.split(",") if k]
+        if keys:
+            src = runs[args.from_label]
+            sources = top.setdefault("key_sources", {"other keys": "%s (%s)" % (main_label, top.get("run_dir"))})
+            for k in keys:
+                top[k] = src.get(k)
+                if main_label in top["runs"]:
+                    top["runs"][main_label][k] = src.get(k)
+                sources[k] = "%s (%s)" % (args.from_label, src.get("run_dir"))
+        top["runs"] = top.pop("runs")  # keep the runs last
+    else:
+        main_label = args.main or next(iter(runs))
+        top = dict(runs[main_label])
+        top["main_run"] = main_label
+        top["runs"] = runs
     os.makedirs(os.path.dirname(os.path.abspath(args.out)), exist_ok=True)
     tmp = args.out + ".tmp"
     with open(tmp, "w") as f:
