@@ -148,6 +148,38 @@ void gauge_flow(const AnalysisFrame& frame, double phi_min, double& h, double& v
   if (m > 0) v = mv / m;
 }
 
+double body_front(const std::vector<double>& depth, double dx, double area) {
+  // A cumulative sum from the downstream end: monotone, so a fluctuation of one bin moves the front
+  // by that bin's share of `area`, not by the distance to the next bin above a level.
+  double ahead = 0;
+  for (int b = static_cast<int>(depth.size()) - 1; b >= 0; --b) {
+    const double a = depth[b] * dx;
+    if (a > 0 && ahead + a >= area) return (b + 1) * dx - (area - ahead) / depth[b];
+    ahead += a;
+  }
+  return nan;
+}
+
+double slope_since(const std::vector<double>& t, const std::vector<double>& x, double t_from) {
+  const std::size_t k0 = static_cast<std::size_t>(std::lower_bound(t.begin(), t.end(), t_from) - t.begin());
+  double st = 0, sx = 0, n = 0;
+  for (std::size_t k = k0; k < t.size(); ++k)
+    if (std::isfinite(x[k])) {
+      st += t[k];
+      sx += x[k];
+      n += 1;
+    }
+  if (n < 2) return nan;
+  const double tm = st / n, xm = sx / n;
+  double stt = 0, stx = 0;
+  for (std::size_t k = k0; k < t.size(); ++k)
+    if (std::isfinite(x[k])) {
+      stt += (t[k] - tm) * (t[k] - tm);
+      stx += (t[k] - tm) * (x[k] - xm);
+    }
+  return stt > 0 ? stx / stt : nan;
+}
+
 std::vector<int> tracer_regimes(const std::vector<double>& t, const std::vector<double>& E_kt,
                                 const std::vector<double>& E_kr, int span) {
   const int n = static_cast<int>(t.size());
