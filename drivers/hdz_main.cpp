@@ -1,6 +1,7 @@
 // The hdz driver: a thin main() over the library. "hdz run [SCENE]" and "hdz check SCENE".
 // Exit status on an error: 2 for bad input (a scene or a grain file, one "file:line: ..." line),
-// 1 for any other failure; a run's own status otherwise.
+// 1 for any other failure; a run's own status otherwise (0 finished, 130 interrupted, 3 stopped
+// by a blow-up: hdz::kExitBlowUp, docs/run_loop.md).
 #include <CLI/CLI.hpp>
 #include <Kokkos_Core.hpp>
 #include <cstdio>

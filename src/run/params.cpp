@@ -373,6 +373,7 @@ RunParams resolve(const Scene& s) {
   rc.end_time = s.real("run.end_time");
   rc.max_steps = s.integer("run.max_steps");
   rc.checkpoint_interval = s.real("run.checkpoint_interval");
+  rc.blowup_overlap = s.real("run.blowup_overlap");
   rc.thermo_interval = s.is_set("run.thermo_interval") ? s.integer("run.thermo_interval")
                                                        : std::max<long long>(1, std::llround(0.02 / dt));
 

@@ -130,7 +130,9 @@ struct RunControl {
   long long n_steps = 0;           ///< DEM steps to end_time (or max_steps)
   long long thermo_interval = 1;   ///< steps
   double checkpoint_interval = 0;  ///< [s] of wall time
-  double memory_bytes = 0;         ///< estimate of the device memory
+  /// Largest contact overlap / smaller radius before the run stops as blown up (health_check.hpp)
+  double blowup_overlap = 0.3;
+  double memory_bytes = 0;  ///< estimate of the device memory
 };
 
 struct RunParams {

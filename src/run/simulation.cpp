@@ -82,6 +82,15 @@ void Simulation::Impl::declare_stages() {
                   .every(coupling_interval)
                   .runs([this](long long st) { exchange(st + 1); }));
   }
+  // Before the analysis and the thermo row of the same step: no frame and no row is made from a
+  // state the check has not seen (health_due).
+  graph.add(Stage("health")
+                .reads({R::grain_positions, R::grain_velocities, R::grain_forces, R::neighbours})
+                .when([this](long long st) { return health_due(st); })
+                .runs([this](long long st) {
+                  health->require(HealthCheck::Phase::grains, *dem, cpl.get(), prm.coupling.exchange_duration,
+                                  st + 1);
+                }));
   if (ana) {
     // The frame handed from the sync part to the async part is copied into the closure
     // when the async part starts (pending_* are read by run_async before the next sync part).
@@ -108,6 +117,11 @@ void Simulation::Impl::declare_stages() {
 bool Simulation::Impl::checkpoint_due() const {
   const double every = prm.run.checkpoint_interval;
   return every > 0 && elapsed_since(t_last_chk) > every;
+}
+
+// The grains' check runs at the thermo and the analysis cadence (and before every checkpoint).
+bool Simulation::Impl::health_due(long long st) const {
+  return (st + 1) % thermo_interval == 0 || (ana && (st + 1) % analysis_interval == 0);
 }
 
 void Simulation::Impl::show_progress(long long step) {
@@ -155,41 +169,54 @@ RunResult Simulation::Impl::run() {
   // Test hook (HDZ_TEST_KILL_AT_STEP=N): SIGKILL at the start of step N, for the hard-kill test.
   const char* kill_env = std::getenv("HDZ_TEST_KILL_AT_STEP");
   const long long kill_at = kill_env ? std::atoll(kill_env) : -1;
-  for (; step < n_steps && !g_stop.load(); ++step) {
-    if (step == kill_at) std::raise(SIGKILL);
-    if (opt.stop_after_steps > 0 && steps_this_segment >= opt.stop_after_steps) break;
-    if (tracer_enabled && !tracer_selected && step == tracer_s0)
-      write_checkpoint_file(replay_path, make_checkpoint());
-    graph.execute(step);
-    ++steps_this_segment;
-    show_progress(step + 1);
-    if (tracer_enabled && !tracer_selected && step + 1 == tracer_ssel) step = select_and_replay() - 1;
+  bool interrupted = false;
+  // A blow-up (BlowUp, thrown by the health stage, the exchange's fluid check or the check before
+  // a checkpoint) ends the run here: no checkpoint of the bad state, the output marked.
+  try {
+    for (; step < n_steps && !g_stop.load(); ++step) {
+      if (step == kill_at) std::raise(SIGKILL);
+      if (opt.stop_after_steps > 0 && steps_this_segment >= opt.stop_after_steps) break;
+      if (tracer_enabled && !tracer_selected && step == tracer_s0) {
+        health->require(HealthCheck::Phase::grains, *dem, cpl.get(), prm.coupling.exchange_duration, step);
+        write_checkpoint_file(replay_path, make_checkpoint());
+      }
+      graph.execute(step);
+      ++steps_this_segment;
+      show_progress(step + 1);
+      if (tracer_enabled && !tracer_selected && step + 1 == tracer_ssel) step = select_and_replay() - 1;
+    }
+    graph.drain();
+    interrupted = step < n_steps;
+    if (!interrupted) write_final_fluid_fields(step);
+    if (progress) std::fputs("\r\033[K", stderr);
+    res.steps = step;
+    res.simulated_s = dem->time();
+    res.wall_s = wall_before + elapsed_since(t_start);
+    res.completed = !interrupted;
+    res.state_hash = state_hash();
+    // Checked before the end-of-run fits and the last checkpoint (write_checkpoint checks again:
+    // a run stopped between two checks).
+    health->require(HealthCheck::Phase::grains, *dem, cpl.get(), prm.coupling.exchange_duration, step);
+    if (post) {
+      std::lock_guard<std::mutex> lock(out_mutex);
+      post->write_run_end(out, tracer_selected ? prm.analysis.tracer_time : analysis::nan);
+      std::lock_guard<std::mutex> lock2(head_mutex);
+      for (auto& [k, v] : post->summary()) headline[k] = v;
+    }
+    // Always leave a checkpoint: an interrupted run resumes from it, a finished one can be extended.
+    write_checkpoint();
+  } catch (const BlowUp& b) {
+    return end_by_blowup(b);
   }
-  graph.drain();
-  const bool interrupted = step < n_steps;
-  if (!interrupted) write_final_fluid_fields(step);
-  if (progress) std::fputs("\r\033[K", stderr);
-  res.steps = step;
-  res.simulated_s = dem->time();
-  res.wall_s = wall_before + elapsed_since(t_start);
-  res.completed = !interrupted;
-  res.state_hash = state_hash();
-  if (post) {
-    std::lock_guard<std::mutex> lock(out_mutex);
-    post->write_run_end(out, tracer_selected ? prm.analysis.tracer_time : analysis::nan);
-    std::lock_guard<std::mutex> lock2(head_mutex);
-    for (auto& [k, v] : post->summary()) headline[k] = v;
-  }
-  // Always leave a checkpoint: an interrupted run resumes from it, a finished one can be extended.
-  write_checkpoint();
   say("hdz: checkpoint " + chk_path);
   say("hdz: stage timings\n" + graph.report());
   if (cpl && exch_prof.exchanges > 0) say(exch_prof.report());
-  write_summary(res, interrupted);
+  write_summary(res, interrupted ? "interrupted" : "completed");
   if (post) say(headline_text());
   {
     std::lock_guard<std::mutex> lock(out_mutex);
     out.write_attr("/run", "completed", static_cast<std::int64_t>(!interrupted));
+    out.write_attr("/run", "status", std::string(interrupted ? "interrupted" : "completed"));
     out.write_attr("/run", "state_hash", res.state_hash);
     if (cpl) write_fluid_xdmf();
     if (interrupted)
@@ -214,6 +241,43 @@ RunResult Simulation::Impl::run() {
                 steps_this_segment * double(dem->n_grains()) / std::max(elapsed_since(t_start), 1e-9),
                 res.state_hash.c_str());
   say(buf);
+  return res;
+}
+
+// The end of a run stopped by a blow-up: the checkpoint on disk is the last good one (none is
+// written of this state), the output stays NAME.h5.partial, flushed, with /run's status
+// "blow-up" and the message; summary.json says the same; the exit status is kExitBlowUp.
+RunResult Simulation::Impl::end_by_blowup(const BlowUp& b) {
+  try {
+    graph.drain();
+  } catch (const std::exception&) {  // an in-flight host part of the bad state: its own failure
+  }
+  if (progress) std::fputs("\r\033[K", stderr);
+  RunResult res;
+  res.exit_code = kExitBlowUp;
+  res.steps = b.report.step;
+  res.simulated_s = b.report.time;
+  res.wall_s = wall_before + elapsed_since(t_start);
+  res.blowup = b.report.message();
+  res.output_file = out_path + ".partial";
+  res.summary_file = summary_path;
+  res.checkpoint_file = last_good_checkpoint >= 0 ? chk_path : "";
+  write_summary(res, "blow-up");
+  {
+    std::lock_guard<std::mutex> lock(out_mutex);
+    out.write_attr("/run", "completed", static_cast<std::int64_t>(0));
+    out.write_attr("/run", "status", std::string("blow-up"));
+    out.write_attr("/run", "blowup", res.blowup);
+    out.write_attr("/run", "blowup_step", static_cast<std::int64_t>(b.report.step));
+    if (cpl) write_fluid_xdmf();
+    out.flush();
+  }
+  const std::string kept = last_good_checkpoint >= 0
+                               ? "the last good checkpoint " + chk_path + " (step " +
+                                     std::to_string(last_good_checkpoint) + ") is kept"
+                               : "no checkpoint had been written (run.checkpoint_interval)";
+  say("hdz: error: " + res.blowup + ". The run stops: " + kept + "; " + res.output_file +
+      " ends here, marked as ended by a blow-up");
   return res;
 }
 

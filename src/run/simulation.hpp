@@ -21,9 +21,14 @@ struct RunOptions {
   std::string resume_command;  ///< printed when interrupted (empty: "hdz run <scene> --resume")
 };
 
-/// What a finished (or interrupted) run reports; also written to summary.json.
+/// Exit status of a run stopped by a blow-up (health_check.hpp): distinct from bad input (2), any
+/// other failure (1) and an interrupted run (130).
+constexpr int kExitBlowUp = 3;
+
+/// What a finished (or interrupted, or blown-up) run reports; also written to summary.json.
 struct RunResult {
   int exit_code = 0;
+  std::string blowup;      ///< the blow-up's message (empty: none); exit_code is kExitBlowUp
   bool completed = false;  ///< reached the end time (not interrupted)
   long long steps = 0;
   double simulated_s = 0, wall_s = 0;

@@ -22,6 +22,7 @@
 #include "src/io/h5file.hpp"
 #include "src/run/checkpoint.hpp"
 #include "src/run/contact_snapshot.hpp"
+#include "src/run/health_check.hpp"
 #include "src/run/params.hpp"
 #include "src/run/simulation.hpp"
 #include "src/run/task_graph.hpp"
@@ -86,6 +87,11 @@ struct Simulation::Impl {
   std::vector<std::int64_t> tracer_gids;
   std::string replay_path;
 
+  // the blow-up checks (health_check.hpp): at the health cadence, after each exchange, before
+  // every checkpoint; last_good_checkpoint: the step of the checkpoint on disk (-1: none yet)
+  std::unique_ptr<HealthCheck> health;
+  long long last_good_checkpoint = -1;
+
   ExchangeProfile exch_prof;
   run_clock::time_point t_last_flush = run_clock::now();  // of the output, by the analysis's frames
   // the frame handed from the analysis's sync part to its async part
@@ -103,8 +109,10 @@ struct Simulation::Impl {
   void say(const std::string& line);
   void declare_stages();
   bool checkpoint_due() const;
+  bool health_due(long long step) const;
   void show_progress(long long step);
   RunResult run();
+  RunResult end_by_blowup(const BlowUp& b);
   // simulation_setup.cpp
   void setup();
   void start_fresh(const dem::DemParams& params);
@@ -122,7 +130,8 @@ struct Simulation::Impl {
   void write_fluid_xdmf();
   std::string headline_text();
   std::string state_hash() const;
-  void write_summary(const RunResult& r, bool interrupted);
+  /// status: "completed", "interrupted" or "blow-up" (then r.blowup says what)
+  void write_summary(const RunResult& r, const std::string& status);
   // simulation_replay.cpp
   void resume(const dem::DemParams& params);
   void open_output_for_resume(const RunCheckpoint& c);

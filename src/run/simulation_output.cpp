@@ -144,13 +144,21 @@ std::string Simulation::Impl::state_hash() const {
   return buf;
 }
 
-void Simulation::Impl::write_summary(const RunResult& r, bool interrupted) {
+void Simulation::Impl::write_summary(const RunResult& r, const std::string& status) {
   std::ostringstream js;
   const double gs = r.wall_s > 0 ? double(r.steps - 0) * dem->n_grains() / r.wall_s : 0;
   js << "{\n";
   js << "  \"scene\": \"" << scene.name() << "\",\n";
   js << "  \"scene_hash\": \"" << scene.hash() << "\",\n";
-  js << "  \"status\": \"" << (interrupted ? "interrupted" : "completed") << "\",\n";
+  js << "  \"status\": \"" << status << "\",\n";
+  if (!r.blowup.empty()) {
+    std::string m;
+    for (char ch : r.blowup) {
+      if (ch == '"' || ch == '\\') m += '\\';
+      m += ch;
+    }
+    js << "  \"blowup\": \"" << m << "\",\n";
+  }
   js << "  \"version\": \"" << HDZ_VERSION << " " << hdz::git_version() << "\",\n";
   js << "  \"backend\": \"" << HDZ_BACKEND << "\",\n";
   js << "  \"threads\": " << ExecSpace().concurrency() << ",\n";

@@ -27,6 +27,7 @@ void Simulation::Impl::resume(const dem::DemParams& params) {
   tracer_selected = c.tracer_selected;
   tracer_gids = c.tracer_gids;
   start_step = c.dem.step;
+  last_good_checkpoint = start_step;
   wall_before = c.wall_s;
   open_output_for_resume(c);
   skip_past_fluid_fields();
@@ -73,8 +74,14 @@ void Simulation::Impl::open_output_for_resume(const RunCheckpoint& c) {
       "; fields and snapshots before the checkpoint are only in " + damaged);
 }
 
+// Never over the last good checkpoint with a bad state: the state is checked first (a BlowUp
+// leaves the checkpoint on disk as it is).
 void Simulation::Impl::write_checkpoint() {
+  graph.drain();
+  health->require(HealthCheck::Phase::grains, *dem, cpl.get(), prm.coupling.exchange_duration,
+                  dem->step_count());
   write_checkpoint_file(chk_path, make_checkpoint());
+  last_good_checkpoint = dem->step_count();
   t_last_chk = run_clock::now();
 }
 

@@ -26,6 +26,9 @@ void Simulation::Impl::setup() {
   progress = opt.progress == 1 || (opt.progress == -1 && isatty(fileno(stderr)));
   for (auto& w : prm.warnings) say("hdz: warning: " + w);
 
+  HealthLimits limits;
+  limits.overlap_fraction = prm.run.blowup_overlap;
+  health = std::make_unique<HealthCheck>(limits);
   const dem::DemParams& params = prm.dem.params;
   if (opt.resume)
     resume(params);

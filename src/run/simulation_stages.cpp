@@ -32,15 +32,9 @@ void Simulation::Impl::exchange(long long step) {
   out.append("/fluid/series/seconds_transfer", st.seconds_transfer);
   out.append("/fluid/series/vm_limited", st.vm_limited);
   out.append("/fluid/series/held_mass", st.held_mass);
-  if (!std::isfinite(vol)) {
-    char buf[300];
-    std::snprintf(
-        buf, sizeof buf,
-        "the fluid diverged at t = %.6g s (exchange at step %lld): the slurry volume is not finite; "
-        "/fluid/series of the .partial output shows the sub-steps growing before it",
-        t, step);
-    throw std::runtime_error(buf);
-  }
+  // The fluid after the exchange: finite, and the next exchange's sub-steps within the limit
+  // (the rows above show what led to a blow-up).
+  health->require(HealthCheck::Phase::exchange, *dem, cpl.get(), prm.coupling.exchange_duration, step);
   while (next_fluid_field < fluid_field_times.size() && t + 1e-12 >= fluid_field_times[next_fluid_field]) {
     char grp[64];
     std::snprintf(grp, sizeof grp, "/fluid/fields/%012lld", step);
