@@ -169,9 +169,10 @@ std::string describe(const Scene& s, const RunParams& p) {
   L("  DEM steps: %lld; memory estimate %.1f MiB\n", rc.n_steps, rc.memory_bytes / 1048576.0);
   L("  to t = %g s; thermo every %lld steps; checkpoint every %g s of wall time; output in %s/%s\n",
     rc.end_time, rc.thermo_interval, rc.checkpoint_interval, rc.output_dir.c_str(), rc.name.c_str());
-  L("  blow-up checks every %lld steps and before each checkpoint: stop at an overlap above %g of the "
-    "radius, a grain through a wall, a non-finite state or an unabsorbable fluid CFL (exit status 3)\n",
-    an.enabled ? std::min(rc.thermo_interval, an.interval) : rc.thermo_interval, rc.blowup_overlap);
+  L("  blow-up checks with each thermo row, every %lld steps and before each checkpoint: stop at an overlap "
+    "above %g of the radius, a grain through a wall, a non-finite state or an unabsorbable fluid CFL (exit "
+    "status 3)\n",
+    an.enabled ? an.interval * ((100 + an.interval - 1) / an.interval) : 100LL, rc.blowup_overlap);
   for (auto& w : p.warnings) L.os << "warning: " << w << "\n";
   return L.os.str();
 }

@@ -82,8 +82,8 @@ void Simulation::Impl::declare_stages() {
                   .every(coupling_interval)
                   .runs([this](long long st) { exchange(st + 1); }));
   }
-  // Before the analysis and the thermo row of the same step: no frame and no row is made from a
-  // state the check has not seen (health_due).
+  // Before the analysis and the thermo row of the same step: no thermo row is made from a state
+  // the check has not seen, nor the analysis frame of a checked step (health_due).
   graph.add(Stage("health")
                 .reads({R::grain_positions, R::grain_velocities, R::grain_forces, R::neighbours})
                 .when([this](long long st) { return health_due(st); })
@@ -119,9 +119,14 @@ bool Simulation::Impl::checkpoint_due() const {
   return every > 0 && elapsed_since(t_last_chk) > every;
 }
 
-// The grains' check runs at the thermo and the analysis cadence (and before every checkpoint).
+// The grains' check runs with every thermo row and every kHealthSteps steps, rounded up to a
+// multiple of the analysis interval so that it falls on an analysis frame (and before every
+// checkpoint). At every frame (10-20 steps) it cost 1.8 % of demo_dry's step; at 100 steps, 0.4 %.
 bool Simulation::Impl::health_due(long long st) const {
-  return (st + 1) % thermo_interval == 0 || (ana && (st + 1) % analysis_interval == 0);
+  constexpr long long kHealthSteps = 100;
+  const long long every =
+      ana ? analysis_interval * ((kHealthSteps + analysis_interval - 1) / analysis_interval) : kHealthSteps;
+  return (st + 1) % thermo_interval == 0 || (st + 1) % every == 0;
 }
 
 void Simulation::Impl::show_progress(long long step) {

@@ -263,9 +263,11 @@ TEST(Simulation, TooLargeAStepStopsWithTheLastGoodCheckpointKept) {
   EXPECT_NE(summary.find("\"status\": \"blow-up\""), std::string::npos) << summary;
 }
 
-// A grain fired at 300 m/s into the bed (imported with its velocity) among grains at rest: with
-// the overlap bound set out of the way (5 radii), the walls' check names it, through the driver,
-// with exit status 3 and one error line. The same grain at 3 m/s bounces and the run finishes.
+// A grain fired at 300 m/s into the bed from 0.5 mm above it (imported with its velocity) among
+// grains at rest: it crosses the bed in two steps of 1e-5 s, whatever the wall's force. With the
+// overlap bound set out of the way (5 radii) and a check at every step (a thermo row each), the
+// walls' check names it, through the driver, with exit status 3 and one error line. The same grain
+// at 1 m/s bounces (a contact of 0.33 ms) and the run finishes.
 TEST(Driver, AGrainFiredIntoAWallStopsTheRunWithStatus3) {
   const std::string dir = tmpdir("fired");
   auto run = [&](const std::string& vz) {
@@ -273,7 +275,7 @@ TEST(Driver, AGrainFiredIntoAWallStopsTheRunWithStatus3) {
         << "id, type, x, y, z, vx, vy, vz, wx, wy, wz, radius, density\n"
         << "1, 1, 0.02, 0.05, 0.004, 0, 0, 0, 0, 0, 0, 0.004, 2650\n"
         << "2, 1, 0.05, 0.05, 0.004, 0, 0, 0, 0, 0, 0, 0.004, 2650\n"
-        << "7, 1, 0.08, 0.05, 0.03, 0, 0, " << vz << ", 0, 0, 0, 0.004, 2650\n";
+        << "7, 1, 0.08, 0.05, 0.0045, 0, 0, " << vz << ", 0, 0, 0, 0.004, 2650\n";
     std::ofstream(dir + "/fired.toml") << R"(
 [scene]
 name = "fired"
@@ -291,7 +293,7 @@ barrier_x = 0.3
 [dem]
 timestep = 1e-5
 [run]
-end_time = 0.002
+end_time = 0.001
 thermo_interval = 1
 checkpoint_interval = 0
 blowup_overlap = 5
@@ -300,7 +302,7 @@ blowup_overlap = 5
                             "/out --no-progress --quiet >" + dir + "/log.txt 2>&1";
     return WEXITSTATUS(std::system(cmd.c_str()));
   };
-  EXPECT_EQ(run("-3"), 0) << slurp(dir + "/log.txt");
+  EXPECT_EQ(run("-1"), 0) << slurp(dir + "/log.txt");
   ASSERT_EQ(run("-300"), 3) << slurp(dir + "/log.txt");
   const std::string log = slurp(dir + "/log.txt");
   const auto at = log.find("hdz: error: blow-up at step ");
