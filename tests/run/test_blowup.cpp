@@ -313,3 +313,37 @@ blowup_overlap = 5
       << line;
   EXPECT_NE(line.find("no checkpoint had been written"), std::string::npos) << line;
 }
+
+// The extension point: a check added to a phase runs after the built-in one, sees the context
+// (here the DEM's grain count and the exchange duration) and turns the run's state into a blow-up
+// with its own finding; it does not run in the other phase.
+TEST(HealthCheck, AnAddedCheckRunsInItsPhaseAndItsFindingIsTheBlowUp) {
+  hdz::dem::DemSolver dem(bed_params(), grains_at({{0.05, 0.05, 0.00396}}));
+  HealthCheck hc{hdz::HealthLimits{}};
+  int calls = 0;
+  hc.add(HealthCheck::Phase::exchange, "coupling.drag_stiffness",
+         [&](const hdz::HealthContext& c, std::vector<HealthFinding>& out) {
+           ++calls;
+           if (c.exchange_duration < 1e-3) return;
+           HealthFinding f;
+           f.check = "coupling.drag_stiffness";
+           f.what = std::to_string(c.dem.n_grains()) + " grain(s) with K above the bound";
+           f.grains = {10};
+           out.push_back(f);
+         });
+  EXPECT_EQ(hc.names(HealthCheck::Phase::exchange),
+            (std::vector<std::string>{"fluid.state", "coupling.drag_stiffness"}));
+  EXPECT_NO_THROW(hc.require(HealthCheck::Phase::grains, dem, nullptr, 1.0, 7));
+  EXPECT_EQ(calls, 0);
+  EXPECT_NO_THROW(hc.require(HealthCheck::Phase::exchange, dem, nullptr, 1e-4, 7));
+  try {
+    hc.require(HealthCheck::Phase::exchange, dem, nullptr, 1e-2, 7);
+    ADD_FAILURE() << "no blow-up";
+  } catch (const hdz::BlowUp& b) {
+    EXPECT_EQ(std::string(b.what()),
+              "blow-up at step 7 (t = 0 s): coupling.drag_stiffness: 1 grain(s) with K "
+              "above the bound");
+    EXPECT_EQ(b.report.findings.at(0).grains, (std::vector<std::int64_t>{10}));
+  }
+  EXPECT_EQ(calls, 2);
+}
