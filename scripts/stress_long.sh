@@ -10,4 +10,4 @@ bin=${HDZ_BUILD_DIR:-$here/build/openmp}/tests/test_stress
 export HDZ_STRESS_SCALE=${1:-5} OMP_NUM_THREADS=${OMP_NUM_THREADS:-2} OMP_PROC_BIND=${OMP_PROC_BIND:-false}
 echo "stress_long: HDZ_STRESS_SCALE=$HDZ_STRESS_SCALE, $OMP_NUM_THREADS threads"
 "$bin" --gtest_also_run_disabled_tests 2>&1 |
-  grep -E '^\[ *(OK|FAILED|RUN) *\]|^pile|^size ratio|^wall impact|^slurry|^outflow|Failure|Expected|actual' || true
+  grep -E '^\[ *(OK|FAILED|RUN) *\]|^pile|^size ratio|^wall impact|^slurry|^suspended|^outflow|Failure|Expected|actual' || true
