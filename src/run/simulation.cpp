@@ -281,7 +281,7 @@ RunResult Simulation::Impl::end_by_blowup(const BlowUp& b) {
                                ? "the last good checkpoint " + chk_path + " (step " +
                                      std::to_string(last_good_checkpoint) + ") is kept"
                                : "no checkpoint had been written (run.checkpoint_interval)";
-  say("hdz: error: " + res.blowup + ". The run stops: " + kept + "; " + res.output_file +
+  say("hdz: error: " + res.blowup + "; the run stops: " + kept + "; " + res.output_file +
       " ends here, marked as ended by a blow-up");
   return res;
 }
