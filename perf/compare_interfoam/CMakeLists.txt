@@ -10,3 +10,14 @@ add_test(NAME hdz_hbdambreak_smoke
                  "-DCHECKS=column_height=0.6000:1e-3;front=0.400000:1e-5;max_speed=0.0013:0.05"
                  -P ${CMAKE_SOURCE_DIR}/perf/check_smoke.cmake)
 set_tests_properties(hdz_hbdambreak_smoke PROPERTIES LABELS perf)
+# The slurry-only control of the wet scenes (docs/cfd.md, "Slurry-only control"): a scene's
+# channel and slurry without grains, the fluid solver alone.
+add_executable(hdz_slurry_channel ${CMAKE_CURRENT_SOURCE_DIR}/hdz_slurry_channel.cpp)
+target_link_libraries(hdz_slurry_channel PRIVATE hdz::core hdz_warnings)
+set_target_properties(hdz_slurry_channel PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/perf)
+# Smoke run on 5 cm cells, three exchanges: the column and the front where they leave them.
+add_test(NAME hdz_slurry_channel_smoke
+         COMMAND ${CMAKE_COMMAND} "-DCMD=$<TARGET_FILE:hdz_slurry_channel>;--set;fluid.cell_size=0.05;--end;0.009;--every;1"
+                 "-DCHECKS=column_height=0.5500:1e-3;front=0.400009:1e-4"
+                 -P ${CMAKE_SOURCE_DIR}/perf/check_smoke.cmake)
+set_tests_properties(hdz_slurry_channel_smoke PROPERTIES LABELS perf)
