@@ -171,7 +171,7 @@ void check_slump(const SlumpCase& c, const SlumpResult& r) {
   // grid (8 -> 16 cells: front -0.2 %, h(wall) +2.5 %), step (dt 1e-3 instead of the adaptive
   // ~6e-3: front -0.5 %), regularization (Papanastasiou m = 1000 s instead of the cap: 0.03 %),
   // the cap's creep (tau0 h t / (3 rho nu0) < 0.1 mm over the run), inertia (mu_p 1 -> 2, Re 36 -> 15:
-  // front -1.2 %, so about half that left at Re 15). Measured: front +0.1 %, h(wall) +0.3 %,
+  // front -1.2 %, so about half that left at Re 15). Measured: front +0.1 %, h(wall) -0.0 %,
   // fitted B -2.2 %.
   EXPECT_NEAR(r.front / x_w, 1.0, 0.02);
   EXPECT_NEAR(r.h_wall / h_w, 1.0, 0.03);
@@ -185,7 +185,7 @@ void check_slump(const SlumpCase& c, const SlumpResult& r) {
 
 // H/L = 0.2, S = 0.125 (x_f = 2.08 L: the whole arrested profile critical), mu_p = 2 Pa s, 8 cells
 // per initial height (5 mm), capped viscosity nu0 = 10 m^2/s; arrested: kinetic energy below 1e-5
-// of its peak (t = 6.6 s, front then moving < 0.1 mm/s).
+// of its peak (t = 6.6 s, 1011 steps).
 TEST(CfdSlump, HorizontalSlumpArrestedShape) {
   const SlumpCase c;
   check_slump(c, run_slump(c));
