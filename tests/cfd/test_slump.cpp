@@ -48,7 +48,8 @@ struct SlumpCase {
 struct SlumpResult {
   double t_end = 0, ke_ratio = 0, u_peak = 0, front = 0, volume_rel = 0;
   bool arrested = false;
-  // Least-squares fit of h^2 = 2 B_fit (x_fit - x) over the resolved columns (h >= 2 cells):
+  // Least-squares fit of h^2 = 2 B_fit (x_fit - x) over the columns at least H/4 deep (two cells
+  // at 8 per H; the same range at any grid, away from the front's toe):
   // the shape test of the closed form (h^2 linear in x), its slope (the yield stress the
   // arrested layer holds) and its run-out.
   double B_fit = 0, x_fit = 0, r2 = 0;
@@ -111,7 +112,7 @@ SlumpResult run_slump(const SlumpCase& c) {
     double h = 0.0;
     for (int k = 0; k < nz; ++k) h += a[std::size_t(i) * nz + k] * dz;
     if (i == 0) r.h_wall = h;
-    if (h >= 2.0 * dz) {
+    if (h >= 0.25 * c.H) {
       xs.push_back((i + 0.5) * dz);
       h2.push_back(h * h);
     }
@@ -191,8 +192,9 @@ TEST(CfdSlump, HorizontalSlumpArrestedShape) {
   check_slump(c, run_slump(c));
 }
 
-// The same at 16 cells per initial height (2.5 mm): about 8 minutes of one core; numbers in
-// docs/cfd.md.
+// The same at 16 cells per initial height (2.5 mm): about 12 minutes of one core. Measured with the
+// fit over columns two cells deep: front +0.5 %, h(wall) -0.4 % against the sqrt(2) tau0 form,
+// fitted B 1.299 B; with the fit over H/4 (as now) not repeated (docs/cfd.md).
 TEST(CfdSlump, DISABLED_HorizontalSlumpArrestedShapeFiner) {
   SlumpCase c;
   c.cells_per_H = 16;
