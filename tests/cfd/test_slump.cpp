@@ -166,7 +166,8 @@ void check_slump(const SlumpCase& c, const SlumpResult& r) {
       100 * (r.B_fit / (std::sqrt(2.0) * c.B()) - 1));
   EXPECT_TRUE(r.arrested) << "kinetic energy still " << r.ke_ratio << " of its peak at t = " << r.t_end;
   EXPECT_LT(std::fabs(r.volume_rel), 1e-6);  // SPEC
-  // The shape: h^2 linear in x over the resolved columns (measured R^2 0.9963 at 8 cells).
+  // The shape: h^2 linear in x over the resolved columns (measured R^2 0.9963 at 8 cells; 0.9885
+  // at 16, where this and the fitted-B check below fail).
   EXPECT_GT(r.r2, 0.99);
   // Against the closed form at sqrt(2) tau0. Tolerances from the measured budget at 8 cells:
   // grid (8 -> 16 cells: front -0.2 %, h(wall) +2.5 %), step (dt 1e-3 instead of the adaptive
@@ -192,9 +193,10 @@ TEST(CfdSlump, HorizontalSlumpArrestedShape) {
   check_slump(c, run_slump(c));
 }
 
-// The same at 16 cells per initial height (2.5 mm): about 12 minutes of one core. Measured with the
-// fit over columns two cells deep: front +0.5 %, h(wall) -0.4 % against the sqrt(2) tau0 form,
-// fitted B 1.299 B; with the fit over H/4 (as now) not repeated (docs/cfd.md).
+// The same at 16 cells per initial height (2.5 mm), 5-12 minutes of one core. It FAILS on the shape
+// checks: front +0.45 %, h(wall) -0.66 % against the sqrt(2) tau0 form (as at 8 cells), but the
+// fitted B is 1.289 B (-8.8 % of sqrt(2) B) and R^2 0.9885: the interior of the profile holds less
+// than sqrt(2) tau0 at the finer grid (docs/cfd.md, "Slurry-only control").
 TEST(CfdSlump, DISABLED_HorizontalSlumpArrestedShapeFiner) {
   SlumpCase c;
   c.cells_per_H = 16;
