@@ -298,10 +298,16 @@ void CoupledFluid::check_divergence(DemSolver& dem, double T) {
                     std::to_string(exchanges_) + ": " + std::to_string(bad) +
                     " grain(s) non-finite or faster than " + std::to_string(vmax) + " m/s;";
   char buf[300];
+  std::vector<std::int64_t> ids;
+  std::vector<std::array<int, 3>> cells;
+  std::vector<double> Ks;
   for (std::size_t q = 0; q < std::min<std::size_t>(5, worst.size()); ++q) {
     const int i = worst[q].second;
     int c[3];
     cell_of(g, load3(h.x, i), c);
+    ids.push_back(h.gid(i));
+    cells.push_back({c[0], c[1], c[2]});
+    Ks.push_back(S(i, DragState::beta_x) * T / h.m(i));
     std::snprintf(buf, sizeof buf,
                   " grain %lld at (%.4g, %.4g, %.4g) m in cell (%d, %d, %d): |v| = %.3g m/s, K = %.3g;",
                   static_cast<long long>(h.gid(i)), h.x(i, 0), h.x(i, 1), h.x(i, 2), c[0], c[1], c[2],
@@ -313,7 +319,11 @@ void CoupledFluid::check_divergence(DemSolver& dem, double T) {
                 "(shorten fluid.coupling_interval, or fluid.cfdem_particle_drag = \"per_step\")",
                 kmax);
   msg += buf;
-  throw std::runtime_error(msg);
+  Diverged d(msg, bad, kmax);
+  d.grains = std::move(ids);
+  d.cells = std::move(cells);
+  d.K = std::move(Ks);
+  throw d;
 }
 
 }  // namespace coupling

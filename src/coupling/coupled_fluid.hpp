@@ -13,8 +13,11 @@
 //    plus fluid is therefore exchanged exactly (to round-off), and neither side can overshoot.
 #pragma once
 
+#include <array>
 #include <cstdint>
 #include <memory>
+#include <stdexcept>
+#include <string>
 #include <vector>
 
 #include "kernels/coupling/fluid_forces.hpp"
@@ -62,6 +65,20 @@ struct CfdemParams {
   /// A grain faster than this after an interval [m/s] stops the run as diverged (with the grains'
   /// K = beta T / m and cells in the message). The flows of SPEC move at a few m/s.
   double divergence_speed = 100.0;
+};
+
+/// Thrown by the cfdem scheme's exchange when the interval just ended left a grain non-finite or
+/// faster than CfdemParams::divergence_speed: what() is the diagnosis; the fields name the worst
+/// grains (global ids), their cells and K = beta T / m (the run reports it as a blow-up).
+class Diverged : public std::runtime_error {
+ public:
+  Diverged(const std::string& what, long long count, double K_max)
+      : std::runtime_error(what), count(count), K_max(K_max) {}
+  long long count;  ///< grains non-finite or too fast
+  double K_max;     ///< the largest K of the interval
+  std::vector<std::int64_t> grains;
+  std::vector<std::array<int, 3>> cells;
+  std::vector<double> K;
 };
 
 struct CouplingParams {

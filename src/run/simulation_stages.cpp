@@ -12,7 +12,26 @@
 namespace hdz {
 
 void Simulation::Impl::exchange(long long step) {
-  const auto st = cpl->exchange(*dem, prm.coupling.exchange_duration);
+  coupling::ExchangeStats st;
+  try {
+    st = cpl->exchange(*dem, prm.coupling.exchange_duration);
+  } catch (const coupling::Diverged& d) {
+    // The cfdem scheme's drag diverged over the interval just ended: a blow-up like any other (the
+    // last good checkpoint is kept, the output marked, exit status 3).
+    HealthReport rep;
+    rep.step = step;
+    rep.time = dem->time();
+    HealthFinding f;
+    f.check = "coupling.drag";
+    f.what = d.what();
+    f.count = d.count;
+    f.grains = d.grains;
+    f.cells = d.cells;
+    f.value = d.K_max;
+    f.bound = 2.0;
+    rep.findings.push_back(std::move(f));
+    throw BlowUp(std::move(rep));
+  }
   exch_prof.add(st);
   auto& fl = cpl->fluid();
   const double t = dem->time();
