@@ -31,11 +31,11 @@ def load(label, run_dir, window):
         raise SystemExit("no run file in " + run_dir)
     names.sort(key=lambda n: n.endswith(".partial"))  # a finished file first
     with h5py.File(os.path.join(run_dir, names[0]), "r") as f:
-        ts = f["timeseries"]
-        r = {"label": label, "t": np.asarray(ts["time"]), "E": np.asarray(ts["E_kt"]),
-             "x": np.asarray(ts["x_front"])}
-        s = f["fluid/series"] if "fluid/series" in f else {}  # a dry control has none
+        ts = f["timeseries"] if "timeseries" in f else {}  # a run that diverged before its first row
         z = np.zeros(0)
+        r = {"label": label, "t": np.asarray(ts["time"]) if ts else z, "E": np.asarray(ts["E_kt"]) if ts else z,
+             "x": np.asarray(ts["x_front"]) if ts else z}
+        s = f["fluid/series"] if "fluid/series" in f else {}  # a dry control has none
         r["ft"] = np.asarray(s["time"]) if "time" in s else z
         r["front"] = np.asarray(s["front"]) if "front" in s else z
         r["K"] = np.asarray(s["K_max"]) if "K_max" in s else z
@@ -88,7 +88,7 @@ def main():
     ap.add_argument("--window", type=float)
     ap.add_argument("runs", nargs="+")
     a = ap.parse_args()
-    pairs = [s.split("=", 1) for s in a.runs]
+    pairs = [s.rsplit("=", 1) for s in a.runs]  # labels may hold "="
     window = a.window or 1e300
     runs = [load(l, d, window) for l, d in pairs]
     if a.window is None:
