@@ -78,6 +78,7 @@ endif()
 if(HDZ_ENABLE_MPI)
   target_link_libraries(hdz_common INTERFACE MPI::MPI_CXX)
 endif()
+include(cmake/sanitizers.cmake)  # HDZ_SANITIZE=address|thread
 
 function(hdz_component name)  # hdz_component(name DEPENDS other...)
   cmake_parse_arguments(C "" "" "DEPENDS" ${ARGN})

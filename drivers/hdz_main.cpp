@@ -15,6 +15,9 @@
 #if HDZ_ENABLE_MPI
 #include <mpi.h>
 #endif
+#if defined(HDZ_SANITIZE_address)
+#include <sanitizer/lsan_interface.h>
+#endif
 
 namespace {
 
@@ -111,11 +114,30 @@ int run_main(int argc, char** argv) {
   }
 }
 
+// The sanitizer build (docs/sanitizers.md): Open MPI keeps what MPI_Init allocates to the end of
+// the process, and LeakSanitizer cannot match those blocks to a suppression (its fast unwinder
+// stops at the first frame of a library built without frame pointers), so what MPI's start-up
+// and shut-down allocate on this thread is left out of the leak check; all else stays in it.
+#if HDZ_ENABLE_MPI
+void leak_check(bool on) {
+#if defined(HDZ_SANITIZE_address)
+  if (on)
+    __lsan_enable();
+  else
+    __lsan_disable();
+#else
+  (void)on;
+#endif
+}
+#endif
+
 }  // namespace
 
 int main(int argc, char** argv) {
 #if HDZ_ENABLE_MPI
+  leak_check(false);
   MPI_Init(&argc, &argv);
+  leak_check(true);
 #endif
   int rc;
   {
@@ -123,7 +145,9 @@ int main(int argc, char** argv) {
     rc = run_main(argc, argv);
   }
 #if HDZ_ENABLE_MPI
+  leak_check(false);
   MPI_Finalize();
+  leak_check(true);
 #endif
   return rc;
 }
