@@ -152,7 +152,11 @@ if(HDZ_ENABLE_TESTS)
     # (test_scene.cpp resolves scenes into the solvers' parameter structs, which include Kokkos.)
     hdz_cuda_test_sources(core "COMPILE_OPTIONS;--host-only" test_h5file.cpp test_task_graph.cpp)
     hdz_cuda_test_sources(dem "SKIP_UNITY_BUILD_INCLUSION;ON" test_impacts.cpp)        # Sphere, make_grains
-    hdz_cuda_test_sources(coupling "SKIP_UNITY_BUILD_INCLUSION;ON" test_settling.cpp)  # g0
+    hdz_cuda_test_sources(coupling "SKIP_UNITY_BUILD_INCLUSION;ON" test_settling.cpp test_cfdem.cpp)  # g0
+    # Files with helpers of their own in anonymous namespaces, kept out of the unity files whole.
+    hdz_cuda_test_sources(run "SKIP_UNITY_BUILD_INCLUSION;ON" test_blowup.cpp)
+    hdz_cuda_test_sources(cfd "SKIP_UNITY_BUILD_INCLUSION;ON" test_slump.cpp)
+    hdz_cuda_test_sources(analysis "SKIP_UNITY_BUILD_INCLUSION;ON" test_front.cpp)
   endif()
 endif()
 if(HDZ_FUZZ)

@@ -28,13 +28,13 @@ using hdz::Vec3;
 
 namespace {
 
-std::string tmpdir(const std::string& name) {
+std::string blowup_dir(const std::string& name) {
   auto d = fs::temp_directory_path() / ("hdz_blowup_" + name + "_" + std::to_string(getpid()));
   fs::remove_all(d);
   fs::create_directories(d);
   return d.string();
 }
-std::string slurp(const std::string& path) {
+std::string read_text(const std::string& path) {
   std::ifstream in(path);
   std::stringstream ss;
   ss << in.rdbuf();
@@ -216,7 +216,7 @@ checkpoint_interval = 0
 // the step before, healthy and readable; the output ends marked; the summary says a blow-up. The
 // same stack at 1e-4 s (omega dt = 0.37) finishes healthy.
 TEST(Simulation, TooLargeAStepStopsWithTheLastGoodCheckpointKept) {
-  const std::string dir = tmpdir("dt");
+  const std::string dir = blowup_dir("dt");
   const std::string text = stack_scene(dir);
   auto scene = [&](const std::string& dt, const std::string& chk = "1e-9") {  // default: every step
     auto s = hdz::Scene::from_string(text, dir + "/stack.toml");
@@ -259,7 +259,7 @@ TEST(Simulation, TooLargeAStepStopsWithTheLastGoodCheckpointKept) {
   EXPECT_EQ(out.read_attr_string("/run", "status"), "blow-up");
   EXPECT_EQ(out.read_attr_double("/run", "blowup_step"), bad.steps);
   EXPECT_EQ(out.read_attr_string("/run", "blowup"), bad.blowup);
-  const std::string summary = slurp(bad.summary_file);
+  const std::string summary = read_text(bad.summary_file);
   EXPECT_NE(summary.find("\"status\": \"blow-up\""), std::string::npos) << summary;
 }
 
@@ -269,7 +269,7 @@ TEST(Simulation, TooLargeAStepStopsWithTheLastGoodCheckpointKept) {
 // walls' check names it, through the driver, with exit status 3 and one error line. The same grain
 // at 1 m/s bounces (a contact of 0.33 ms) and the run finishes.
 TEST(Driver, AGrainFiredIntoAWallStopsTheRunWithStatus3) {
-  const std::string dir = tmpdir("fired");
+  const std::string dir = blowup_dir("fired");
   auto run = [&](const std::string& vz) {
     std::ofstream(dir + "/grains.csv")
         << "id, type, x, y, z, vx, vy, vz, wx, wy, wz, radius, density\n"
@@ -302,9 +302,9 @@ blowup_overlap = 5
                             "/out --no-progress --quiet >" + dir + "/log.txt 2>&1";
     return WEXITSTATUS(std::system(cmd.c_str()));
   };
-  EXPECT_EQ(run("-1"), 0) << slurp(dir + "/log.txt");
-  ASSERT_EQ(run("-300"), 3) << slurp(dir + "/log.txt");
-  const std::string log = slurp(dir + "/log.txt");
+  EXPECT_EQ(run("-1"), 0) << read_text(dir + "/log.txt");
+  ASSERT_EQ(run("-300"), 3) << read_text(dir + "/log.txt");
+  const std::string log = read_text(dir + "/log.txt");
   const auto at = log.find("hdz: error: blow-up at step ");
   ASSERT_NE(at, std::string::npos) << log;
   EXPECT_EQ(log.find("hdz: error:", at + 1), std::string::npos) << "more than one error line:\n" << log;
