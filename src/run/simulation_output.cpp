@@ -127,15 +127,18 @@ std::string Simulation::Impl::headline_text() {
   if (!std::isfinite(v("flow_t_impact")))
     undefined("impact and pre-impact flow: no grains reached the barrier's face");
   else if (!std::isfinite(v("flow_N_Fr_pre_impact")))
-    undefined("pre-impact h, v, N_Fr: no granular flow (solid fraction above the gauge's threshold) crossed "
-              "the gauge before the impact");
+    undefined(
+        "pre-impact h, v, N_Fr: no granular flow (solid fraction above the gauge's threshold) crossed "
+        "the gauge before the impact");
   if (!(v("hdz_L_d") > 0))
     undefined("alpha: no dead zone reaches the bed at the barrier's face (L_d = 0)");
   else if (!std::isfinite(v("hdz_alpha_deg")))
-    undefined("alpha: the dead zone's upstream boundary spans a single row of analysis windows (a line needs two)");
+    undefined(
+        "alpha: the dead zone's upstream boundary spans a single row of analysis windows (a line needs two)");
   if (!std::isfinite(v("fit_space_R2")))
-    undefined("T_s(x) sigmoid: fewer than five occupied analysis windows on the bottom layer upstream of the "
-              "barrier, or a flat profile");
+    undefined(
+        "T_s(x) sigmoid: fewer than five occupied analysis windows on the bottom layer upstream of the "
+        "barrier, or a flat profile");
   return buf + why;
 }
 
