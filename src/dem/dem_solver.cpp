@@ -298,32 +298,29 @@ void DemSolver::neighbour_update() {
   Kokkos::Profiling::popRegion();
 }
 
-void DemSolver::apply_order(const IntView<>& old_index, int n_new) {
-  auto s = g_;
-  auto d = g_tmp_;
-  auto wh = wall_hist_;
-  auto wh2 = wall_hist_tmp_;
-  auto wt = wall_touch_;
-  auto wt2 = wall_touch_tmp_;
-  const int ncol = static_cast<int>(wall_hist_.extent(1));
+namespace {
+// dst(i) = src(from(i)) for the first n rows of a grain-indexed View (every component of a row).
+template <class V>
+void gather_rows(const std::string& label, const V& dst, const V& src, const IntView<>& from, int n) {
+  const int nc = V::rank == 1 ? 1 : static_cast<int>(dst.extent(1));
   Kokkos::parallel_for(
-      "hdz::dem::gather_grains", Kokkos::RangePolicy<ExecSpace>(0, n_new), KOKKOS_LAMBDA(int i) {
-        const int o = old_index(i);
-        for (int k = 0; k < 3; ++k) {
-          d.x(i, k) = s.x(o, k);
-          d.v(i, k) = s.v(o, k);
-          d.w(i, k) = s.w(o, k);
-          d.f(i, k) = s.f(o, k);
-          d.t(i, k) = s.t(o, k);
-          d.f_fluid(i, k) = s.f_fluid(o, k);
+      label, Kokkos::RangePolicy<ExecSpace>(0, n), KOKKOS_LAMBDA(int i) {
+        const int o = from(i);
+        if constexpr (V::rank == 1) {
+          dst(i) = src(o);
+        } else {
+          for (int k = 0; k < nc; ++k) dst(i, k) = src(o, k);
         }
-        d.r(i) = s.r(o);
-        d.m(i) = s.m(o);
-        d.mat(i) = s.mat(o);
-        d.gid(i) = s.gid(o);
-        for (int k = 0; k < ncol; ++k) wh2(i, k) = wh(o, k);
-        wt2(i) = wt(o);
       });
+}
+}  // namespace
+
+void DemSolver::apply_order(const IntView<>& old_index, int n_new) {
+  for_each_grain_field([&](const GrainField& fd, auto get) {
+    gather_rows(std::string("hdz::dem::gather_grains::") + fd.name, get(g_tmp_), get(g_), old_index, n_new);
+  });
+  gather_rows("hdz::dem::gather_grains::wall_history", wall_hist_tmp_, wall_hist_, old_index, n_new);
+  gather_rows("hdz::dem::gather_grains::wall_touch", wall_touch_tmp_, wall_touch_, old_index, n_new);
   g_tmp_.n_owned = n_new;
   g_tmp_.n_ghost = 0;
   std::swap(g_, g_tmp_);

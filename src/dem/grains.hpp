@@ -1,12 +1,57 @@
 // Grain storage: structure of arrays in Views, owned entries [0, n_owned) followed by ghost
 // entries [n_owned, n_owned + n_ghost) (filled by the MPI halo once the domain is decomposed).
+//
+// The fields are named in one place, for_each_grain_field below: allocation, growth, deep copies,
+// the reorder (DemSolver::apply_order), checkpoints, the settled-sample cache and the particle
+// snapshots all walk that list. A new per-grain field is a member of GrainsT and one line there.
 #pragma once
 
+#include <cstdint>
 #include <string>
+#include <type_traits>
+#include <vector>
 
 #include "src/core_base/types.hpp"
 
 namespace hdz {
+
+/// One grain field as the copies and files see it.
+struct GrainField {
+  const char* name;   ///< the member's name; its dataset in checkpoints (/dem/grains/NAME)
+  const char* label;  ///< its dataset in the settled-sample cache and the particle snapshots
+  unsigned use;       ///< which of those carry it (sample, snapshot)
+  static constexpr unsigned sample = 1;    ///< kept in a settled-sample cache (the rest is reset)
+  static constexpr unsigned snapshot = 2;  ///< written to the particle snapshots
+};
+
+/// Calls fn(field, get) for every grain field, in a fixed order, where get(g) returns the field's
+/// View of any GrainsT g (host or device, const or not). Checkpoints store every field; the
+/// forces (f, t, f_fluid) are recomputed from the state and the material is set by the scene, so
+/// the sample cache and the snapshots leave them out.
+template <class F>
+void for_each_grain_field(F&& fn) {
+  constexpr unsigned both = GrainField::sample | GrainField::snapshot;
+  fn(
+      GrainField{"x", "x", both}, [](auto& g) -> auto& { return g.x; });
+  fn(
+      GrainField{"v", "v", both}, [](auto& g) -> auto& { return g.v; });
+  fn(
+      GrainField{"w", "w", both}, [](auto& g) -> auto& { return g.w; });
+  fn(
+      GrainField{"f", "force", 0}, [](auto& g) -> auto& { return g.f; });
+  fn(
+      GrainField{"t", "torque", 0}, [](auto& g) -> auto& { return g.t; });
+  fn(
+      GrainField{"f_fluid", "fluid_force", 0}, [](auto& g) -> auto& { return g.f_fluid; });
+  fn(
+      GrainField{"r", "radius", both}, [](auto& g) -> auto& { return g.r; });
+  fn(
+      GrainField{"m", "mass", GrainField::sample}, [](auto& g) -> auto& { return g.m; });
+  fn(
+      GrainField{"mat", "material", 0}, [](auto& g) -> auto& { return g.mat; });
+  fn(
+      GrainField{"gid", "id", both}, [](auto& g) -> auto& { return g.gid; });
+}
 
 template <class MS = MemSpace>
 struct GrainsT {
@@ -31,31 +76,16 @@ struct GrainsT {
   int size() const { return n_owned + n_ghost; }
 
   void allocate(int capacity, const std::string& prefix = "hdz::grains") {
-    x = Vec3View<MS>(prefix + "::x", capacity);
-    v = Vec3View<MS>(prefix + "::v", capacity);
-    w = Vec3View<MS>(prefix + "::w", capacity);
-    f = Vec3View<MS>(prefix + "::f", capacity);
-    t = Vec3View<MS>(prefix + "::t", capacity);
-    f_fluid = Vec3View<MS>(prefix + "::f_fluid", capacity);
-    r = ScalarView<MS>(prefix + "::r", capacity);
-    m = ScalarView<MS>(prefix + "::m", capacity);
-    mat = IntView<MS>(prefix + "::mat", capacity);
-    gid = IdView<MS>(prefix + "::gid", capacity);
+    for_each_grain_field([&](const GrainField& fd, auto get) {
+      auto& v = get(*this);
+      v = std::decay_t<decltype(v)>(prefix + "::" + fd.name, capacity);
+    });
   }
 
   /// Grow (keeping contents) so that at least `capacity` entries fit.
   void reserve(int capacity) {
     if (capacity <= this->capacity()) return;
-    Kokkos::resize(x, capacity);
-    Kokkos::resize(v, capacity);
-    Kokkos::resize(w, capacity);
-    Kokkos::resize(f, capacity);
-    Kokkos::resize(t, capacity);
-    Kokkos::resize(f_fluid, capacity);
-    Kokkos::resize(r, capacity);
-    Kokkos::resize(m, capacity);
-    Kokkos::resize(mat, capacity);
-    Kokkos::resize(gid, capacity);
+    for_each_grain_field([&](const GrainField&, auto get) { Kokkos::resize(get(*this), capacity); });
   }
 };
 
@@ -66,18 +96,52 @@ using HostGrains = GrainsT<HostSpace>;
 template <class DstMS, class SrcMS>
 void deep_copy_grains(GrainsT<DstMS>& dst, const GrainsT<SrcMS>& src) {
   if (dst.capacity() != src.capacity()) dst.allocate(src.capacity());
-  Kokkos::deep_copy(dst.x, src.x);
-  Kokkos::deep_copy(dst.v, src.v);
-  Kokkos::deep_copy(dst.w, src.w);
-  Kokkos::deep_copy(dst.f, src.f);
-  Kokkos::deep_copy(dst.t, src.t);
-  Kokkos::deep_copy(dst.f_fluid, src.f_fluid);
-  Kokkos::deep_copy(dst.r, src.r);
-  Kokkos::deep_copy(dst.m, src.m);
-  Kokkos::deep_copy(dst.mat, src.mat);
-  Kokkos::deep_copy(dst.gid, src.gid);
+  for_each_grain_field([&](const GrainField&, auto get) { Kokkos::deep_copy(get(dst), get(src)); });
   dst.n_owned = src.n_owned;
   dst.n_ghost = src.n_ghost;
+}
+
+/// The components of one grain in a field: 3 for a vector field, 1 for a scalar one.
+template <class V>
+int grain_field_width(const V& v) {
+  return V::rank == 1 ? 1 : static_cast<int>(v.extent(1));
+}
+
+/// The first n grains of a host field as a row-major array (double, or int64 for the integer
+/// fields), the form the HDF5 files store; grain_field_dims gives its shape.
+template <class V>
+auto grain_field_rows(const V& v, int n) {
+  using T =
+      std::conditional_t<std::is_floating_point_v<typename V::non_const_value_type>, double, std::int64_t>;
+  const int c = grain_field_width(v);
+  std::vector<T> out(static_cast<std::size_t>(n) * c);
+  for (int i = 0; i < n; ++i)
+    for (int k = 0; k < c; ++k) {
+      if constexpr (V::rank == 1)
+        out[i] = static_cast<T>(v(i));
+      else
+        out[static_cast<std::size_t>(i) * c + k] = static_cast<T>(v(i, k));
+    }
+  return out;
+}
+template <class V>
+std::vector<std::uint64_t> grain_field_dims(const V& v, int n) {
+  std::vector<std::uint64_t> d = {static_cast<std::uint64_t>(n)};
+  if (V::rank == 2) d.push_back(static_cast<std::uint64_t>(v.extent(1)));
+  return d;
+}
+/// The inverse of grain_field_rows: rows (n times the field's width) into the first n grains.
+template <class V, class T>
+void set_grain_field_rows(const V& v, const std::vector<T>& rows, int n) {
+  using E = typename V::non_const_value_type;
+  const int c = grain_field_width(v);
+  for (int i = 0; i < n; ++i)
+    for (int k = 0; k < c; ++k) {
+      if constexpr (V::rank == 1)
+        v(i) = static_cast<E>(rows[i]);
+      else
+        v(i, k) = static_cast<E>(rows[static_cast<std::size_t>(i) * c + k]);
+    }
 }
 
 }  // namespace hdz

@@ -73,20 +73,6 @@ void get(const io::H5File& f, const std::string& path, V& v) {
   }
 }
 
-template <class F, class G>
-void each_grain_field(G& g, F&& fn) {
-  fn("x", g.x);
-  fn("v", g.v);
-  fn("w", g.w);
-  fn("f", g.f);
-  fn("t", g.t);
-  fn("f_fluid", g.f_fluid);
-  fn("r", g.r);
-  fn("m", g.m);
-  fn("mat", g.mat);
-  fn("gid", g.gid);
-}
-
 // Test hook (HDZ_TEST_KILL_IN_CHECKPOINT=N): the process kills itself with SIGKILL halfway through
 // its N-th checkpoint write, so that the kill test can hit the inside of a write exactly.
 void test_kill_in_checkpoint(io::H5File& f) {
@@ -107,8 +93,9 @@ void write_checkpoint_file(const std::string& path, const RunCheckpoint& c) {
   // NAME.partial until close(), which renames it over the previous checkpoint.
   io::H5File f(path, io::H5File::Mode::replace);
   auto& d = c.dem;
-  each_grain_field(const_cast<HostGrains&>(d.grains),
-                   [&](const char* n, const auto& v) { put(f, std::string("/dem/grains/") + n, v); });
+  for_each_grain_field([&](const GrainField& fd, auto field) {
+    put(f, std::string("/dem/grains/") + fd.name, field(d.grains));
+  });
   f.write_attr("/dem/grains", "n_owned", static_cast<std::int64_t>(d.grains.n_owned));
   f.write_attr("/dem/grains", "n_ghost", static_cast<std::int64_t>(d.grains.n_ghost));
   put(f, "/dem/list/offsets", d.offsets);
@@ -158,7 +145,9 @@ RunCheckpoint read_checkpoint(const std::string& path) {
   io::H5File f(path, io::H5File::Mode::read);
   RunCheckpoint c;
   auto& d = c.dem;
-  each_grain_field(d.grains, [&](const char* n, auto& v) { get(f, std::string("/dem/grains/") + n, v); });
+  for_each_grain_field([&](const GrainField& fd, auto field) {
+    get(f, std::string("/dem/grains/") + fd.name, field(d.grains));
+  });
   d.grains.n_owned = static_cast<int>(f.read_attr_double("/dem/grains", "n_owned"));
   d.grains.n_ghost = static_cast<int>(f.read_attr_double("/dem/grains", "n_ghost"));
   get(f, "/dem/list/offsets", d.offsets);

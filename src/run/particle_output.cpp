@@ -12,23 +12,11 @@ void write_particles(io::H5File& out, const HostGrains& g, long long step, doubl
                      const std::string& h5_path) {
   const int n = g.n_owned;
   const std::string base = "/particles/" + std::to_string(step);
-  std::vector<double> x(3 * n), v(3 * n), w(3 * n), r(n);
-  std::vector<std::int64_t> id(n);
-  for (int i = 0; i < n; ++i) {
-    for (int k = 0; k < 3; ++k) {
-      x[3 * i + k] = g.x(i, k);
-      v[3 * i + k] = g.v(i, k);
-      w[3 * i + k] = g.w(i, k);
-    }
-    r[i] = g.r(i);
-    id[i] = g.gid(i);
-  }
-  const auto un = static_cast<std::uint64_t>(n);
-  out.write_array(base + "/x", x, {un, 3});
-  out.write_array(base + "/v", v, {un, 3});
-  out.write_array(base + "/w", w, {un, 3});
-  out.write_array(base + "/radius", r, {un});
-  out.write_array(base + "/id", id, {un});
+  for_each_grain_field([&](const GrainField& fd, auto field) {
+    if (!(fd.use & GrainField::snapshot)) return;
+    const auto& v = field(g);
+    out.write_array(base + "/" + fd.label, grain_field_rows(v, n), grain_field_dims(v, n));
+  });
   out.write_attr(base, "time", time);
   const std::filesystem::path p(h5_path);
   const std::string xmf = (p.parent_path() / p.stem()).string() + ".xmf";

@@ -105,27 +105,29 @@ std::string settled_cache_path(const std::string& output_dir, const dem::Deposit
 bool read_settled(const std::string& path, HostGrains& g) {
   if (!std::filesystem::exists(path)) return false;
   io::H5File f(path, io::H5File::Mode::read);
-  const auto x = f.read_doubles("/grains/x"), v = f.read_doubles("/grains/v"),
-             w = f.read_doubles("/grains/w");
-  const auto r = f.read_doubles("/grains/radius"), m = f.read_doubles("/grains/mass");
-  const auto id = f.read_ints("/grains/id");
-  const int n = static_cast<int>(r.size());
-  if (x.size() != 3 * r.size() || v.size() != x.size() || w.size() != x.size() || m.size() != r.size() ||
-      id.size() != r.size())
-    throw std::runtime_error(path + ": inconsistent cached sample (delete the file to deposit anew)");
-  g = HostGrains(n, "hdz::sample");
+  const auto dims = f.dims("/grains/radius");
+  const int n = dims.empty() ? 0 : static_cast<int>(dims[0]);
+  g = HostGrains(n, "hdz::sample");  // the fields the cache does not hold stay zero (material 0)
   g.n_owned = n;
-  for (int i = 0; i < n; ++i) {
-    for (int d = 0; d < 3; ++d) {
-      g.x(i, d) = x[3 * i + d];
-      g.v(i, d) = v[3 * i + d];
-      g.w(i, d) = w[3 * i + d];
+  for_each_grain_field([&](const GrainField& fd, auto field) {
+    if (!(fd.use & GrainField::sample)) return;
+    auto& v = field(g);
+    const std::string ds = std::string("/grains/") + fd.label;
+    const auto want = static_cast<std::size_t>(n) * grain_field_width(v);
+    auto check = [&](std::size_t got) {
+      if (got != want)
+        throw std::runtime_error(path + ": inconsistent cached sample (delete the file to deposit anew)");
+    };
+    if constexpr (std::is_floating_point_v<typename std::decay_t<decltype(v)>::non_const_value_type>) {
+      const auto rows = f.read_doubles(ds);
+      check(rows.size());
+      set_grain_field_rows(v, rows, n);
+    } else {
+      const auto rows = f.read_ints(ds);
+      check(rows.size());
+      set_grain_field_rows(v, rows, n);
     }
-    g.r(i) = r[i];
-    g.m(i) = m[i];
-    g.gid(i) = id[i];
-    g.mat(i) = 0;
-  }
+  });
   return true;
 }
 
@@ -134,27 +136,13 @@ void write_settled(const std::string& path, const HostGrains& g) {
   // A private name first, then an atomic rename: concurrent runs never see half a file.
   const std::string tmp = path + "." + std::to_string(::getpid());
   const int n = g.n_owned;
-  const auto un = static_cast<std::uint64_t>(n);
-  std::vector<double> x(3 * n), v(3 * n), w(3 * n), r(n), m(n);
-  std::vector<std::int64_t> id(n);
-  for (int i = 0; i < n; ++i) {
-    for (int d = 0; d < 3; ++d) {
-      x[3 * i + d] = g.x(i, d);
-      v[3 * i + d] = g.v(i, d);
-      w[3 * i + d] = g.w(i, d);
-    }
-    r[i] = g.r(i);
-    m[i] = g.m(i);
-    id[i] = g.gid(i);
-  }
   {
     io::H5File f(tmp, io::H5File::Mode::create);
-    f.write_array("/grains/x", x, {un, 3});
-    f.write_array("/grains/v", v, {un, 3});
-    f.write_array("/grains/w", w, {un, 3});
-    f.write_array("/grains/radius", r, {un});
-    f.write_array("/grains/mass", m, {un});
-    f.write_array("/grains/id", id, {un});
+    for_each_grain_field([&](const GrainField& fd, auto field) {
+      if (!(fd.use & GrainField::sample)) return;
+      const auto& v = field(g);
+      f.write_array(std::string("/grains/") + fd.label, grain_field_rows(v, n), grain_field_dims(v, n));
+    });
     f.close();
   }
   std::filesystem::rename(tmp, path);
