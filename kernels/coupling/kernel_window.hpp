@@ -11,11 +11,12 @@
 //   q.end_row()            after them.
 // The walk and every functor method are force-inlined and the functor is a template parameter
 // (no lambda, no runtime dispatch), so the compiler sees one loop nest, as if written by hand: an
-// earlier walker taking the row and cell steps as lambdas was measured 1.45 times slower. Where
-// the functor's state is large (a three-component deposit, five fields read at once) GCC 12 still
-// allocated registers worse than for the hand-written loop (1.1-1.3 times slower), and those two
-// transfers keep their own loops (src/coupling/void_fraction.cpp): measure (perf/bench_coupling)
-// before moving such a transfer onto the walk.
+// earlier walker taking the row and cell steps as lambdas was measured 1.45 times slower. Every
+// transfer goes through this walk. For the two with the largest functor state (the
+// three-component deposit, the five-field read) GCC 12 keeps more of the loop state on the
+// stack than it did for their former hand-written loops, which ran 1.12-1.14 times faster in
+// perf/bench_coupling (one thread, side by side); both run once per exchange, a fraction of a
+// percent of a wet run's time (docs/architecture.md). Measure there before reshaping the walk.
 #pragma once
 
 #include <Kokkos_Core.hpp>

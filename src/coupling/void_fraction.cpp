@@ -129,12 +129,7 @@ KernelTable table_of(const cfd::MacGrid& g, const SmoothingParams& sp, const Vec
 // Every transfer below is one parallel_for over the grains that walks each grain's window in the
 // order (x, y, z), the weights' products formed as (w_x w_y) w_z: with walk_kernel_window
 // (kernels/coupling/kernel_window.hpp) and the functor of its quantity
-// (kernels/coupling/transfer_quantities.hpp), except deposit_vector and interpolate_many. Those
-// two keep their own loop on purpose: through the walk GCC 12 kept more of the loop state live
-// across the z loop and spilled it (the three-component deposit), or no longer inlined the kernel
-// body (the five-field read), and they ran 1.11 and 1.15-1.30 times slower at the reduced wet
-// demo's size (perf/bench_coupling, one thread, side by side); the other five are as fast through
-// the walk (0.87-1.04).
+// (kernels/coupling/transfer_quantities.hpp).
 
 namespace {
 FluidCells fluid_cells(const CellMask& mask) {
@@ -172,33 +167,14 @@ void deposit_vector(const KernelTable& t, const Vec3View<>& v, double scale, con
   Kokkos::deep_copy(out, 0.0);
   Scatter3 sv(out);
   const bool masked = mask.on;
-  const cfd::Flag3<> solid = mask.solid;
+  const FluidCells skip = fluid_cells(mask);
   const ScalarView<> iw = mask.inv_w;
-  const auto cell = t.cell;
-  const auto wt = t.w;
-  const auto cnt = t.count;
-  const int o0 = t.offset[0], o1 = t.offset[1], o2 = t.offset[2];
+  const KernelWindows win = t.windows();
   Kokkos::parallel_for(
       "hdz::coupling::deposit_vector", Kokkos::RangePolicy<ExecSpace>(0, t.n), KOKKOS_LAMBDA(int p) {
         const Vec3 q = (scale * (masked ? iw(p) : 1.0)) * load3(v, p);
-        auto acc = sv.access();
-        const int nx = cnt(p, 0), ny = cnt(p, 1), nz = cnt(p, 2);
-        for (int a = 0; a < nx; ++a) {
-          const int i = cell(p, o0 + a);
-          const double wx = wt(p, o0 + a);
-          for (int c = 0; c < ny; ++c) {
-            const int j = cell(p, o1 + c);
-            const double wxy = wx * wt(p, o1 + c);
-            for (int d = 0; d < nz; ++d) {
-              const int k = cell(p, o2 + d);
-              if (masked && solid(i, j, k)) continue;
-              const double w = wxy * wt(p, o2 + d);
-              acc(i, j, k, 0) += w * q.x;
-              acc(i, j, k, 1) += w * q.y;
-              acc(i, j, k, 2) += w * q.z;
-            }
-          }
-        }
+        VectorP2G<decltype(sv.access())> d{sv.access(), q.x, q.y, q.z};
+        walk_kernel_window(win, p, skip, d);
       });
   auto dst = out;  // contribute takes the View by non-const reference
   Kokkos::Experimental::contribute(dst, sv);
@@ -262,12 +238,9 @@ void interpolate_vector(const KernelTable& t, const CellVec3<>& f, const Vec3Vie
 void interpolate_many(const KernelTable& t, const GrainReads& r, const CellMask& mask) {
   Kokkos::Profiling::pushRegion("hdz::coupling::interpolate_many");
   const bool masked = mask.on;
-  const cfd::Flag3<> solid = mask.solid;
+  const FluidCells skip = fluid_cells(mask);
   const ScalarView<> iw = mask.inv_w;
-  const auto cell = t.cell;
-  const auto wt = t.w;
-  const auto cnt = t.count;
-  const int o0 = t.offset[0], o1 = t.offset[1], o2 = t.offset[2];
+  const KernelWindows win = t.windows();
   const CellVec3<> v0 = r.vec_in[0], v1 = r.vec_in[1];
   const Vec3View<> w0 = r.vec_out[0], w1 = r.vec_out[1];
   const cfd::Field3<> f0 = r.sca_in[0], f1 = r.sca_in[1], f2 = r.sca_in[2];
@@ -276,42 +249,16 @@ void interpolate_many(const KernelTable& t, const GrainReads& r, const CellMask&
   const bool hs0 = f0.data() != nullptr, hs1 = f1.data() != nullptr, hs2 = f2.data() != nullptr;
   Kokkos::parallel_for(
       "hdz::coupling::interpolate_many", Kokkos::RangePolicy<ExecSpace>(0, t.n), KOKKOS_LAMBDA(int p) {
-        const int nx = cnt(p, 0), ny = cnt(p, 1), nz = cnt(p, 2);
-        double a0[3] = {0.0, 0.0, 0.0}, a1[3] = {0.0, 0.0, 0.0};
-        double s0 = 0.0, s1 = 0.0, s2 = 0.0;
-        for (int a = 0; a < nx; ++a) {
-          const int i = cell(p, o0 + a);
-          const double wx = wt(p, o0 + a);
-          for (int c = 0; c < ny; ++c) {
-            const int j = cell(p, o1 + c);
-            const double wxy = wx * wt(p, o1 + c);
-            double z0 = 0.0, z1 = 0.0, z2 = 0.0;
-            for (int d = 0; d < nz; ++d) {
-              const int k = cell(p, o2 + d);
-              if (masked && solid(i, j, k)) continue;
-              const double wz = wt(p, o2 + d);
-              const double w = wxy * wz;
-              if (hv0)
-                for (int e = 0; e < 3; ++e) a0[e] += w * v0(i, j, k, e);
-              if (hv1)
-                for (int e = 0; e < 3; ++e) a1[e] += w * v1(i, j, k, e);
-              if (hs0) z0 += wz * f0(i, j, k);
-              if (hs1) z1 += wz * f1(i, j, k);
-              if (hs2) z2 += wz * f2(i, j, k);
-            }
-            s0 += wxy * z0;
-            s1 += wxy * z1;
-            s2 += wxy * z2;
-          }
-        }
+        ManyG2P<CellVec3<>, cfd::Field3<>> m{v0, v1, f0, f1, f2, hv0, hv1, hs0, hs1, hs2};
+        walk_kernel_window(win, p, skip, m);
         const double q = masked ? iw(p) : 1.0;
         if (hv0)
-          for (int e = 0; e < 3; ++e) w0(p, e) = q * a0[e];
+          for (int e = 0; e < 3; ++e) w0(p, e) = q * m.a0[e];
         if (hv1)
-          for (int e = 0; e < 3; ++e) w1(p, e) = q * a1[e];
-        if (hs0) g0(p) = masked ? s0 * iw(p) : s0;
-        if (hs1) g1(p) = masked ? s1 * iw(p) : s1;
-        if (hs2) g2(p) = masked ? s2 * iw(p) : s2;
+          for (int e = 0; e < 3; ++e) w1(p, e) = q * m.a1[e];
+        if (hs0) g0(p) = masked ? m.s0 * iw(p) : m.s0;
+        if (hs1) g1(p) = masked ? m.s1 * iw(p) : m.s1;
+        if (hs2) g2(p) = masked ? m.s2 * iw(p) : m.s2;
       });
   Kokkos::Profiling::popRegion();
 }
