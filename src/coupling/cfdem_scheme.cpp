@@ -48,34 +48,6 @@ KOKKOS_INLINE_FUNCTION void cell_of(const cfd::MacGrid& g, const Vec3& x, int* c
 
 }  // namespace
 
-ExchangeStats CoupledFluid::exchange_cfdem(DemSolver& dem, double T) {
-  ExchangeStats st;
-  Kokkos::Timer timer;
-  check_divergence(dem, T);
-  auto& gr = dem.grains();
-  const auto& g = fluid_->grid();
-  Kokkos::deep_copy(eps_old_, fluid_->void_fraction());
-  build_kernel_table(g, cp_.smoothing, gr.x, gr.n_owned, table_);
-  mask_ = fluid_weights(table_, fluid_->solid(), inv_w_);
-  deposit_volume(table_, gr.r, solid_, mask_);
-  st.clipped_cells = void_fraction(g, cp_.smoothing, solid_, eps_new_);
-  // 1. The reaction of the interval just ended (held forces, and the drag's if explicit).
-  deposit_impulse(dem, T, eps_new_);
-  // 2. The forces of the next interval, from the fluid before its step.
-  st.vm_limited = evaluate_cfdem_forces(dem, T, false, eps_new_, &st);
-  // 3. The fluid side's exchange coefficient.
-  if (cp_.cfdem.fluid == FluidDrag::semi_implicit) deposit_exchange_coefficient(dem, eps_new_);
-  Kokkos::fence();
-  st.seconds_transfer = timer.seconds();
-  timer.reset();
-  // 4. The fluid's step.
-  advance_fluid(T, st);
-  Kokkos::fence();
-  st.seconds_fluid = timer.seconds();
-  ++exchanges_;
-  return st;
-}
-
 int CoupledFluid::evaluate_cfdem_forces(DemSolver& dem, double T, bool first, const cfd::Field3<>& eps,
                                         ExchangeStats* st) {
   auto& gr = dem.grains();

@@ -124,6 +124,17 @@ struct CoupledState {
   double fluid_work = 0;     ///< work of the fluid forces on the grains [J]
 };
 
+/// The phases of one exchange. The run declares each as a stage of its task graph
+/// (docs/run_loop.md); exchange() runs them all in order.
+///   to_grid     the grains' kernel table and void fraction, and the reaction of the interval
+///               just ended deposited on the fluid;
+///   fluid_step  the fluid's sub-steps over the interval, then the outflow's drain;
+///   to_grains   the fluid forces on the grains for the next interval (converged: also the
+///               mixture inertia's share; cfdem: also the fluid side's exchange coefficient).
+enum class ExchangePhase { to_grid, fluid_step, to_grains };
+/// The phase's stage name: coupling.to_grid, fluid.step, coupling.to_grains.
+const char* phase_stage_name(ExchangePhase ph);
+
 class CoupledFluid {
  public:
   CoupledFluid(const cfd::FluidParams& fp, const CouplingParams& cp);
@@ -136,8 +147,16 @@ class CoupledFluid {
   /// Start of a run: the void fraction from the grains, the coupled mode on, and the forces for
   /// the first interval (from the fluid as it is). Hands the DEM's half kicks to the drag state.
   void start(dem::DemSolver& dem);
-  /// The exchange at the end of an interval of T = N_c dt (the DEM has just finished its step).
+  /// The exchange at the end of an interval of T = N_c dt (the DEM has just finished its step):
+  /// every phase, in order.
   ExchangeStats exchange(dem::DemSolver& dem, double T);
+  /// The phases in the order this scheme runs them. Converged: to_grid, fluid_step, to_grains
+  /// (the forces from the fluid after its step). Cfdem: to_grid, to_grains, fluid_step (the
+  /// forces from the fluid before its step, as the reference stack does).
+  std::vector<ExchangePhase> phases() const;
+  /// One phase of the exchange; st gathers the exchange's statistics over its phases. The last
+  /// phase counts the exchange. Run the phases in the order of phases(), with no DEM step between.
+  void run_phase(ExchangePhase ph, dem::DemSolver& dem, double T, ExchangeStats& st);
 
   CoupledState save() const;
   /// Restore the fluid, the counters and the drag state, which takes the DEM's half kicks again
@@ -171,8 +190,11 @@ class CoupledFluid {
   /// returns how many grains were scaled down. Needs cell_mass_ of the fluid as it is.
   int virtual_mass_scale(dem::DemSolver& dem, double T, const Vec3View<>& uf, const ScalarView<>& ag,
                          const ScalarView<>& vs);
+  /// The phases' bodies (exchange_phases.cpp).
+  void transfer_to_grid(dem::DemSolver& dem, double T, ExchangeStats& st);
+  void step_fluid(ExchangeStats& st, double T);
+  void transfer_to_grains(dem::DemSolver& dem, double T, ExchangeStats& st);
   // The cfdem scheme (cfdem_scheme.cpp).
-  ExchangeStats exchange_cfdem(dem::DemSolver& dem, double T);
   /// The grains' forces for the next interval from the fluid as it is now (eps: the void fraction
   /// at the grains' positions now); fills st's K statistics.
   int evaluate_cfdem_forces(dem::DemSolver& dem, double T, bool first, const cfd::Field3<>& eps,

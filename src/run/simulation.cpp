@@ -1,8 +1,8 @@
 // The run loop, see simulation.hpp: the stages declared in order (each with what it reads and
 // writes): dem.integrate_initial, dem.neighbour_update, dem.forces, dem.integrate_final,
-// coupling.exchange (wet scenes), analysis (snapshot + device kernels; host post-processing and
-// output asynchronous), thermo, checkpoint; then stepped, with the progress line and the stop
-// requests (signals). Setup, stages, output and checkpoints: the simulation_*.cpp files.
+// coupling.to_grid, fluid.step, coupling.to_grains (wet scenes), analysis (snapshot + device kernels; host
+// post-processing and output asynchronous), thermo, checkpoint; then stepped, with the progress line and the
+// stop requests (signals). Setup, stages, output and checkpoints: the simulation_*.cpp files.
 #include "src/run/simulation.hpp"
 
 #include <atomic>
@@ -76,11 +76,32 @@ void Simulation::Impl::declare_stages() {
                 .writes({R::grain_velocities})
                 .runs([s](long long) { s->integrate_final(); }));
   if (cpl) {
-    graph.add(Stage("coupling.exchange")
-                  .reads({R::grain_positions, R::grain_velocities, R::grain_forces, R::fluid})
-                  .writes({R::grain_forces, R::fluid, R::coupling, R::output})
-                  .every(coupling_interval)
-                  .runs([this](long long st) { exchange(st + 1); }));
+    // The exchange as its three phases, in the scheme's order (coupling_scheme: converged steps
+    // the fluid before the forces are read from it, cfdem after).
+    using P = coupling::ExchangePhase;
+    const auto order = cpl->phases();
+    for (P ph : order) {
+      Stage st(coupling::phase_stage_name(ph));
+      switch (ph) {
+        case P::to_grid:  // kernel table, void fraction, the interval's reaction on the fluid
+          st.reads({R::grain_positions, R::grain_velocities, R::grain_forces, R::fluid})
+              .writes({R::coupling, R::fluid});
+          break;
+        case P::fluid_step:
+          st.reads({R::coupling, R::fluid}).writes({R::fluid});
+          break;
+        case P::to_grains:  // forces (and cfdem's coefficient, converged's mixture share)
+          st.reads({R::grain_positions, R::grain_velocities, R::coupling, R::fluid})
+              .writes({R::grain_forces, R::grain_velocities, R::coupling, R::fluid});
+          break;
+      }
+      if (ph == order.back()) {  // records the exchange's series and checks the fluid
+        ResourceSet w = st.write_set;
+        w.insert(R::output);
+        st.writes(w);
+      }
+      graph.add(st.every(coupling_interval).runs([this, ph](long long s) { exchange_phase(ph, s + 1); }));
+    }
   }
   // Before the analysis and the thermo row of the same step: no thermo row is made from a state
   // the check has not seen, nor the analysis frame of a checked step (health_due).

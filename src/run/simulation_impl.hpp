@@ -34,7 +34,8 @@ inline double elapsed_since(run_clock::time_point t0) {
   return std::chrono::duration<double>(run_clock::now() - t0).count();
 }
 
-/// Where the exchanges' time goes (the log's breakdown of coupling.exchange).
+/// Where the exchanges' time goes (the log's breakdown of the coupling.to_grid, fluid.step and
+/// coupling.to_grains stages).
 struct ExchangeProfile {
   long long exchanges = 0, substeps = 0, viscous_it = 0, poisson_it = 0;
   double transfer = 0, stage[6] = {0, 0, 0, 0, 0, 0};
@@ -93,6 +94,7 @@ struct Simulation::Impl {
   long long last_good_checkpoint = -1;
 
   ExchangeProfile exch_prof;
+  coupling::ExchangeStats exch_stats;  // gathered over the phases of the exchange in progress
   run_clock::time_point t_last_flush = run_clock::now();  // of the output, by the analysis's frames
   // the frame handed from the analysis's sync part to its async part
   std::shared_ptr<analysis::AnalysisFrame> pending_frame;
@@ -119,7 +121,8 @@ struct Simulation::Impl {
   double setup_fluid(const HostGrains& g);
   void setup_analysis();
   // simulation_stages.cpp
-  void exchange(long long step);
+  void exchange_phase(coupling::ExchangePhase ph, long long step);
+  void exchange_done(long long step);
   void analysis_sync(long long step);
   void analysis_async(long long step);
   void thermo(long long step);

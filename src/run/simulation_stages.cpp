@@ -11,10 +11,13 @@
 
 namespace hdz {
 
-void Simulation::Impl::exchange(long long step) {
-  coupling::ExchangeStats st;
+// One phase of the exchange (each a stage, in the scheme's order: CoupledFluid::phases). The
+// first phase starts the exchange's statistics; the last records them.
+void Simulation::Impl::exchange_phase(coupling::ExchangePhase ph, long long step) {
+  const auto order = cpl->phases();
+  if (ph == order.front()) exch_stats = coupling::ExchangeStats{};
   try {
-    st = cpl->exchange(*dem, prm.coupling.exchange_duration);
+    cpl->run_phase(ph, *dem, prm.coupling.exchange_duration, exch_stats);
   } catch (const coupling::Diverged& d) {
     // The cfdem scheme's drag diverged over the interval just ended: a blow-up like any other (the
     // last good checkpoint is kept, the output marked, exit status 3).
@@ -32,6 +35,11 @@ void Simulation::Impl::exchange(long long step) {
     rep.findings.push_back(std::move(f));
     throw BlowUp(std::move(rep));
   }
+  if (ph == order.back()) exchange_done(step);
+}
+
+void Simulation::Impl::exchange_done(long long step) {
+  const coupling::ExchangeStats& st = exch_stats;
   exch_prof.add(st);
   auto& fl = cpl->fluid();
   const double t = dem->time();
