@@ -300,18 +300,26 @@ void DemSolver::neighbour_update() {
 
 namespace {
 // dst(i) = src(from(i)) for the first n rows of a grain-indexed View (every component of a row).
+// One overload per rank: nvcc refuses a device lambda that first captures inside an if constexpr.
 template <class V>
-void gather_rows(const std::string& label, const V& dst, const V& src, const IntView<>& from, int n) {
-  const int nc = V::rank == 1 ? 1 : static_cast<int>(dst.extent(1));
+void gather_rows_rank(const std::string& label, const V& dst, const V& src, const IntView<>& from, int n,
+                      std::integral_constant<int, 1>) {
+  Kokkos::parallel_for(
+      label, Kokkos::RangePolicy<ExecSpace>(0, n), KOKKOS_LAMBDA(int i) { dst(i) = src(from(i)); });
+}
+template <class V>
+void gather_rows_rank(const std::string& label, const V& dst, const V& src, const IntView<>& from, int n,
+                      std::integral_constant<int, 2>) {
+  const int nc = static_cast<int>(dst.extent(1));
   Kokkos::parallel_for(
       label, Kokkos::RangePolicy<ExecSpace>(0, n), KOKKOS_LAMBDA(int i) {
         const int o = from(i);
-        if constexpr (V::rank == 1) {
-          dst(i) = src(o);
-        } else {
-          for (int k = 0; k < nc; ++k) dst(i, k) = src(o, k);
-        }
+        for (int k = 0; k < nc; ++k) dst(i, k) = src(o, k);
       });
+}
+template <class V>
+void gather_rows(const std::string& label, const V& dst, const V& src, const IntView<>& from, int n) {
+  gather_rows_rank(label, dst, src, from, n, std::integral_constant<int, static_cast<int>(V::rank)>{});
 }
 }  // namespace
 
