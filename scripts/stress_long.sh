@@ -1,8 +1,9 @@
 #!/usr/bin/env bash
 # The long versions of the hard cases (tests/stress): the same tests with their held phases
 # HDZ_STRESS_SCALE times longer (default 5: the settled piles held 0.48 s, the slurry at rest
-# 10^4 fluid steps), and the disabled ones (the CDT pile, which does not hold). Results:
-# docs/stress.md. Usage: scripts/stress_long.sh [SCALE]   (from the repository root, after a build)
+# 10^4 fluid steps), and the long-only ones, which skip themselves unless HDZ_STRESS_SCALE is set
+# (the piles of both rolling models and three seeds held 0.48 s; CDT's creep against LIGGGHTS').
+# Results: docs/stress.md. Usage: scripts/stress_long.sh [SCALE]   (from the repository root, after a build)
 set -euo pipefail
 here=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
 bin=${HDZ_BUILD_DIR:-$here/build/openmp}/tests/test_stress

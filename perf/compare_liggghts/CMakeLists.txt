@@ -29,3 +29,9 @@ add_test(NAME hdz_imported_smoke
                  -P ${CMAKE_SOURCE_DIR}/perf/check_smoke.cmake)
 set_tests_properties(gen_imported_smoke PROPERTIES LABELS perf FIXTURES_SETUP imported_smoke_data)
 set_tests_properties(hdz_imported_smoke PROPERTIES LABELS perf FIXTURES_REQUIRED imported_smoke_data)
+
+# Settled-pile comparison (run_pile.sh, in.pile): the hard case's pile settled and held by hdz,
+# its states written for LIGGGHTS' read_data, and a state read back and held.
+add_executable(hdz_pile hdz_pile.cpp)
+target_link_libraries(hdz_pile PRIVATE hdz::dem hdz::io hdz_warnings)
+set_target_properties(hdz_pile PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/perf)

@@ -20,6 +20,8 @@
 #include "src/cfd/fluid_solver.hpp"
 #include "src/coupling/coupled_fluid.hpp"
 #include "src/dem/deposition.hpp"
+#include "src/dem/grains_from_import.hpp"
+#include "src/io/grain_import.hpp"
 #include "src/io/h5file.hpp"
 #include "src/run/checkpoint.hpp"
 #include "src/run/health_check.hpp"
@@ -77,9 +79,50 @@ DemParams pile_params(RollingModel rm) {
   return p;
 }
 
-// Settle, then hold for `hold` steps: no grain moves by more than `bound`, the kinetic energy
-// does not grow, every grain is kept, the state stays healthy.
-void hold_pile(RollingModel rm, std::uint64_t seed, long long settle_steps, long long hold_steps) {
+// What a hold measured: the largest displacement of any grain from its position at the start of
+// the hold (at the end of the hold), the grains displaced by more than 20 um, the translational
+// kinetic energy at the start and its largest value (sampled every 1000 steps).
+struct HoldResult {
+  double drift = 0;
+  int beyond = 0;
+  double ke0 = 0, ke_max = 0;
+};
+
+constexpr double kDriftBound = 0.01 * 0.002;  // 1 % of the small radius [m]
+
+// Hold for `hold` steps: every grain is kept, the state stays healthy.
+void hold(DemSolver& s, long long hold_steps, HoldResult* r) {
+  const int n0 = s.n_grains();
+  const auto x0 = by_gid(s);
+  r->ke0 = s.energies().kinetic_translational;
+  r->ke_max = 0;
+  std::string why;
+  for (long long k = 0; k < hold_steps; k += 1000) {
+    s.run(1000);
+    r->ke_max = std::max(r->ke_max, s.energies().kinetic_translational);
+    ASSERT_TRUE(healthy(s, &why)) << why;
+  }
+  const auto x1 = by_gid(s);
+  ASSERT_EQ(static_cast<int>(x1.size()), n0) << "grains lost from a closed box";
+  r->drift = 0;
+  r->beyond = 0;
+  for (auto& [id, x] : x1) {
+    ASSERT_EQ(x0.count(id), 1u) << "grain " << id << " appeared";
+    r->drift = std::max(r->drift, norm(x - x0.at(id)));
+    r->beyond += norm(x - x0.at(id)) > kDriftBound ? 1 : 0;
+  }
+}
+
+void print_hold(RollingModel rm, const std::string& seed, double t, const HoldResult& r) {
+  std::printf(
+      "pile rolling %d seed %s: held %.3g s, largest drift %.3e m (%d grains beyond 20 um), KE_t %.3e -> max "
+      "%.3e J\n",
+      static_cast<int>(rm), seed.c_str(), t, r.drift, r.beyond, r.ke0, r.ke_max);
+}
+
+// Insert, settle, hold (perf/compare_liggghts/hdz_pile.cpp runs the same pile, for LIGGGHTS).
+void settle_and_hold(RollingModel rm, std::uint64_t seed, long long settle_steps, long long hold_steps,
+                     HoldResult* r) {
   DepositionParams dp;
   dp.lo = Vec3{0, 0, 0};
   dp.hi = Vec3{0.04, 0.04, 0.04};
@@ -88,55 +131,91 @@ void hold_pile(RollingModel rm, std::uint64_t seed, long long settle_steps, long
   dp.n_grains = 150;
   dp.seed = seed;
   DemSolver s(pile_params(rm), random_insertion(dp, 0.05));
-  const int n0 = s.n_grains();
   s.run(static_cast<int>(settle_steps));
-  const auto x0 = by_gid(s);
-  const double ke0 = s.energies().kinetic_translational;
-  const long long hold = hold_steps;
-  double ke_max = 0;
-  std::string why;
-  for (long long k = 0; k < hold; k += 1000) {
-    s.run(1000);
-    ke_max = std::max(ke_max, s.energies().kinetic_translational);
-    ASSERT_TRUE(healthy(s, &why)) << why;
-  }
-  const auto x1 = by_gid(s);
-  ASSERT_EQ(static_cast<int>(x1.size()), n0) << "grains lost from a closed box";
-  double drift = 0;
-  int drifting = 0;
-  for (auto& [id, x] : x1) {
-    ASSERT_EQ(x0.count(id), 1u) << "grain " << id << " appeared";
-    drift = std::max(drift, norm(x - x0.at(id)));
-    drifting += norm(x - x0.at(id)) > 0.01 * 0.002 ? 1 : 0;
-  }
-  std::printf(
-      "pile rolling %d seed %llu: held %.3g s, largest drift %.3e m (%d grains beyond 20 um), KE_t %.3e -> "
-      "max "
-      "%.3e J\n",
-      static_cast<int>(rm), static_cast<unsigned long long>(seed), hold * s.params().dt, drift, drifting, ke0,
-      ke_max);
-  // 1 % of the small radius: a grain that slides or rolls moves by radii; the creep of the contact
-  // springs (CDT chatter, the undamped EPSD2 springs) by micrometres.
-  EXPECT_LT(drift, 0.01 * 0.002) << "rolling " << static_cast<int>(rm) << " seed " << seed;
-  // No energy gain beyond a floor of 1e-12 J per grain (the chatter's level).
-  EXPECT_LT(ke_max, ke0 + 1e-12 * n0);
+  hold(s, hold_steps, r);
+  print_hold(rm, std::to_string(seed), hold_steps * s.params().dt, *r);
 }
+
+// A pile that holds: no grain moves by more than 1 % of the small radius (20 um; a grain that
+// slides or rolls moves by radii, the creep of the contact springs by micrometres), and the
+// kinetic energy does not grow beyond a floor of 1e-12 J per grain.
+void expect_holds(RollingModel rm, std::uint64_t seed, const HoldResult& r) {
+  EXPECT_LT(r.drift, kDriftBound) << "rolling " << static_cast<int>(rm) << " seed " << seed;
+  EXPECT_LT(r.ke_max, r.ke0 + 1e-12 * 150) << "rolling " << static_cast<int>(rm) << " seed " << seed;
+}
+
+bool long_run() { return std::getenv("HDZ_STRESS_SCALE") != nullptr; }
 
 }  // namespace
 
 // The CI version: one seed other than the DEM suite's (5, held 2000 steps there), held twice as
 // long. The long version below holds both models and three seeds for 0.48 s.
 TEST(Stress, SettledPileHoldsWithoutDriftEpsd2) {
-  hold_pile(RollingModel::epsd2, 23, 20000, scaled(4000));  // 0.48 s settled, 0.096 s held
+  HoldResult r;
+  settle_and_hold(RollingModel::epsd2, 23, 20000, scaled(4000), &r);  // 0.48 s settled, 0.096 s held
+  expect_holds(RollingModel::epsd2, 23, r);
 }
-// The long version (scripts/stress_long.sh; about 4 minutes at two threads): 0.48 s settled, 0.48 s
-// held, both rolling models, seeds 5, 11, 23. EPSD2 holds (drift 1e-10 - 3e-8 m). CDT does not:
-// largest drift 0.34 mm (seed 5), 0.55 mm (11), 0.32 mm (23) against the bound of 20 um, and the
-// translational kinetic energy grows from 1e-11 - 9e-9 J to 2.5e-9 - 5e-8 J (docs/stress.md). Over
-// the DEM suite's 2000 steps (0.048 s) its creep stays below the bound: it grows with the hold.
-TEST(Stress, DISABLED_SettledPilesHoldForLongBothRollingModelsThreeSeeds) {
-  for (RollingModel rm : {RollingModel::epsd2, RollingModel::cdt})
-    for (std::uint64_t seed : {5u, 11u, 23u}) hold_pile(rm, seed, 20000, 20000);
+
+// CDT as SPEC defines it (LIGGGHTS' cdt: a constant torque mu_r R* k_n delta against the relative
+// spin) does not hold a pile at rest: the torque flips with the sign of the tiny relative spin and
+// the pile creeps. LIGGGHTS creeps the same (docs/stress.md, "CDT against LIGGGHTS"): this test holds
+// the state hdz's seed-5 pile had at the start of its hold (written with hdz's LIGGGHTS data-file
+// writer, tests/stress/data/cdt_pile) for 20000 steps, as LIGGGHTS held the same file (read_data;
+// contact history empty in both), and compares the creep with LIGGGHTS'. LIGGGHTS (3.8.0, one
+// process): largest drift 8.443e-5 m, 26 grains beyond 20 um. hdz measured 8.500e-5 m and 26 at one
+// and at two threads, 0.7 % apart (over 21 seeds, each from its own hold-start file, the two codes
+// agree within 2.0 %, median 0.08 %: their rounding, and LIGGGHTS' lever arm r - delta/2 at the
+// walls). Bound 3 %: 1.5 times the worst of the 21, four times this one's. A rolling friction 5 % off
+// moves this drift by 4 %, 10 % off by 7-15 % (measured), so a torque 5 % off fails.
+TEST(Stress, CdtPileCreepsAsLiggghtsFromTheSameState) {
+  io::GrainImportOptions opt;
+  opt.format = io::GrainFileFormat::lammps_data;
+  opt.type_to_material = {{1, 0}};
+  DemSolver s(pile_params(RollingModel::cdt),
+              to_host_grains(
+                  io::import_grains(std::string(HDZ_STRESS_TEST_DATA) + "/cdt_pile/hold_start.data", opt)));
+  ASSERT_EQ(s.n_grains(), 150);
+  HoldResult r;
+  hold(s, 20000, &r);
+  print_hold(RollingModel::cdt, "5 (LIGGGHTS: 8.443e-05 m, 26)", 20000 * s.params().dt, r);
+  constexpr double lig_drift = 8.443e-5;
+  constexpr int lig_beyond = 26;
+  EXPECT_NEAR(r.drift, lig_drift, 0.03 * lig_drift);
+  EXPECT_NEAR(r.beyond, lig_beyond, 2);  // 26 in both; 25-28 with mu_r changed by up to 10 %
+}
+
+// The long version (scripts/stress_long.sh; skipped unless HDZ_STRESS_SCALE is set: about 6 s at
+// one thread, 1.5 minutes at two on a loaded machine): 0.48 s settled, 0.48 s held, both rolling
+// models, seeds 5, 11, 23. EPSD2 holds every pile to the 20 um bound (measured 1e-10 - 5e-8 m).
+// CDT creeps as LIGGGHTS' CDT does (docs/stress.md, perf/compare_liggghts/run_pile.sh): the piles
+// that LIGGGHTS settles from the same inserted grains and holds as long creep by 5.4e-5 - 4.3e-3 m
+// over seeds 1-20 and 23, geometric mean 3.4e-4 m, every one beyond 20 um; hdz's, the same seeds at
+// one thread, by 6.3e-5 - 2.1e-3 m, geometric mean 2.8e-4 m. The settling is chaotic (the two
+// codes, and hdz at one and at two threads, settle different piles from the same grains), so what
+// can be compared is the spread over seeds: each of the three creeps beyond the bound (as all 21 of
+// LIGGGHTS'), and their geometric mean lies within a factor 10 of LIGGGHTS' (the seed-to-seed
+// scatter of log10 drift is 0.5-0.6 in both codes, 0.35 for a mean of three: 10 is 2.8 of that).
+// A CDT that held, or a pile that rolled away, fails.
+TEST(Stress, SettledPilesHeldLongBothRollingModelsThreeSeeds) {
+  if (!long_run()) GTEST_SKIP() << "long test: scripts/stress_long.sh (HDZ_STRESS_SCALE)";
+  for (std::uint64_t seed : {5u, 11u, 23u}) {
+    HoldResult r;
+    settle_and_hold(RollingModel::epsd2, seed, 20000, 20000, &r);
+    expect_holds(RollingModel::epsd2, seed, r);
+  }
+  constexpr double lig_geomean = 3.41e-4;  // LIGGGHTS' CDT piles, seeds 1-20 and 23 [m]
+  double log_sum = 0;
+  for (std::uint64_t seed : {5u, 11u, 23u}) {
+    HoldResult r;
+    settle_and_hold(RollingModel::cdt, seed, 20000, 20000, &r);
+    EXPECT_GT(r.drift, kDriftBound) << "CDT held seed " << seed << ": LIGGGHTS' CDT creeps in every seed";
+    log_sum += std::log(r.drift);
+  }
+  const double geomean = std::exp(log_sum / 3);
+  std::printf("pile rolling 1: geometric mean of the largest drifts %.3e m (LIGGGHTS %.3e m)\n", geomean,
+              lig_geomean);
+  EXPECT_GT(geomean, lig_geomean / 10);
+  EXPECT_LT(geomean, lig_geomean * 10);
 }
 
 namespace {
