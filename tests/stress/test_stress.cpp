@@ -184,8 +184,8 @@ TEST(Stress, CdtPileCreepsAsLiggghtsFromTheSameState) {
   EXPECT_NEAR(r.beyond, lig_beyond, 2);  // 26 in both; 25-28 with mu_r changed by up to 10 %
 }
 
-// The long version (scripts/stress_long.sh; skipped unless HDZ_STRESS_SCALE is set: about 6 s at
-// one thread, 1.5 minutes at two on a loaded machine): 0.48 s settled, 0.48 s held, both rolling
+// The long version (scripts/stress_long.sh; skipped unless HDZ_STRESS_SCALE is set: 4 s at one
+// thread, 7 s at two on a quiet machine, 29 s on a loaded one): 0.48 s settled, 0.48 s held, both rolling
 // models, seeds 5, 11, 23. EPSD2 holds every pile to the 20 um bound (measured 1e-10 - 5e-8 m).
 // CDT creeps as LIGGGHTS' CDT does (docs/stress.md, perf/compare_liggghts/run_pile.sh): the piles
 // that LIGGGHTS settles from the same inserted grains and holds as long creep by 5.4e-5 - 4.3e-3 m
