@@ -2,6 +2,7 @@
 """The coupling schemes compared on one wet scene: table and figure from the runs' outputs.
 
     coupling_schemes.py --table OUT.md --figure OUT.png [--window T] LABEL=RUN_DIR ...
+    coupling_schemes.py --table OUT.md --figure OUT.png --study inputs/studies/wet_schemes.toml
 
 Each RUN_DIR holds NAME.h5 (or NAME.h5.partial: a run that stopped, diverged or still runs) and
 the run's log beside it (RUN_DIR.log). Columns, over [0, T] (T: --window, default the longest run):
@@ -41,6 +42,8 @@ def load(label, run_dir, window):
         r["K"] = np.asarray(s["K_max"]) if "K_max" in s else z
         r["K2"] = np.asarray(s["K_over2"]) if "K_over2" in s else z
     log = run_dir.rstrip("/") + ".log"
+    if not os.path.exists(log):  # hdz batch keeps the log in the run's folder
+        log = os.path.join(run_dir, "run.log")
     text = open(log).read() if os.path.exists(log) else ""
     r["status"] = ("diverged" if "diverged" in text else
                    "completed" if not names[0].endswith(".partial") else "stopped")
@@ -86,9 +89,15 @@ def main():
     ap.add_argument("--table")
     ap.add_argument("--figure")
     ap.add_argument("--window", type=float)
-    ap.add_argument("runs", nargs="+")
+    ap.add_argument("runs", nargs="*")
+    ap.add_argument("--study", help="a study file: its runs (hdz batch's folders), labelled by name")
     a = ap.parse_args()
     pairs = [s.rsplit("=", 1) for s in a.runs]  # labels may hold "="
+    if a.study:
+        import sys
+        sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+        from hdzbatch.study import run_folders
+        pairs = [(name, d) for name, d, _ in run_folders(a.study)] + pairs
     window = a.window or 1e300
     runs = [load(l, d, window) for l, d in pairs]
     if a.window is None:

@@ -2,6 +2,8 @@
 """Speed against error of the coupling's parameters, from runs of one wet scene.
 
     coupling_study.py --table OUT.md --figure OUT.png  GROUP:LABEL:RUN_DIR[:ref] ...
+    coupling_study.py --table OUT.md --figure OUT.png --study STUDY.toml   (hdz batch's runs: one
+        group, the study's; its report.reference the ref)
 
 Each argument names a run directory (holding NAME.h5 and summary.json), the study group it
 belongs to (N_c, cell size, kernel width, regularization, noise) and its label; one run of each
@@ -47,6 +49,8 @@ def load(run_dir):
         r["summary"] = json.load(fh)
     # Wall time against simulated time from the thermo log (step, time, ..., wall/step cumulative).
     log = run_dir.rstrip("/") + ".log"
+    if not os.path.exists(log):  # hdz batch keeps the log in the run's folder
+        log = os.path.join(run_dir, "run.log")
     r["wall_at"] = []
     if os.path.exists(log):
         for line in open(log):
@@ -75,12 +79,19 @@ def rel_l2(t, y, tr, yr, t_end):
 
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    ap.add_argument("runs", nargs="+", help="GROUP:LABEL:RUN_DIR[:ref]")
+    ap.add_argument("runs", nargs="*", help="GROUP:LABEL:RUN_DIR[:ref]")
+    ap.add_argument("--study", help="a study file: its runs (hdz batch's folders) as one group")
     ap.add_argument("--table", required=True)
     ap.add_argument("--figure", required=True)
     ap.add_argument("--motion", action="store_true", help="add E_kt and the front's travel at the window's end")
     a = ap.parse_args(argv)
     groups = {}
+    if a.study:
+        sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+        from hdzbatch.study import run_folders
+        name = os.path.splitext(os.path.basename(a.study))[0]
+        for label, d, ref in run_folders(a.study):
+            groups.setdefault(name, []).append((label, d, ref))
     for spec in a.runs:
         parts = spec.split(":")
         g, label, d = parts[0], parts[1], parts[2]

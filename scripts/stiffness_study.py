@@ -15,6 +15,7 @@ at the analysis frames (interpolated onto the reference's times):
   - the largest overlap (thermo) over the window, and the wall time per simulated second.
 
 usage: stiffness_study.py --out DIR LABEL=RUN [LABEL=RUN ...]   (stiffest first)
+       stiffness_study.py --out DIR --study inputs/studies/dm_stiffness.toml   (hdz batch's runs)
 Writes DIR/stiffness_study.md (tables) and DIR/stiffness_study.png.
 """
 import argparse
@@ -123,13 +124,21 @@ def fmt(x, spec=".2e"):
 def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--out", required=True)
-    ap.add_argument("runs", nargs="+", help="LABEL=RUN_DIR, stiffest first")
+    ap.add_argument("runs", nargs="*", help="LABEL=RUN_DIR, stiffest first")
+    ap.add_argument("--study", help="a study file: its runs (hdz batch's folders), in its order")
     a = ap.parse_args()
     labels, runs = [], []
+    if a.study:
+        from hdzbatch.study import run_folders
+        for name, path, _ in run_folders(a.study):
+            labels.append(name)
+            runs.append(load(path))
     for item in a.runs:
         lab, path = item.split("=", 1)
         labels.append(lab)
         runs.append(load(path))
+    if len(runs) < 2:
+        sys.exit("stiffness_study: give two runs or more (LABEL=RUN, or --study with two runs done)")
     os.makedirs(a.out, exist_ok=True)
     lines = ["| configuration | simulated [s] | wall s per simulated s | speed-up | largest overlap [r] |",
              "|---|---|---|---|---|"]

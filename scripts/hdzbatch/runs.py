@@ -66,7 +66,7 @@ def state(study, run):
     if locked_by_other(d):
         return "running", ""
     rec = read_json(os.path.join(d, "batch_run.json"))
-    if rec is not None and (rec.get("sets") != run.sets(study.fixed) or rec.get("base") != run.base):
+    if rec is not None and (sorted(rec.get("sets", [])) != sorted(run.sets(study.fixed)) or rec.get("base") != run.base):
         return "stale", "made with other settings than the study's now (delete the folder to rerun it)"
     summ = read_json(os.path.join(d, "summary.json")) or {}
     if summ.get("status") == "completed":
@@ -202,6 +202,8 @@ class Runner:
             self.say(f"{self.tag(run)}: interrupted after {fmt_time(el)}; resumes from its checkpoint")
         else:
             err = error_line(os.path.join(d, "run.log"))
+            if rc < 0:  # killed from outside (out of memory, a kill): its checkpoint stays
+                err = f"killed by signal {signal.Signals(-rc).name}; last log line: {err}"
             write_json(os.path.join(d, "batch_status.json"),
                        {"status": "failed", "exit_code": rc, "error": err, "elapsed_s": el})
             self.failed_now += 1
@@ -258,7 +260,10 @@ class Runner:
                     s, _ = state(self.study, r)
                     if s in ("completed", "running"):
                         continue
-                    self.start(r, resume=(s == "interrupted"))
+                    d = self.study.run_dir(r)
+                    killed = s == "failed" and (read_json(os.path.join(d, "batch_status.json")) or {}).get("exit_code", 0) < 0
+                    # A run killed from outside resumes from its checkpoint; other failures start anew.
+                    self.start(r, resume=(s == "interrupted" or killed) and os.path.exists(os.path.join(d, "checkpoint.h5")))
                 if self.stop:
                     for p, *_ in self.running.values():
                         if p.poll() is None:

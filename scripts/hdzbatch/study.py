@@ -527,3 +527,26 @@ def flatten(table, prefix=""):
             yield from flatten(v, key + ".")
         else:
             yield key, v
+
+
+def run_folders(path, out=None):
+    """[(run name, folder, is the reference)] of a study's runs that have output, in the study's
+    order: for the analysis scripts that read the runs' HDF5 files (scripts/stiffness_study.py,
+    coupling_study.py, coupling_schemes.py --study STUDY.toml)."""
+    st = Study(path, out=out)
+    if isinstance(st.seeds, int):
+        seed = dict(st.fixed).get("scene.seed")
+        if seed is None:
+            with open(st.base, "rb") as f:
+                seed = tomllib.load(f).get("scene", {}).get("seed")
+        if seed is None:
+            raise StudyError(f"{path}: study.seeds is a count and the base scene sets no seed: give a list")
+        st.resolve_seeds(seed)
+    refs = {r.name for r in st.reference_runs()}
+    found = []
+    for r in st.runs:
+        d = st.run_dir(r)
+        if os.path.isdir(d) and any(n.endswith((".h5", ".h5.partial")) and not n.startswith("checkpoint")
+                                    for n in os.listdir(d)):
+            found.append((r.name, d, r.name in refs))
+    return found

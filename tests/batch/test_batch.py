@@ -174,6 +174,37 @@ cores = 2
             self.assertIn("--resume", text_of(os.path.join(d, "run.log")))
         self.assertEqual(len(read_csv(os.path.join(self.dir, "runs", "studies", "kill", "study.csv"))), 4)
 
+    def test_sigterm_checkpoints_the_runs_and_a_rerun_resumes_them(self):
+        s = self.study("term", """
+[study]
+base = "@TINY@"
+[vary]
+grains.youngs_modulus = [7e7, 8e7]
+run.end_time = [0.15]
+[resources]
+concurrent = 2
+cores = 2
+""")
+        dirs = [self.run_dir("term", f"youngs_modulus={e},end_time=0.15") for e in ("7e7", "8e7")]
+        p = subprocess.Popen([sys.executable, BATCH, "--driver", DRIVER, s], cwd=self.dir, stdout=subprocess.PIPE,
+                             stderr=subprocess.STDOUT, text=True)
+        t0 = time.time()
+        while not all(os.path.exists(os.path.join(d, "tiny.h5.partial")) for d in dirs) and time.time() - t0 < 60:
+            time.sleep(0.05)
+        time.sleep(0.3)
+        p.send_signal(signal.SIGTERM)  # the batch alone: it passes the signal on to its runs
+        out, _ = p.communicate(timeout=60)
+        self.assertEqual(p.returncode, 130, out)
+        self.assertIn("interrupted: every run left resumes from its checkpoint", out)
+        for d in dirs:
+            self.assertEqual(load(os.path.join(d, "summary.json"))["status"], "interrupted", out)
+            self.assertFalse(os.path.exists(os.path.join(d, "batch_status.json")), "an interruption is no failure")
+        q = self.batch(s)
+        self.assertEqual(q.returncode, 0, q.stdout + q.stderr)
+        self.assertEqual(q.stdout.count("resumed from its checkpoint"), 2, q.stdout)
+        for d in dirs:
+            self.assertEqual(load(os.path.join(d, "summary.json"))["status"], "completed")
+
     def test_failing_run_is_reported_and_the_others_complete(self):
         # The third value is out of the scene's range: the up-front check takes the first run's
         # values, so that run fails at its start (exit status 2) and the study goes on.
@@ -306,6 +337,29 @@ reference = { case = "stiff_short_step" }
         self.assertIn("end_time=0.01,soft  [pending]", lines[1])
         self.assertIn("--set run.end_time=0.01 --set grains.youngs_modulus=70000000.0 --out", lines[2])
         self.assertIn("--set grains.youngs_modulus=700000000.0 --set dem.timestep=5e-06 --out", lines[4])
+
+    @unittest.skipUnless(shutil.which("mpirun"), "no mpirun")
+    def test_mpi_ranks_share_the_runs(self):
+        s = self.study("mpi", """
+[study]
+base = "@TINY@"
+[vary]
+grains.youngs_modulus = [7e7, 8e7, 9e7, 1e8]
+[resources]
+concurrent = 1
+cores = 1
+""")
+        extra = ["--allow-run-as-root"] if os.geteuid() == 0 else []
+        p = subprocess.run(["mpirun", *extra, "--oversubscribe", "-np", "2", sys.executable, BATCH, "--driver", DRIVER, s],
+                           cwd=self.dir, capture_output=True, text=True, timeout=120)
+        self.assertEqual(p.returncode, 0, p.stdout + p.stderr)
+        self.assertEqual(p.stdout.count("(this rank: 2)"), 2, p.stdout)
+        self.assertEqual(p.stdout.count("report: "), 1, p.stdout)  # rank 0 alone
+        for n, e in enumerate(("7e7", "8e7", "9e7", "1e8")):
+            d = self.run_dir("mpi", f"youngs_modulus={e}")
+            self.assertEqual(load(os.path.join(d, "summary.json"))["status"], "completed")
+            self.assertEqual(load(os.path.join(d, "batch_run.json"))["starts"], 1)
+        self.assertEqual(len(read_csv(os.path.join(self.dir, "runs", "studies", "mpi", "study.csv"))), 4)
 
     def test_slurm_script(self):
         s = self.study("cluster", """
