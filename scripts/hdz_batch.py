@@ -7,10 +7,9 @@
     hdz batch STUDY.toml --slurm        write a Slurm job array (study.slurm) and its collect step instead
     hdz batch STUDY.toml --retry-failed rerun the runs that failed before
 
-Under mpirun each rank takes every size-th run; rank 0 writes the report. The study file's format:
-scripts/hdzbatch/study.py; the run states: scripts/hdzbatch/runs.py; the report:
-scripts/hdzbatch/report.py. Exit status: 0 every run completed, 1 a run failed, 2 a bad study file,
-130 interrupted.
+Under mpirun each rank takes every size-th run; rank 0 writes the report. The study file, the run
+states and the report: docs/batch.md (and scripts/hdzbatch/study.py, runs.py, report.py).
+Exit status: 0 every run completed, 1 a run failed, 2 a bad study file, 130 interrupted.
 """
 import argparse
 import os
@@ -64,8 +63,7 @@ def check_one(study, driver, first):
                     msg = "value " + rest[1:].strip()
                 else:
                     msg = rest
-                raise StudyError(f"{study.file}:{study.lines.line(study.paths[k.group(1)])}: key '{k.group(1)}': "
-                                 f"{msg} (base scene {os.path.relpath(first.base)})")
+                study.error(study.paths[k.group(1)], f"{msg} (base scene {os.path.relpath(first.base)})")
             raise StudyError(f"{study.file}: the first run's settings: {what} (base scene {os.path.relpath(first.base)})")
         raise StudyError(err)
     text = p.stdout.split("\n# parameters")[0]

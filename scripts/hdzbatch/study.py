@@ -248,6 +248,8 @@ class Study:
         self.paths = {}
         self.fixed = [(k, self._scene_value(("set",) + tuple(k.split(".")), k, v))
                       for k, v in flatten(doc.get("set", {}))]
+        for k, _ in self.fixed:
+            self.paths[k] = ("set",) + tuple(k.split("."))
         self.factors = []  # [(keys, [tuple of values])]
         self.names = {}
         for k, v, path in self._scene_keys(("vary",), doc.get("vary", {})):

@@ -122,6 +122,16 @@ cores = 2
         self.assertEqual(p.returncode, 0, p.stderr)
         self.assertIn("4 need nothing, 0 to run", p.stdout)
         self.assertNotIn("started", p.stdout)
+        # The study changed under its runs (a key set in every run): they are stale, reported, not rerun.
+        with open(s) as f:
+            text = f.read()
+        with open(s, "w") as f:
+            f.write(text.replace("[vary]", "[set]\nrun.thermo_interval = 50\n[vary]"))
+        p = self.batch(s)
+        self.assertEqual(p.returncode, 0, p.stderr)
+        self.assertEqual(p.stdout.count(": stale: made with other settings"), 4, p.stdout)
+        self.assertNotIn("started", p.stdout)
+        self.assertEqual([r["state"] for r in read_csv(os.path.join(out, "study.csv"))], ["stale"] * 4)
 
     def test_kill_and_restart(self):
         # Runs of about 2-4 s with a checkpoint every 0.2 s of wall time: the batch (and its runs)
@@ -287,7 +297,7 @@ cores = 2
     def test_malformed_study_gets_one_error_line(self):
         cases = [
             ("[study]\nbase = \"@TINY@\"\n[vary]\ngrains.youngs_modlus = [7e7, 8e7]\n", 4,
-             "key 'grains.youngs_modlus': unknown scene key; did you mean 'grains.youngs_modulus'?"),
+             "key 'vary.grains.youngs_modlus': unknown scene key; did you mean 'grains.youngs_modulus'?"),
             ("[study]\nbase = \"@TINY@\"\n[vary]\ngrains.youngs_modulus = []\n", 4,
              "key 'vary.grains.youngs_modulus': is an empty list"),
             ("[study]\nbase = \"@TINY@\"\n[vary]\n\nrun.end_time = { from = 0.1, to = 0.02, step = 0.01 }\n", 5,
@@ -302,7 +312,7 @@ cores = 2
             ("[study]\nbase = \"@TINY@\"\n[vary]\nrun.end_time = [0.01, 0.02]\n[report]\nreference = { run.end_time = 0.5 }\n", 6,
              "key 'report.reference': matches no run of the study"),
             ("[study]\nbase = \"@TINY@\"\n[vary]\nrun.end_time = [-1.0, 0.02]\n", 4,
-             "key 'run.end_time': value -1 is out of range"),
+             "key 'vary.run.end_time': value -1 is out of range"),
         ]
         for i, (text, line, what) in enumerate(cases):
             s = self.study(f"bad{i}", text)
