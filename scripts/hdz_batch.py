@@ -141,8 +141,8 @@ def main(argv=None):
         report.write(study, log=lambda s: print("hdz batch: " + s))
         return 0
     rc = runs.Runner(study, a.driver, retry_failed=a.retry_failed, only=a.only, rank=rank, size=size).run()
-    if rank == 0 and rc != 130 and not a.only:
-        if size > 1:
+    if rank == 0 and not a.only:
+        if size > 1 and rc != 130:
             runs.wait_for_others(study)
         report.write(study, log=lambda s: print("hdz batch: " + s))
     return rc
