@@ -17,6 +17,7 @@ anywhere continues where it stopped:
 import fcntl
 import json
 import os
+import re
 import signal
 import subprocess
 import sys
@@ -141,6 +142,7 @@ class Runner:
         self.running = {}  # index -> (Popen, run, t0, lock fd, log file)
         self.durations = []  # wall of runs finished in this invocation
         self.failed_now = 0
+        self.log_start, self.first_row = {}, {}  # per running run: its log offset, its first thermo row
 
     def say(self, line):
         print(f"hdz batch: {line}", file=self.out, flush=True)
@@ -183,6 +185,8 @@ class Runner:
         p = subprocess.Popen(cmd, stdout=log, stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL,
                              env=child_env(self.study.threads), preexec_fn=_die_with_parent)
         self.running[run.index] = (p, run, time.time(), fd, log)
+        self.log_start[run.index] = log.tell()
+        self.first_row.pop(run.index, None)
         self.say(f"{self.tag(run)}: {'resumed from its checkpoint' if resume else 'started'} "
                  f"({self.study.threads} thread{'s' * (self.study.threads > 1)}, log {os.path.relpath(d)}/run.log)")
         return True
@@ -211,20 +215,51 @@ class Runner:
         fcntl.flock(fd, fcntl.LOCK_UN)
         os.close(fd)
 
+    def progress(self, index):
+        """(elapsed wall s, estimated wall s left or None) of a running run, from its log: the
+        simulated time of its last thermo row against the end time its start line names, at the
+        rate since its first row of this start (a resumed run starts from its checkpoint's time)."""
+        p, run, t0, fd, log = self.running[index]
+        now = time.time()
+        try:
+            with open(log.name, errors="replace") as f:
+                f.seek(self.log_start.get(index, 0))
+                text = f.read()
+        except OSError:
+            return now - t0, None
+        end = re.search(r"steps to t = ([0-9.eE+-]+) s", text)
+        rows = re.findall(r"^\s+\d+\s+([0-9.eE+-]+)\s+\d+\s", text, re.M)
+        first = self.first_row.setdefault(index, {})
+        if end and rows:
+            t_now = float(rows[-1])
+            if "t" not in first:
+                first.update(t=t_now, wall=now)
+            elif t_now > first["t"] and now > first["wall"]:
+                rate = (t_now - first["t"]) / (now - first["wall"])
+                return now - t0, max(float(end.group(1)) - t_now, 0.0) / rate
+        return now - t0, None
+
     def overall(self, todo):
         counts = {}
         for r in self.study.runs:
             s = "running" if r.index in self.running else state(self.study, r)[0]
             counts[s] = counts.get(s, 0) + 1
+        # ETA: what the running runs have left at their rates, and the waiting ones at the mean
+        # duration of the runs finished in this invocation (or the running ones' projected totals).
+        est = {i: self.progress(i) for i in self.running}
+        totals = list(self.durations) or [e + left for e, left in est.values() if left is not None]
         eta = None
-        if self.durations or not self.running:
-            avg = sum(self.durations) / len(self.durations) if self.durations else None
-            if avg is not None:
-                now = time.time()
-                left = len(todo) * avg + sum(max(avg - (now - t0), 0) for _, _, t0, _, _ in self.running.values())
-                eta = left / max(1, self.study.concurrent)
-            elif not todo and not self.running:
-                eta = 0
+        if not todo and not self.running:
+            eta = 0
+        elif totals and all(left is not None or self.durations for _, left in est.values()):
+            avg = sum(totals) / len(totals)
+            lefts = sorted(left if left is not None else max(avg - e, 0) for e, left in est.values())
+            # The waiting runs start as slots free up: a slot per running run, in order.
+            slots = lefts + [0.0] * max(self.study.concurrent - len(lefts), 0)
+            for _ in todo:
+                slots.sort()
+                slots[0] += avg
+            eta = max(slots) if slots else 0
         parts = [f"{counts.get('completed', 0)} done", f"{counts.get('running', 0)} running",
                  f"{counts.get('failed', 0)} failed"]
         waiting = counts.get("pending", 0) + counts.get("interrupted", 0)
@@ -232,7 +267,8 @@ class Runner:
             parts.append(f"{waiting} waiting")
         if counts.get("stale"):
             parts.append(f"{counts['stale']} stale")
-        self.say(f"{', '.join(parts)} of {len(self.study.runs)}; ETA {fmt_time(eta) if eta is not None else 'after the first run'}")
+        self.say(f"{', '.join(parts)} of {len(self.study.runs)}; "
+                 f"ETA {fmt_time(eta) if eta is not None else 'once the runs have reported their progress'}")
 
     def run(self):
         todo = []
@@ -252,7 +288,7 @@ class Runner:
                  + (f" (this rank: {len(self.mine)})" if self.size > 1 else "")
                  + f"; {done_before} need nothing, {len(todo)} to run, {self.study.concurrent} at a time")
         old = {s: signal.signal(s, self._signal) for s in (signal.SIGINT, signal.SIGTERM)}
-        last_line = time.time()
+        last_line = last_sample = time.time()
         try:
             while (todo and not self.stop) or self.running:
                 while todo and not self.stop and len(self.running) < self.study.concurrent:
@@ -277,9 +313,13 @@ class Runner:
                     if rc is not None:
                         self.finish(idx, rc)
                         ended = True
+                if time.time() - last_sample > 5:  # the runs' progress, for the ETA
+                    for i in self.running:
+                        self.progress(i)
+                    last_sample = time.time()
                 if ended or time.time() - last_line > 60:
                     self.overall(todo)
-                    last_line = time.time()
+                    last_line = last_sample = time.time()
                 time.sleep(0.2)
         finally:
             for s, h in old.items():
