@@ -134,22 +134,22 @@ cores = 2
         self.assertEqual([r["state"] for r in read_csv(os.path.join(out, "study.csv"))], ["stale"] * 4)
 
     def test_kill_and_restart(self):
-        # Runs of about 2-4 s with a checkpoint every 0.2 s of wall time: the batch (and its runs)
-        # are killed once a run has completed and another has a checkpoint.
+        # Runs of 0.5-4 s (a quiet and a loaded machine) with a checkpoint every 0.05 s of wall time:
+        # the batch and its runs are killed once a run has completed and a later one has a checkpoint.
         s = self.study("kill", """
 [study]
 base = "@TINY@"
 [set]
-run.checkpoint_interval = 0.2
+run.checkpoint_interval = 0.05
 [vary]
 grains.youngs_modulus = [7e7, 8e7, 9e7, 1e8]
-run.end_time = [0.08]
+run.end_time = [0.12]
 [resources]
 concurrent = 2
 threads = 1
 cores = 2
 """)
-        names = [f"youngs_modulus={e},end_time=0.08" for e in ("7e7", "8e7", "9e7", "1e8")]
+        names = [f"youngs_modulus={e},end_time=0.12" for e in ("7e7", "8e7", "9e7", "1e8")]
         dirs = [self.run_dir("kill", n) for n in names]
         p = subprocess.Popen([sys.executable, BATCH, "--driver", DRIVER, s], cwd=self.dir, stdout=subprocess.PIPE,
                              stderr=subprocess.STDOUT, text=True, start_new_session=True)
@@ -185,6 +185,7 @@ cores = 2
         self.assertEqual(len(read_csv(os.path.join(self.dir, "runs", "studies", "kill", "study.csv"))), 4)
 
     def test_sigterm_checkpoints_the_runs_and_a_rerun_resumes_them(self):
+        # Runs of about 0.8 s at least: the signal comes as soon as both write their output.
         s = self.study("term", """
 [study]
 base = "@TINY@"
@@ -200,8 +201,7 @@ cores = 2
                              stderr=subprocess.STDOUT, text=True)
         t0 = time.time()
         while not all(os.path.exists(os.path.join(d, "tiny.h5.partial")) for d in dirs) and time.time() - t0 < 60:
-            time.sleep(0.05)
-        time.sleep(0.3)
+            time.sleep(0.02)
         p.send_signal(signal.SIGTERM)  # the batch alone: it passes the signal on to its runs
         out, _ = p.communicate(timeout=60)
         self.assertEqual(p.returncode, 130, out)
