@@ -425,6 +425,10 @@ class Study:
         for x in vals:
             if isinstance(x, dict):
                 self.error(path, "holds a table: its values must be numbers, strings, booleans or lists")
+        kinds = {"boolean" if isinstance(x, bool) else "number" if isinstance(x, (int, float)) else
+                 "string" if isinstance(x, str) else "list" for x in vals if not isinstance(x, dict)}
+        if len(kinds) > 1:
+            self.error(path, "mixes " + " and ".join(k + "s" for k in sorted(kinds)) + ": a key's values are of one type")
         keyed = [toml_literal(x) for x in vals]
         if distinct and len(set(keyed)) != len(keyed):
             dup = next(x for x in keyed if keyed.count(x) > 1)

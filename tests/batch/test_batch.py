@@ -311,6 +311,8 @@ cores = 2
              "key 'zip[1].dem.timestep': has 1 values where 'grains.youngs_modulus' has 2"),
             ("[study]\nbase = \"@TINY@\"\n[vary]\nrun.end_time = [0.01, 0.02]\n[report]\nreference = { run.end_time = 0.5 }\n", 6,
              "key 'report.reference': matches no run of the study"),
+            ("[study]\nbase = \"@TINY@\"\n[vary]\nrun.end_time = [0.01, \"0.02\"]\n", 4,
+             "key 'vary.run.end_time': mixes numbers and strings"),
             ("[study]\nbase = \"@TINY@\"\n[vary]\nrun.end_time = [-1.0, 0.02]\n", 4,
              "key 'vary.run.end_time': value -1 is out of range"),
         ]
