@@ -154,7 +154,7 @@ cores = 2
         p = subprocess.Popen([sys.executable, BATCH, "--driver", DRIVER, s], cwd=self.dir, stdout=subprocess.PIPE,
                              stderr=subprocess.STDOUT, text=True, start_new_session=True)
         t0 = time.time()
-        completed, interrupted = [], []
+        completed, interrupted, reported = [], [], False
         while time.time() - t0 < 90:
             summ = [load(os.path.join(d, "summary.json")) if os.path.exists(os.path.join(d, "summary.json")) else {}
                     for d in dirs]
@@ -162,12 +162,22 @@ cores = 2
             interrupted = [d for d, sm in zip(dirs, summ) if not sm and os.path.exists(os.path.join(d, "checkpoint.h5"))]
             if completed and interrupted:
                 break
+            if not reported and any(os.path.exists(os.path.join(d, "tiny.h5.partial")) for d in dirs):
+                # The report while the runs go on: one row per run, from the summary.json files there are.
+                rep = self.batch(s, "--report")
+                self.assertEqual(rep.returncode, 0, rep.stderr)
+                rows = read_csv(os.path.join(self.dir, "runs", "studies", "kill", "study.csv"))
+                self.assertEqual([r["run"] for r in rows], names)
+                self.assertTrue({r["state"] for r in rows} <= {"completed", "running", "pending"}, rows)
+                reported = True
+                continue
             self.assertIsNone(p.poll(), "the study ended before it could be killed midway")
             time.sleep(0.05)
         os.killpg(p.pid, signal.SIGKILL)
         p.wait()
         p.stdout.close()
         self.assertTrue(completed and interrupted, "no moment with one run completed and one checkpointed")
+        self.assertTrue(reported)
         before = {d: (os.path.getmtime(os.path.join(d, "summary.json")), load(os.path.join(d, "batch_run.json"))["starts"])
                   for d in completed}
         q = self.batch(s)
