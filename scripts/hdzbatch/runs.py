@@ -182,8 +182,10 @@ class Runner:
         log.write(f"== hdz batch: {'resume' if resume else 'start'} {time.strftime('%Y-%m-%d %H:%M:%S')}: "
                   + " ".join(cmd) + "\n")
         log.flush()
+        # The run holds the folder's lock too (an inherited descriptor): should the batch die first,
+        # the folder stays locked until the run has written its checkpoint and ended.
         p = subprocess.Popen(cmd, stdout=log, stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL,
-                             env=child_env(self.study.threads), preexec_fn=_die_with_parent)
+                             env=child_env(self.study.threads), preexec_fn=_die_with_parent, pass_fds=(fd,))
         self.running[run.index] = (p, run, time.time(), fd, log)
         self.log_start[run.index] = log.tell()
         self.first_row.pop(run.index, None)
