@@ -107,11 +107,15 @@ TEST(Scene, ResolvedTextParsesBackToTheSameScene) {
 // Every scene under inputs/ (recursively) and the embedded default: parsed, with the derived
 // values a run starts from (resolve() refuses what cannot run), and the resolved text parses back
 // to the same scene. A scene that goes stale as keys are renamed or ranges tightened fails here.
+// inputs/studies/ holds study files of hdz batch, not scenes: tests/batch validates them (and
+// their scene keys against their base scenes).
 TEST(Scene, EveryDefaultSceneInInputsIsValid) {
   namespace fs = std::filesystem;
   std::vector<std::string> paths;
+  const fs::path studies = fs::path(HDZ_SOURCE_DIR "/inputs/studies");
   for (const auto& e : fs::recursive_directory_iterator(HDZ_SOURCE_DIR "/inputs"))
-    if (e.is_regular_file() && e.path().extension() == ".toml") paths.push_back(e.path().string());
+    if (e.is_regular_file() && e.path().extension() == ".toml" && e.path().parent_path() != studies)
+      paths.push_back(e.path().string());
   std::sort(paths.begin(), paths.end());
   // The reference cases (B1, B2, DM, M, T and their reduced forms) and the demos.
   ASSERT_GE(paths.size(), 10u) << "inputs/ not found under " HDZ_SOURCE_DIR;
