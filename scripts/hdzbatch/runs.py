@@ -198,13 +198,16 @@ class Runner:
         log.close()
         d = self.study.run_dir(run)
         el = time.time() - t0
-        summ = read_json(os.path.join(d, "summary.json")) or {}
+        sp = os.path.join(d, "summary.json")
+        summ = read_json(sp) or {}
+        # An "interrupted" summary counts if this start wrote it, not an earlier one.
+        fresh = os.path.exists(sp) and os.path.getmtime(sp) >= t0 - 2
         if rc == 0 and summ.get("status") == "completed":
             write_json(os.path.join(d, "batch_status.json"), {"status": "completed", "exit_code": 0, "elapsed_s": el})
             self.durations.append(el)
             self.say(f"{self.tag(run)}: completed in {fmt_time(el)} "
                      f"({summ.get('grain_steps_per_s', float('nan')):.3g} grain-steps/s)")
-        elif rc == 130 or (rc < 0 and self.stop) or (rc != 0 and summ.get("status") == "interrupted"):
+        elif rc == 130 or (rc < 0 and self.stop) or (rc != 0 and fresh and summ.get("status") == "interrupted"):
             self.say(f"{self.tag(run)}: interrupted after {fmt_time(el)}; resumes from its checkpoint")
         else:
             err = error_line(os.path.join(d, "run.log"))
