@@ -22,7 +22,7 @@ endif()
 foreach(t small_study_completes_with_report kill_and_restart sigterm_checkpoints_the_runs_and_a_rerun_resumes_them
           failing_run_is_reported_and_the_others_complete
           seed_study_reports_means_with_intervals t_quantiles malformed_study_gets_one_error_line
-          cases_set_only_their_keys mpi_ranks_share_the_runs slurm_script project_studies_validate)
+          ranges_and_names cases_set_only_their_keys mpi_ranks_share_the_runs slurm_script project_studies_validate)
   add_test(NAME Batch.${t}
            COMMAND ${HDZ_BATCH_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/test_batch.py --driver $<TARGET_FILE:hdz_driver>
                    Batch.test_${t})

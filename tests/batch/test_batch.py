@@ -336,6 +336,21 @@ cores = 2
             self.assertIn(what, err[0], f"case {i}")
             self.assertFalse(os.path.exists(os.path.join(self.dir, "runs", "studies", f"bad{i}")), f"case {i}")
 
+    def test_ranges_and_names(self):
+        s = self.study("ranges", """
+study = { base = "@TINY@" }
+vary.grains.youngs_modulus = { from = 1e7, to = 1e9, num = 3, scale = "log", name = "E" }
+vary.dem.sort_interval = { from = 20, to = 50, step = 15 }
+vary."run.end_time" = { from = 0.01, to = 0.02, num = 2 }
+""")
+        p = self.batch(s, "--list")
+        self.assertEqual(p.returncode, 0, p.stderr)
+        names = re.findall(r"^\s+\d+  (\S+)  \[", p.stdout, re.M)
+        want = [f"E={e},sort_interval={n},end_time={t}" for e in ("1e7", "1e8", "1e9") for n in (20, 35, 50)
+                for t in ("0.01", "0.02")]
+        self.assertEqual(names, want)
+        self.assertIn("--set dem.sort_interval=35 --set run.end_time=0.02 --out", p.stdout)  # an integer stays one
+
     def test_cases_set_only_their_keys(self):
         s = self.study("cases", """
 [study]
