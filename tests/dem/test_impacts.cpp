@@ -25,7 +25,7 @@ double hertz_dmax(double meff, double reff, double Eeff, double v) {
   return std::pow(15 * meff * v * v / (16 * Eeff * std::sqrt(reff)), 0.4);
 }
 
-// Tolerance 1 % (issue 3): the step is t_c / 400 so that the step-counted duration (error
+// Tolerance 1 % (required): the step is t_c / 400 so that the step-counted duration (error
 // <= dt = 0.25 %) and the sampled maximum (error O((dt/t_c)^2)) are well inside it.
 TEST(HertzImpact, GrainGrainTest1) {
   // Chung & Ooi test 1 (glass): E = 48 GPa, nu = 0.2, rho = 2800, R = 0.01 m, each sphere at 10 m/s.
@@ -69,7 +69,7 @@ TEST(HertzImpact, GrainWallTest2) {
 
 // Chung & Ooi test 3: restitution of a sphere on a plane and of two spheres; the damping of SPEC
 // §2 (LIGGGHTS form, with the sqrt(5/6) factor) gives the target e for the Hertzian spring.
-// Tolerance 1 % (issue 3).
+// Tolerance 1 % (required).
 TEST(HertzImpact, RestitutionTest3) {
   const double E = 4.8e10, nu = 0.2, rho = 2800, R = 0.01, v = 3.0;
   const double m = rho * 4.0 / 3.0 * M_PI * R * R * R;
@@ -125,7 +125,7 @@ ObliqueOut oblique(double theta_deg, double vn_override, double omega0, double v
   return o;
 }
 
-// Full sliding: rigid-body impulse theory (Chung & Ooi eqs. for test 4); 2 % (issue 3). The
+// Full sliding: rigid-body impulse theory (Chung & Ooi eqs. for test 4); 2 % (required). The
 // angles are those with tan(theta) above 1.5 x the rigid-body sliding bound 3.5 mu (1+e) (= 32.5°),
 // where the contact slides from start to end despite the tangential compliance.
 TEST(ObliqueImpact, Test4FullSliding) {
