@@ -268,8 +268,10 @@ void CoupledFluid::check_divergence(DemSolver& dem, double T) {
   for (int i = 0; i < n; ++i) kmax = std::max(kmax, S(i, DragState::beta_x) * T / h.m(i));
   std::string msg = "hdz::coupling: the cfdem coupling diverged after exchange " +
                     std::to_string(exchanges_) + ": " + std::to_string(bad) +
-                    " grain(s) non-finite or faster than " + std::to_string(vmax) + " m/s;";
+                    " grain(s) non-finite or faster than ";
   char buf[300];
+  std::snprintf(buf, sizeof buf, "%g m/s;", vmax);
+  msg += buf;
   std::vector<std::int64_t> ids;
   std::vector<std::array<int, 3>> cells;
   std::vector<double> Ks;
@@ -286,10 +288,28 @@ void CoupledFluid::check_divergence(DemSolver& dem, double T) {
                   worst[q].first, S(i, DragState::beta_x) * T / h.m(i));
     msg += buf;
   }
-  std::snprintf(buf, sizeof buf,
-                " largest K = beta T / m of the interval %.3g: a held drag is unstable above K = 2 "
-                "(shorten fluid.coupling_interval, or fluid.cfdem_particle_drag = \"per_step\")",
-                kmax);
+  // The advice fits the particle side: a held drag diverges by its own kick above K = 2, an explicit
+  // per-step kick above beta dt / (2m) = 2; a per-step kick with theta >= 1/2 is stable for any K,
+  // so there the divergence is the fluid side's lagged reaction (docs/coupling_schemes.md).
+  const auto& cf = cp_.cfdem;
+  if (cf.particle == ParticleDrag::held)
+    std::snprintf(buf, sizeof buf,
+                  " largest K = beta T / m of the interval %.3g: a held drag is unstable above K = 2 "
+                  "(shorten fluid.coupling_interval, or fluid.cfdem_particle_drag = \"per_step\")",
+                  kmax);
+  else if (cf.theta < 0.5)
+    std::snprintf(
+        buf, sizeof buf,
+        " largest K = beta T / m of the interval %.3g: the per-step kick with theta = %g is unstable "
+        "above beta dt / (2m) = 2 (fluid.cfdem_theta >= 0.5, or a lower cap fluid.nu0)",
+        kmax, cf.theta);
+  else
+    std::snprintf(
+        buf, sizeof buf,
+        " largest K = beta T / m of the interval %.3g: the per-step kicks (theta = %g) are stable, so "
+        "the fluid's lagged reaction diverged (shorten fluid.coupling_interval, lower the cap "
+        "fluid.nu0, or fluid.coupling_scheme = \"converged\")",
+        kmax, cf.theta);
   msg += buf;
   Diverged d(msg, bad, kmax);
   d.grains = std::move(ids);
