@@ -34,41 +34,18 @@
 #include "src/dem/grains_from_import.hpp"
 #include "src/io/grain_import.hpp"
 #include "src/io/grain_writer.hpp"
+#include "tests/dem/settled_pile.hpp"
 
 using namespace hdz;
 using namespace hdz::dem;
 
 namespace {
 
-constexpr double kBox = 0.04;            // box edge [m]
+constexpr double kBox = test::kPileBox;  // box edge [m]
 constexpr double kBound = 0.01 * 0.002;  // 1 % of the small radius [m]
 
-DemParams pile_params(RollingModel rm) {
-  DemParams p;
-  p.materials = {Material{5e7, 0.3, 2650, false}, Material{5e8, 0.3, 2650, true}};
-  p.set_pair(0, 0, 0.1, 0.5, 0.15);
-  p.set_pair(0, 1, 0.1, 0.5, 0.15);
-  p.set_pair(1, 1, 0.1, 0.5, 0.15);
-  p.dt = 0.3 * rayleigh_time(0.002, 2650, 5e7, 0.3);
-  p.gravity = Vec3{0, 0, -9.81};
-  p.skin = 0.001;
-  p.rolling = rm;
-  p.walls = {WallSpec::plane("bed", {0, 0, 0}, {0, 0, 1}), WallSpec::plane("x0", {0, 0, 0}, {1, 0, 0}),
-             WallSpec::plane("x1", {kBox, 0, 0}, {-1, 0, 0}), WallSpec::plane("y0", {0, 0, 0}, {0, 1, 0}),
-             WallSpec::plane("y1", {0, kBox, 0}, {0, -1, 0})};
-  return p;
-}
-
-HostGrains pile_insertion(std::uint64_t seed) {
-  DepositionParams dp;
-  dp.lo = Vec3{0, 0, 0};
-  dp.hi = Vec3{kBox, kBox, kBox};
-  dp.radii = {0.002, 0.003};
-  dp.mass_fractions = {0.3, 0.7};
-  dp.n_grains = 150;
-  dp.seed = seed;
-  return random_insertion(dp, 0.05);
-}
+using test::pile_insertion;
+using test::pile_params;
 
 std::map<std::int64_t, Vec3> by_gid(const DemSolver& s) {
   auto x = Kokkos::create_mirror_view_and_copy(HostSpace(), s.grains().x);

@@ -11,6 +11,7 @@
 
 #include "src/dem/deposition.hpp"
 #include "tests/dem/dem_test_util.hpp"
+#include "tests/dem/settled_pile.hpp"
 
 namespace hdz {
 namespace dem {
@@ -105,16 +106,7 @@ TEST(DemSolver, ElasticFrictionlessGasConservesEnergy) {
 
 // A small pile: random insertion (no overlap) in a 4 x 4 cm box, settled by the solver that is
 // then tested (soft grains, E = 5e7 Pa, so that a step is 2.4e-5 s).
-HostGrains small_pile_insertion(std::uint64_t seed = 5) {
-  DepositionParams dp;
-  dp.lo = Vec3{0, 0, 0};
-  dp.hi = Vec3{0.04, 0.04, 0.04};
-  dp.radii = {0.002, 0.003};
-  dp.mass_fractions = {0.3, 0.7};
-  dp.n_grains = 150;
-  dp.seed = seed;
-  return random_insertion(dp, 0.05);
-}
+HostGrains small_pile_insertion(std::uint64_t seed = 5) { return test::pile_insertion(seed); }
 
 DemParams pile_params(RollingModel rm) {
   auto p = test::two_material_params(5e7, 0.3, 2650, 5e8, 0.3, 0.2, 0.5, 0.15, 0.0);
@@ -122,11 +114,7 @@ DemParams pile_params(RollingModel rm) {
   p.gravity = Vec3{0, 0, -9.81};
   p.skin = 0.001;
   p.rolling = rm;
-  p.walls = {WallSpec::plane("bed", Vec3{0, 0, 0}, Vec3{0, 0, 1}),
-             WallSpec::plane("x0", Vec3{0, 0, 0}, Vec3{1, 0, 0}),
-             WallSpec::plane("x1", Vec3{0.04, 0, 0}, Vec3{-1, 0, 0}),
-             WallSpec::plane("y0", Vec3{0, 0, 0}, Vec3{0, 1, 0}),
-             WallSpec::plane("y1", Vec3{0, 0.04, 0}, Vec3{0, -1, 0})};
+  p.walls = test::pile_walls();
   return p;
 }
 

@@ -27,6 +27,7 @@
 #include "src/run/health_check.hpp"
 #include "src/run/simulation.hpp"
 #include "tests/dem/dem_test_util.hpp"
+#include "tests/dem/settled_pile.hpp"
 
 namespace fs = std::filesystem;
 using namespace hdz;
@@ -61,23 +62,8 @@ std::map<std::int64_t, Vec3> by_gid(const DemSolver& s) {
   return m;
 }
 
-// A box of 4 cm with a bed, two radii (2 and 3 mm), 150 grains inserted at random and settled
-// (as the DEM tests' pile), the step 0.3 of the Rayleigh time of the small grains at 50 MPa.
-DemParams pile_params(RollingModel rm) {
-  DemParams p;
-  p.materials = {Material{5e7, 0.3, 2650, false}, Material{5e8, 0.3, 2650, true}};
-  p.set_pair(0, 0, 0.1, 0.5, 0.15);
-  p.set_pair(0, 1, 0.1, 0.5, 0.15);
-  p.set_pair(1, 1, 0.1, 0.5, 0.15);
-  p.dt = 0.3 * rayleigh_time(0.002, 2650, 5e7, 0.3);
-  p.gravity = Vec3{0, 0, -9.81};
-  p.skin = 0.001;
-  p.rolling = rm;
-  p.walls = {WallSpec::plane("bed", {0, 0, 0}, {0, 0, 1}), WallSpec::plane("x0", {0, 0, 0}, {1, 0, 0}),
-             WallSpec::plane("x1", {0.04, 0, 0}, {-1, 0, 0}), WallSpec::plane("y0", {0, 0, 0}, {0, 1, 0}),
-             WallSpec::plane("y1", {0, 0.04, 0}, {0, -1, 0})};
-  return p;
-}
+// The pile: tests/dem/settled_pile.hpp (as the DEM tests' pile).
+using test::pile_params;
 
 // What a hold measured: the largest displacement of any grain from its position at the start of
 // the hold (at the end of the hold), the grains displaced by more than 20 um, the translational
@@ -123,14 +109,7 @@ void print_hold(RollingModel rm, const std::string& seed, double t, const HoldRe
 // Insert, settle, hold (perf/compare_liggghts/hdz_pile.cpp runs the same pile, for LIGGGHTS).
 void settle_and_hold(RollingModel rm, std::uint64_t seed, long long settle_steps, long long hold_steps,
                      HoldResult* r) {
-  DepositionParams dp;
-  dp.lo = Vec3{0, 0, 0};
-  dp.hi = Vec3{0.04, 0.04, 0.04};
-  dp.radii = {0.002, 0.003};
-  dp.mass_fractions = {0.3, 0.7};
-  dp.n_grains = 150;
-  dp.seed = seed;
-  DemSolver s(pile_params(rm), random_insertion(dp, 0.05));
+  DemSolver s(pile_params(rm), test::pile_insertion(seed));
   s.run(static_cast<int>(settle_steps));
   hold(s, hold_steps, r);
   print_hold(rm, std::to_string(seed), hold_steps * s.params().dt, *r);
