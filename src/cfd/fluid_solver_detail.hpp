@@ -25,10 +25,11 @@ inline Ext3 edge_policy(const MacGrid& g, int f) {
   return x;
 }
 
-// Mean of a cell field over the fluid cells of the two beside the face (D; I) (0 if neither):
-// the implicit exchange drag's coefficients, which may be negative (k U_s).
-KOKKOS_INLINE_FUNCTION double face_fluid_mean(const MacGrid& g, const Flag3<>& solid, const Field3<>& f,
-                                              int D, const int* I) {
+// Mean of a cell quantity, read by at(i, j, k), over the fluid cells of the two beside the face
+// (D; I) (0 if neither is a fluid cell), periodic indices wrapped.
+template <class At>
+KOKKOS_INLINE_FUNCTION double face_fluid_mean_of(const MacGrid& g, const Flag3<>& solid, int D, const int* I,
+                                                 const At& at) {
   int L[3] = {I[0], I[1], I[2]};
   L[D] -= 1;
   double s = 0.0;
@@ -39,10 +40,24 @@ KOKKOS_INLINE_FUNCTION double face_fluid_mean(const MacGrid& g, const Flag3<>& s
     int W[3] = {C[q][0], C[q][1], C[q][2]};
     for (int e = 0; e < 3; ++e)
       if (g.periodic[e]) W[e] = wrap_index(W[e], g.n[e]);
-    s += f(W[0], W[1], W[2]);
+    s += at(W[0], W[1], W[2]);
     ++c;
   }
   return c ? s / c : 0.0;
+}
+
+// A cell field on the face (D; I): the implicit exchange drag's coefficients, which may be
+// negative (k U_s).
+KOKKOS_INLINE_FUNCTION double face_fluid_mean(const MacGrid& g, const Flag3<>& solid, const Field3<>& f,
+                                              int D, const int* I) {
+  return face_fluid_mean_of(g, solid, D, I, [&](int i, int j, int k) { return f(i, j, k); });
+}
+
+// Component D of a cell-centred vector field on the face (D; I) (the grains' force densities).
+KOKKOS_INLINE_FUNCTION double face_fluid_mean(const MacGrid& g, const Flag3<>& solid,
+                                              const Kokkos::View<double*** [3], MemSpace>& f, int D,
+                                              const int* I) {
+  return face_fluid_mean_of(g, solid, D, I, [&](int i, int j, int k) { return f(i, j, k, D); });
 }
 
 // Density of the face (D; I): mean of the two cells (the open top face: the cell below).

@@ -8,29 +8,6 @@ namespace hdz::cfd {
 
 using namespace detail;
 
-namespace {
-
-// Component D of a cell-centred vector field on the face (D; I) between cells L and I: the mean
-// over those of the two that are fluid cells (0 if neither is).
-KOKKOS_INLINE_FUNCTION double face_cell_mean(const MacGrid& g, const Flag3<>& solid,
-                                             const Kokkos::View<double*** [3], MemSpace>& f, int D,
-                                             const int* I, const int* L) {
-  double s = 0.0;
-  int c = 0;
-  const int* C[2] = {I, L};
-  for (int q = 0; q < 2; ++q) {
-    if (!cell_fluid(g, solid, C[q][0], C[q][1], C[q][2])) continue;
-    int W[3] = {C[q][0], C[q][1], C[q][2]};
-    for (int e = 0; e < 3; ++e)
-      if (g.periodic[e]) W[e] = wrap_index(W[e], g.n[e]);
-    s += f(W[0], W[1], W[2], D);
-    ++c;
-  }
-  return c ? s / c : 0.0;
-}
-
-}  // namespace
-
 void FluidSolver::momentum_predictor(double dt) {
   Kokkos::Profiling::pushRegion("hdz::cfd::momentum_predictor");
   const MacGrid g = g_;
@@ -108,7 +85,7 @@ void FluidSolver::apply_forcing(double dt) {
           // velocity it gives is the one the fluid's own forces then change (u_pre).
           double f = mix ? gd * (face_density(g, rhof, D, I) / rf) : gd;
           if (mix) {
-            const double s = use_fp ? face_cell_mean(g, solid, fpd, D, I, L) : 0.0;
+            const double s = use_fp ? face_fluid_mean(g, solid, fpd, D, I) : 0.0;
             us(i, j, k) -= dt * s / (ef * face_density(g, rhof, D, I));
             UP.c[D](i, j, k) = us(i, j, k);
           }
@@ -119,7 +96,7 @@ void FluidSolver::apply_forcing(double dt) {
           }
           if (use_fp) {
             // -f_p / (eps rho): the particle force density on the fluid, SPEC §3.
-            f -= face_cell_mean(g, solid, fp, D, I, L) / (ef * rf);
+            f -= face_fluid_mean(g, solid, fp, D, I) / (ef * rf);
           }
           us(i, j, k) += dt * f;
         });
