@@ -20,6 +20,7 @@
 #include "src/run/checkpoint.hpp"
 #include "src/run/health_check.hpp"
 #include "src/run/simulation.hpp"
+#include "tests/test_files.hpp"
 
 namespace fs = std::filesystem;
 using hdz::HealthCheck;
@@ -28,18 +29,8 @@ using hdz::Vec3;
 
 namespace {
 
-std::string blowup_dir(const std::string& name) {
-  auto d = fs::temp_directory_path() / ("hdz_blowup_" + name + "_" + std::to_string(getpid()));
-  fs::remove_all(d);
-  fs::create_directories(d);
-  return d.string();
-}
-std::string read_text(const std::string& path) {
-  std::ifstream in(path);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
+std::string blowup_dir(const std::string& name) { return hdz::test_files::scratch_dir("hdz_blowup_", name); }
+using hdz::test_files::read_text;
 
 // Grains of r = 4 mm, 70 MPa, on a bed (z = 0) in a box of side walls; no gravity, no motion.
 hdz::dem::DemParams bed_params() {

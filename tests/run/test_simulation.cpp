@@ -19,6 +19,7 @@
 #include "src/io/h5file.hpp"
 #include "src/run/checkpoint.hpp"
 #include "src/run/simulation.hpp"
+#include "tests/test_files.hpp"
 
 namespace fs = std::filesystem;
 using hdz::RunOptions;
@@ -48,19 +49,8 @@ thermo_interval = 100
 checkpoint_interval = 0
 )";
 
-std::string tmpdir(const std::string& name) {
-  auto d = fs::temp_directory_path() / ("hdz_test_" + name + "_" + std::to_string(getpid()));
-  fs::remove_all(d);
-  fs::create_directories(d);
-  return d.string();
-}
-
-std::string slurp(const std::string& path) {
-  std::ifstream in(path);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
+std::string tmpdir(const std::string& name) { return hdz::test_files::scratch_dir("hdz_test_", name); }
+std::string slurp(const std::string& path) { return hdz::test_files::read_text(path); }
 // The text of a top-level value in a summary.json ("" if absent).
 std::string json_value(const std::string& path, const std::string& key) {
   const std::string text = slurp(path), tag = "\"" + key + "\": ";

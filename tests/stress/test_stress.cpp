@@ -28,6 +28,7 @@
 #include "src/run/simulation.hpp"
 #include "tests/dem/dem_test_util.hpp"
 #include "tests/dem/settled_pile.hpp"
+#include "tests/test_files.hpp"
 
 namespace fs = std::filesystem;
 using namespace hdz;
@@ -318,12 +319,7 @@ TEST(Stress, SlurryAtRestInAClosedBoxStaysAtRest) {
 }
 
 namespace {
-std::string tmpdir(const std::string& name) {
-  auto d = fs::temp_directory_path() / ("hdz_stress_" + name + "_" + std::to_string(getpid()));
-  fs::remove_all(d);
-  fs::create_directories(d);
-  return d.string();
-}
+std::string tmpdir(const std::string& name) { return hdz::test_files::scratch_dir("hdz_stress_", name); }
 }  // namespace
 
 // Grains conserved to the grain: 60 grains fired down the channel at 3-5 m/s over the barrier-less
