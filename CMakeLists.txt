@@ -99,10 +99,13 @@ endfunction()
 
 hdz_component(core_base)
 hdz_component(io DEPENDS core_base)
-# The default scene is embedded in the library, so "hdz run" needs no file.
-set(HDZ_DEFAULT_SCENE_FILE ${CMAKE_SOURCE_DIR}/inputs/demo.toml)
+# The default scene is embedded in the library, so "hdz run" needs no file; so is the reduced wet
+# M, for the tools that want a wet channel without a file.
+set(HDZ_DEFAULT_SCENE_FILE ${CMAKE_SOURCE_DIR}/inputs/demo_dry.toml)
+set(HDZ_WET_DEMO_SCENE_FILE ${CMAKE_SOURCE_DIR}/inputs/demo.toml)
 file(READ ${HDZ_DEFAULT_SCENE_FILE} HDZ_DEFAULT_SCENE)
-set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${HDZ_DEFAULT_SCENE_FILE})
+file(READ ${HDZ_WET_DEMO_SCENE_FILE} HDZ_WET_DEMO_SCENE)
+set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${HDZ_DEFAULT_SCENE_FILE} ${HDZ_WET_DEMO_SCENE_FILE})
 configure_file(cmake/default_scene.cpp.in ${CMAKE_BINARY_DIR}/generated/default_scene.cpp @ONLY)
 target_sources(hdz_io PRIVATE ${CMAKE_BINARY_DIR}/generated/default_scene.cpp)
 hdz_component(dem DEPENDS core_base io)

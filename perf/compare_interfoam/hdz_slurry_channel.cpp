@@ -62,7 +62,7 @@ int main(int argc, char** argv) {
     else
       path = k;
   }
-  hdz::Scene scene = path.empty() ? hdz::Scene::from_string(hdz::default_scene_text(), "demo.toml")
+  hdz::Scene scene = path.empty() ? hdz::Scene::from_string(hdz::wet_demo_scene_text(), "demo.toml")
                                   : hdz::Scene::from_file(path);
   for (const auto& kv : sets) {
     const auto eq = kv.find('=');

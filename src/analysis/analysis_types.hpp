@@ -65,6 +65,12 @@ struct AnalysisParams {
   double regime_level = 0.05;       ///< sub-regime limits where |dT_s/dx| = level * max
   double alpha_depth = 0.0;         ///< depth for alpha [m]; 0: the pre-impact (else current) h
   double arrest_fraction = 1e-3;    ///< the flow has stopped while E_kt < this fraction of its peak
+  /// The headline (summary) zone, fit and fabric from the mean maps of consecutive blocks of
+  /// frames this long [s] (docs/analysis.md, "Headline"); 0: from the last frame alone.
+  double headline_window = 0.1;
+  /// A block's T_s(x) transition counts as resolved when its sigmoid fit explains at least this
+  /// share of the profile's variance (R^2), with its mid point inside the profile.
+  double headline_min_R2 = 0.5;
   // Front of the flowing body (docs/analysis.md, "Incoming flow"): the point downstream of which
   // the channel holds the solid volume front_solid_area x W (from the solid depth in bins of
   // front_dx along the channel); its velocity a least-squares slope over a trailing window.

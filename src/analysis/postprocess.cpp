@@ -63,10 +63,6 @@ AnalysisPost::AnalysisPost(const AnalysisGeometry& geometry, const AnalysisParam
 
 void AnalysisPost::finalize(AnalysisFrame& f) {
   const WindowGrid& g = f.grid;
-  f.T_sN = normalize_map(f.T_s);
-  f.T_tN = normalize_map(f.T_t);
-  f.T_rN = normalize_map(f.T_r);
-
   // Incoming flow at the gauge, and the pre-impact values: the mean over the frames of the
   // last pre_impact_window seconds before the front first reaches the face.
   gauge_flow(f, params_.gauge_phi_min, f.h, f.v);
@@ -120,45 +116,7 @@ void AnalysisPost::finalize(AnalysisFrame& f) {
   const double depth = params_.alpha_depth > 0
                            ? params_.alpha_depth
                            : (std::isfinite(pre_h_) ? pre_h_ : (f.h > 0 ? f.h : geom_.H_B));
-  f.zone_s = zonate(g, f.T_sN, geom_.x_B, geom_.H_B, params_.hdz_threshold, depth);
-  f.zone_t = zonate(g, f.T_tN, geom_.x_B, geom_.H_B, params_.hdz_threshold, depth);
-  f.zone_r = zonate(g, f.T_rN, geom_.x_B, geom_.H_B, params_.hdz_threshold, depth);
-  f.fabric = fabric_in_zone(f, f.zone_s.L_d);
-
-  mean_max(f.T_s, f.Ts_mean, f.Ts_max);
-  mean_max(f.T_t, f.Tt_mean, f.Tt_max);
-  mean_max(f.T_r, f.Tr_mean, f.Tr_max);
-  // Rotational share over the region of interest: windows centred in
-  // [x_B - max(L_d, H_B), x_B] x [0, H_B].
-  {
-    const double x_lo = geom_.x_B - std::max(f.zone_s.L_d, geom_.H_B);
-    double st = 0, sr = 0, n = 0;
-    for (int j = 0; j < g.nwz(); ++j)
-      for (int i = 0; i < g.nwx(); ++i) {
-        const int q = g.index(i, j);
-        const double xc = g.center_x(i), zc = g.center_z(j);
-        if (xc < x_lo || xc > geom_.x_B || zc > geom_.H_B || !std::isfinite(f.T_t[q])) continue;
-        st += f.T_t[q];
-        sr += f.T_r[q];
-        n += 1;
-      }
-    f.Tr_share = n > 0 && st + sr > 0 ? sr / (st + sr) : nan;  // the 1/n of both means cancels
-  }
-
-  // Bottom-layer profile upstream of the face and its sigmoid fit.
-  {
-    const int j = nearest_index(params_.bottom_layer_zrel * geom_.H_B, g.center_z(0), g.s, g.nwz());
-    f.profile_x.clear();
-    f.profile_Ts.clear();
-    for (int i = 0; i < g.nwx(); ++i) {
-      const double xc = g.center_x(i), t = f.T_s[g.index(i, j)];
-      if (xc >= geom_.x_B || !std::isfinite(t)) continue;
-      f.profile_x.push_back(xc);
-      f.profile_Ts.push_back(t);
-    }
-    f.fit_space = fit_boltzmann(f.profile_x, f.profile_Ts);
-    f.transition_space = transition_metrics(f.profile_x, f.profile_Ts, f.fit_space, params_.regime_level);
-  }
+  derive_from_maps(f, depth);
 
   // Monitored windows.
   f.monitored_Ts.clear();
@@ -210,7 +168,169 @@ void AnalysisPost::finalize(AnalysisFrame& f) {
   } else if (std::isnan(t_arrest_)) {
     t_arrest_ = f.time;
   }
+  if (params_.headline_window > 0) add_to_headline_block(f, moving, depth);
 }
+
+void AnalysisPost::derive_from_maps(AnalysisFrame& f, double depth) const {
+  const WindowGrid& g = f.grid;
+  f.T_sN = normalize_map(f.T_s);
+  f.T_tN = normalize_map(f.T_t);
+  f.T_rN = normalize_map(f.T_r);
+  f.zone_s = zonate(g, f.T_sN, geom_.x_B, geom_.H_B, params_.hdz_threshold, depth);
+  f.zone_t = zonate(g, f.T_tN, geom_.x_B, geom_.H_B, params_.hdz_threshold, depth);
+  f.zone_r = zonate(g, f.T_rN, geom_.x_B, geom_.H_B, params_.hdz_threshold, depth);
+  f.fabric = fabric_in_zone(f, f.zone_s.L_d);
+
+  mean_max(f.T_s, f.Ts_mean, f.Ts_max);
+  mean_max(f.T_t, f.Tt_mean, f.Tt_max);
+  mean_max(f.T_r, f.Tr_mean, f.Tr_max);
+  // Rotational share over the region of interest: windows centred in
+  // [x_B - max(L_d, H_B), x_B] x [0, H_B].
+  {
+    const double x_lo = geom_.x_B - std::max(f.zone_s.L_d, geom_.H_B);
+    double st = 0, sr = 0, n = 0;
+    for (int j = 0; j < g.nwz(); ++j)
+      for (int i = 0; i < g.nwx(); ++i) {
+        const int q = g.index(i, j);
+        const double xc = g.center_x(i), zc = g.center_z(j);
+        if (xc < x_lo || xc > geom_.x_B || zc > geom_.H_B || !std::isfinite(f.T_t[q])) continue;
+        st += f.T_t[q];
+        sr += f.T_r[q];
+        n += 1;
+      }
+    f.Tr_share = n > 0 && st + sr > 0 ? sr / (st + sr) : nan;  // the 1/n of both means cancels
+  }
+
+  // Bottom-layer profile upstream of the face and its sigmoid fit.
+  {
+    const int j = nearest_index(params_.bottom_layer_zrel * geom_.H_B, g.center_z(0), g.s, g.nwz());
+    f.profile_x.clear();
+    f.profile_Ts.clear();
+    for (int i = 0; i < g.nwx(); ++i) {
+      const double xc = g.center_x(i), t = f.T_s[g.index(i, j)];
+      if (xc >= geom_.x_B || !std::isfinite(t)) continue;
+      f.profile_x.push_back(xc);
+      f.profile_Ts.push_back(t);
+    }
+    f.fit_space = fit_boltzmann(f.profile_x, f.profile_Ts);
+    f.transition_space = transition_metrics(f.profile_x, f.profile_Ts, f.fit_space, params_.regime_level);
+  }
+}
+
+void AnalysisPost::add_to_headline_block(const AnalysisFrame& f, bool moving, double depth) {
+  MapBlock& b = block_;
+  const std::size_t n = f.T_s.size();
+  if (b.frames == 0 || b.sum_s.size() != n || b.fabric_hist.size() != f.fabric_hist.size()) {
+    b = MapBlock{};
+    b.t_first = f.time;
+    for (auto* v : {&b.sum_s, &b.sum_t, &b.sum_r, &b.n_s, &b.n_t, &b.n_r, &b.sum_count}) v->assign(n, 0.0);
+    b.fabric_hist.assign(f.fabric_hist.size(), 0.0);
+    b.fabric_tensor.assign(f.fabric_tensor.size(), 0.0);
+  }
+  auto add = [n](std::vector<double>& sum, std::vector<double>& cnt, const std::vector<double>& T) {
+    for (std::size_t q = 0; q < n; ++q)
+      if (std::isfinite(T[q])) {
+        sum[q] += T[q];
+        cnt[q] += 1;
+      }
+  };
+  add(b.sum_s, b.n_s, f.T_s);
+  add(b.sum_t, b.n_t, f.T_t);
+  add(b.sum_r, b.n_r, f.T_r);
+  for (std::size_t q = 0; q < n && q < f.count.size(); ++q) b.sum_count[q] += f.count[q];
+  for (std::size_t q = 0; q < b.fabric_hist.size(); ++q) b.fabric_hist[q] += f.fabric_hist[q];
+  for (std::size_t q = 0; q < b.fabric_tensor.size(); ++q) b.fabric_tensor[q] += f.fabric_tensor[q];
+  b.frames += 1;
+  b.all_moving = b.all_moving && moving;
+  b.t_last = f.time;
+  if (f.time - b.t_first < params_.headline_window * (1 - 1e-9)) return;
+
+  // The block is complete. Its mean maps: a window's mean over the frames where it was occupied,
+  // empty where it was empty in more than half of them (a window the flow only grazed).
+  Headline h;
+  h.t_first = b.t_first;
+  h.t_last = b.t_last;
+  h.frames = b.frames;
+  h.depth = depth;
+  h.grid = f.grid;
+  h.fabric_dx = f.fabric_dx;
+  h.fabric_cols = f.fabric_cols;
+  auto mean = [&](const std::vector<double>& sum, const std::vector<double>& cnt) {
+    std::vector<double> m(n, nan);
+    for (std::size_t q = 0; q < n; ++q)
+      if (2 * cnt[q] > static_cast<double>(b.frames)) m[q] = sum[q] / cnt[q];
+    return m;
+  };
+  h.T_s = mean(b.sum_s, b.n_s);
+  h.T_t = mean(b.sum_t, b.n_t);
+  h.T_r = mean(b.sum_r, b.n_r);
+  h.count.resize(n);
+  for (std::size_t q = 0; q < n; ++q) h.count[q] = b.sum_count[q] / b.frames;
+  h.fabric_hist = b.fabric_hist;
+  h.fabric_tensor = b.fabric_tensor;
+  h.valid = true;
+  const bool all_moving = b.all_moving;
+  b.frames = 0;
+  if (!all_moving) return;
+  // The zone of the mean maps; the flow's scalars (gauge, energy) of the block's last frame.
+  const AnalysisFrame m = headline_frame_of(h);
+  AnalysisFrame zs = scalars_of(m);
+  zs.time = f.time;
+  zs.step = f.step;
+  zs.h = f.h;
+  zs.v = f.v;
+  zs.N_Fr = f.N_Fr;
+  zs.energy_closure_rel = f.energy_closure_rel;
+  h.z = zs;
+  // The block's zone inside the maps: none of its windows within one window of the maps'
+  // upstream edge (a zone that reaches there may extend beyond it: its boundary is the edge's).
+  bool inside = true;
+  const WindowGrid& g = m.grid;
+  for (int j = 0; j < g.nwz() && inside; ++j)
+    for (int i = 0; i < g.nwx(); ++i)
+      if (m.zone_s.mask[g.index(i, j)] && g.center_x(i) - 0.5 * g.window_size() < g.x0 + g.window_size()) {
+        inside = false;
+        break;
+      }
+  // The transition resolved: the fit converged, explains at least headline_min_R2 of the
+  // profile's variance, has its mid point inside the profile, at least a window from its
+  // upstream end (a zone grown to the maps' edge leaves no flowing layer to fit), and a width the
+  // maps can see: the thickness 4|d| at least one stride (a fitted jump between two neighbouring
+  // windows says where, not how wide).
+  const SigmoidFit& fit = m.fit_space;
+  const bool resolved = fit.ok && fit.R2 >= params_.headline_min_R2 && !m.profile_x.empty() &&
+                        fit.x_i > m.profile_x.front() + g.window_size() && fit.x_i < m.profile_x.back() &&
+                        4 * std::fabs(fit.d) >= g.s;
+  h.zone_inside = m.zone_s.L_d > 0 && inside;
+  h.transition_resolved = h.zone_inside && resolved;
+  // Keep the last block of the highest rank so far: 0 no zone inside the maps, 1 a zone inside
+  // them, 2 that zone with its transition resolved.
+  const int rank = (h.zone_inside ? 1 : 0) + (h.transition_resolved ? 1 : 0);
+  if (!headline_.valid || rank >= headline_rank()) headline_ = std::move(h);
+}
+
+int AnalysisPost::headline_rank() const {
+  return (headline_.zone_inside ? 1 : 0) + (headline_.transition_resolved ? 1 : 0);
+}
+
+AnalysisFrame AnalysisPost::headline_frame_of(const Headline& h) const {
+  AnalysisFrame m;
+  m.grid = h.grid;
+  m.time = h.t_last;
+  m.normalization = params_.normalization;
+  m.T_s = h.T_s;
+  m.T_t = h.T_t;
+  m.T_r = h.T_r;
+  m.count = h.count;
+  m.fabric_dx = h.fabric_dx;
+  m.fabric_cols = static_cast<int>(h.fabric_cols);
+  m.fabric_hist = h.fabric_hist;
+  m.fabric_tensor = h.fabric_tensor;
+  derive_from_maps(m, h.depth);
+  return m;
+}
+
+AnalysisFrame AnalysisPost::headline_frame() const { return headline_frame_of(headline_); }
 
 AnalysisFrame AnalysisPost::scalars_of(const AnalysisFrame& f) {
   AnalysisFrame k;
@@ -259,7 +379,9 @@ struct ByteReader {
 // 3: the front history and the pre-impact front velocity (a version-2 state loads without them:
 // the front velocity restarts from the resumed frames, and the pre-impact one is NaN if the impact
 // was before the resume).
-constexpr std::uint64_t kStateVersion = 3;
+// 4: the headline's current block and kept blocks (a version-3 state loads without them: the
+// blocks restart at the first resumed frame).
+constexpr std::uint64_t kStateVersion = 4;
 
 }  // namespace
 
@@ -308,6 +430,29 @@ void AnalysisPost::state_io(IO& io, Self& p, std::uint64_t version) {
   io.pod(p.pre_v_front_);
   io.pod(p.pre_fr_front_);
   io.pod(p.pre_v_lead_);
+  if (version < 4) return;
+  auto& b = p.block_;
+  io.pod(b.t_first);
+  io.pod(b.t_last);
+  io.pod(b.frames);
+  io.pod(b.all_moving);
+  for (auto* v :
+       {&b.sum_s, &b.sum_t, &b.sum_r, &b.n_s, &b.n_t, &b.n_r, &b.sum_count, &b.fabric_hist, &b.fabric_tensor})
+    io.vec(*v);
+  for (auto* h : {&p.headline_}) {
+    frame_scalars(h->z, h->z, [&](auto& x, auto&) { io.pod(x); });
+    io.pod(h->t_first);
+    io.pod(h->t_last);
+    io.pod(h->depth);
+    io.pod(h->frames);
+    io.pod(h->valid);
+    io.pod(h->zone_inside);
+    io.pod(h->transition_resolved);
+    io.pod(h->grid);
+    io.pod(h->fabric_dx);
+    io.pod(h->fabric_cols);
+    for (auto* v : {&h->T_s, &h->T_t, &h->T_r, &h->count, &h->fabric_hist, &h->fabric_tensor}) io.vec(*v);
+  }
 }
 
 std::vector<char> AnalysisPost::save_state() const {
@@ -329,11 +474,23 @@ void AnalysisPost::load_state(const std::vector<char>& bytes) {
 
 std::map<std::string, double> AnalysisPost::summary() const {
   std::map<std::string, double> s;
-  // The zone, fit and fabric of the last frame while the flow moved (after the arrest they are
-  // noise); the flow and energy figures of the run as a whole.
+  // The zone, fit and fabric of the headline block's mean maps (the last block while the flow
+  // moved with its zone inside the maps, else the last block while it moved); without a block,
+  // of the last frame while the flow moved (after the arrest the zone is noise). The flow and
+  // energy figures of the run as a whole.
   const bool arrested = std::isfinite(t_arrest_) && have_moving_;
-  const AnalysisFrame& z = arrested ? last_moving_ : last_;
+  const AnalysisFrame& zf = arrested ? last_moving_ : last_;
+  const Headline* hl = headline_.valid ? &headline_ : nullptr;
+  const AnalysisFrame& z = hl ? hl->z : zf;
   s["hdz_time"] = z.time;
+  s["hdz_window_start"] = hl ? hl->t_first : zf.time;
+  s["hdz_window_frames"] = hl ? static_cast<double>(hl->frames) : 1.0;
+  s["hdz_window_zone_inside"] = hl ? (hl->zone_inside ? 1.0 : 0.0) : nan;
+  s["hdz_window_transition_resolved"] = hl ? (hl->transition_resolved ? 1.0 : 0.0) : nan;
+  s["hdz_frame_time"] = zf.time;
+  s["hdz_frame_L_d"] = zf.zone_s.L_d;
+  s["hdz_frame_alpha_deg"] = zf.zone_s.alpha_deg;
+  s["fit_frame_space_R2"] = zf.fit_space.R2;
   s["hdz_L_d"] = z.zone_s.L_d;
   s["hdz_L_d_max"] = L_d_max_;
   s["hdz_alpha_deg"] = z.zone_s.alpha_deg;

@@ -44,6 +44,11 @@ class AnalysisPost {
   /// One line for the progress display: L_d, alpha, N_Fr, h and the relative energy closure.
   static std::string progress(const AnalysisFrame& frame);
 
+  /// The mean frame of the kept headline block, derived; has_headline() is false while no block
+  /// has completed with the flow moving throughout.
+  AnalysisFrame headline_frame() const;
+  bool has_headline() const { return headline_.valid; }
+
   /// Fit of T_s(t) at monitored window k over the frames so far.
   SigmoidFit fit_monitored(int k) const;
 
@@ -74,6 +79,15 @@ class AnalysisPost {
   static void state_io(IO& io, Self& p, std::uint64_t version);  // one member list for save and load
   /// The scalars of a frame (its maps and profiles dropped), as kept for the summary.
   static AnalysisFrame scalars_of(const AnalysisFrame& f);
+  /// The part of a frame derived from its maps alone: normalized maps, the three zonations with
+  /// boundary points within `depth` of the bed, the fabric in the zone, the map means and
+  /// maxima, the rotational share, the bottom-layer profile and its sigmoid fit. finalize() calls
+  /// it on each frame, the headline on the mean frame of a block.
+  void derive_from_maps(AnalysisFrame& f, double depth) const;
+  /// Adds a finalized frame to the current headline block; at the block's end, if the flow moved
+  /// throughout, derives its mean frame and keeps it as the headline unless the kept one ranks
+  /// higher (a zone inside the maps; and its T_s(x) transition resolved).
+  void add_to_headline_block(const AnalysisFrame& f, bool moving, double depth);
 
   AnalysisGeometry geom_;
   AnalysisParams params_;
@@ -107,6 +121,30 @@ class AnalysisPost {
   double E_kt_peak_ = 0, t_arrest_ = nan;
   bool L_d_at_map_edge_ = false;  // the zone reached the map's upstream edge while moving
   double t_map_edge_ = nan;
+  // Headline: the frames since the current block began, summed window by window (the finite
+  // temperatures and their counts, the grain counts, the fabric of the columns).
+  struct MapBlock {
+    double t_first = nan, t_last = nan;
+    std::int64_t frames = 0;
+    bool all_moving = true;
+    std::vector<double> sum_s, sum_t, sum_r, n_s, n_t, n_r, sum_count, fabric_hist, fabric_tensor;
+  };
+  MapBlock block_;
+  // A block's result: the scalars of its mean frame, the block's time span and frame count, the
+  // depth its alpha used, and its mean maps (for the output).
+  struct Headline {
+    AnalysisFrame z;  // scalars only
+    double t_first = nan, t_last = nan, depth = nan;
+    std::int64_t frames = 0;
+    bool valid = false, zone_inside = false, transition_resolved = false;  // the last two: the rank
+    WindowGrid grid;
+    double fabric_dx = 0;
+    std::int64_t fabric_cols = 0;
+    std::vector<double> T_s, T_t, T_r, count, fabric_hist, fabric_tensor;
+  };
+  Headline headline_;  // the last block while moving of the highest rank so far
+  AnalysisFrame headline_frame_of(const Headline& h) const;
+  int headline_rank() const;
 };
 
 }  // namespace hdz::analysis

@@ -21,6 +21,56 @@ void write_vector(io::H5File& file, const std::string& path, const std::vector<d
 // "/a/b/" -> "/a/b": attributes go on the group itself.
 std::string group_of(const std::string& prefix) { return prefix.substr(0, prefix.size() - 1); }
 
+// The maps of a frame, its zone masks and its bottom-layer profile with the fit, under `fd`
+// ("/fields/<step>/", "/headline/"); maps the frame lacks (the headline has no phi, vx, vz) are
+// skipped.
+void write_maps(const AnalysisFrame& f, io::H5File& file, const std::string& fd) {
+  const SigmoidFit& fs = f.fit_space;
+  const TransitionMetrics& tm = f.transition_space;
+  const WindowGrid& g = f.grid;
+  const std::size_t n = static_cast<std::size_t>(g.n_windows());
+  const std::vector<std::uint64_t> dims = {static_cast<std::uint64_t>(g.nwz()),
+                                           static_cast<std::uint64_t>(g.nwx())};
+  file.write_attr(group_of(fd), "time", f.time);
+  file.write_attr(group_of(fd), "normalization",
+                  std::string(f.normalization == Normalization::spec ? "spec" : "per_mass"));
+  std::vector<double> xc(g.nwx()), zc(g.nwz());
+  for (int i = 0; i < g.nwx(); ++i) xc[i] = g.center_x(i);
+  for (int j = 0; j < g.nwz(); ++j) zc[j] = g.center_z(j);
+  file.write_array(fd + "x", xc, {xc.size()});
+  file.write_array(fd + "z", zc, {zc.size()});
+  file.write_array(fd + "T_s", f.T_s, dims);
+  file.write_array(fd + "T_t", f.T_t, dims);
+  file.write_array(fd + "T_r", f.T_r, dims);
+  file.write_array(fd + "T_sN", f.T_sN, dims);
+  file.write_array(fd + "T_tN", f.T_tN, dims);
+  file.write_array(fd + "T_rN", f.T_rN, dims);
+  if (f.count.size() == n) file.write_array(fd + "count", f.count, dims);
+  if (f.phi.size() == n) file.write_array(fd + "phi", f.phi, dims);
+  if (f.vx.size() == n) file.write_array(fd + "vx", f.vx, dims);
+  if (f.vz.size() == n) file.write_array(fd + "vz", f.vz, dims);
+  auto mask = [](const Zone& z) { return std::vector<double>(z.mask.begin(), z.mask.end()); };
+  file.write_array(fd + "hdz_s", mask(f.zone_s), dims);
+  file.write_array(fd + "hdz_t", mask(f.zone_t), dims);
+  file.write_array(fd + "hdz_r", mask(f.zone_r), dims);
+  if (!f.profile_x.empty()) {
+    std::vector<double> fit(f.profile_x.size(), nan), grad(f.profile_x.size(), nan),
+        reg(f.profile_x.size(), nan);
+    for (std::size_t k = 0; k < f.profile_x.size(); ++k) {
+      if (fs.ok) {
+        fit[k] = fs.eval(f.profile_x[k]);
+        grad[k] = std::fabs(fs.slope(f.profile_x[k]));
+      }
+      if (k < tm.regime.size()) reg[k] = tm.regime[k];
+    }
+    file.write_array(fd + "profile_x", f.profile_x, {f.profile_x.size()});
+    file.write_array(fd + "profile_Ts", f.profile_Ts, {f.profile_x.size()});
+    file.write_array(fd + "profile_fit", fit, {f.profile_x.size()});
+    file.write_array(fd + "profile_grad", grad, {f.profile_x.size()});
+    file.write_array(fd + "profile_regime", reg, {f.profile_x.size()});
+  }
+}
+
 }  // namespace
 
 void AnalysisPost::write_header(io::H5File& file) const {
@@ -126,50 +176,7 @@ void AnalysisPost::write(const AnalysisFrame& f, io::H5File& file, bool fields) 
     file.append(tp + "z_rel", s.z_rel);
   }
 
-  if (fields) {
-    const WindowGrid& g = f.grid;
-    const std::string fd = "/fields/" + std::to_string(f.step) + "/";
-    const std::vector<std::uint64_t> dims = {static_cast<std::uint64_t>(g.nwz()),
-                                             static_cast<std::uint64_t>(g.nwx())};
-    file.write_attr(group_of(fd), "time", f.time);
-    file.write_attr(group_of(fd), "normalization",
-                    std::string(f.normalization == Normalization::spec ? "spec" : "per_mass"));
-    std::vector<double> xc(g.nwx()), zc(g.nwz());
-    for (int i = 0; i < g.nwx(); ++i) xc[i] = g.center_x(i);
-    for (int j = 0; j < g.nwz(); ++j) zc[j] = g.center_z(j);
-    file.write_array(fd + "x", xc, {xc.size()});
-    file.write_array(fd + "z", zc, {zc.size()});
-    file.write_array(fd + "T_s", f.T_s, dims);
-    file.write_array(fd + "T_t", f.T_t, dims);
-    file.write_array(fd + "T_r", f.T_r, dims);
-    file.write_array(fd + "T_sN", f.T_sN, dims);
-    file.write_array(fd + "T_tN", f.T_tN, dims);
-    file.write_array(fd + "T_rN", f.T_rN, dims);
-    file.write_array(fd + "count", f.count, dims);
-    file.write_array(fd + "phi", f.phi, dims);
-    file.write_array(fd + "vx", f.vx, dims);
-    file.write_array(fd + "vz", f.vz, dims);
-    auto mask = [](const Zone& z) { return std::vector<double>(z.mask.begin(), z.mask.end()); };
-    file.write_array(fd + "hdz_s", mask(f.zone_s), dims);
-    file.write_array(fd + "hdz_t", mask(f.zone_t), dims);
-    file.write_array(fd + "hdz_r", mask(f.zone_r), dims);
-    if (!f.profile_x.empty()) {
-      std::vector<double> fit(f.profile_x.size(), nan), grad(f.profile_x.size(), nan),
-          reg(f.profile_x.size(), nan);
-      for (std::size_t k = 0; k < f.profile_x.size(); ++k) {
-        if (fs.ok) {
-          fit[k] = fs.eval(f.profile_x[k]);
-          grad[k] = std::fabs(fs.slope(f.profile_x[k]));
-        }
-        if (k < tm.regime.size()) reg[k] = tm.regime[k];
-      }
-      file.write_array(fd + "profile_x", f.profile_x, {f.profile_x.size()});
-      file.write_array(fd + "profile_Ts", f.profile_Ts, {f.profile_x.size()});
-      file.write_array(fd + "profile_fit", fit, {f.profile_x.size()});
-      file.write_array(fd + "profile_grad", grad, {f.profile_x.size()});
-      file.write_array(fd + "profile_regime", reg, {f.profile_x.size()});
-    }
-  }
+  if (fields) write_maps(f, file, "/fields/" + std::to_string(f.step) + "/");
 }
 
 void AnalysisPost::write_run_end(io::H5File& file, double t_sel) const {
@@ -181,6 +188,17 @@ void AnalysisPost::write_run_end(io::H5File& file, double t_sel) const {
   file.write_attr("/analysis", "v_front_pre_impact", pre_v_front_);
   file.write_attr("/analysis", "N_Fr_front_pre_impact", pre_fr_front_);
   file.write_attr("/analysis", "v_front_lead_pre_impact", pre_v_lead_);
+  file.write_attr("/analysis", "headline_window", params_.headline_window);
+  if (has_headline()) {
+    // The headline block's mean maps, zone and profile, as a field group with its time span.
+    const Headline& h = headline_;
+    write_maps(headline_frame(), file, "/headline/");
+    file.write_attr("/headline", "t_first", h.t_first);
+    file.write_attr("/headline", "t_last", h.t_last);
+    file.write_attr("/headline", "frames", h.frames);
+    file.write_attr("/headline", "zone_inside", static_cast<std::int64_t>(h.zone_inside));
+    file.write_attr("/headline", "transition_resolved", static_cast<std::int64_t>(h.transition_resolved));
+  }
   for (std::size_t k = 0; k < monitored_.size(); ++k) {
     const SigmoidFit fit = fit_boltzmann(times_, monitored_[k]);
     const TransitionMetrics tm = transition_metrics(times_, monitored_[k], fit, params_.regime_level);

@@ -76,8 +76,10 @@ class Scene {
   friend struct SceneParser;
 };
 
-/// The embedded default scene ("./hdz run" with no argument).
+/// The embedded default scene ("./hdz run" with no argument): inputs/demo_dry.toml.
 const char* default_scene_text();
+/// The embedded reduced wet M (inputs/demo.toml), for tools that want a wet channel by default.
+const char* wet_demo_scene_text();
 
 /// The schema as a Markdown reference (docs/scenes.md is generated from it).
 std::string schema_markdown();

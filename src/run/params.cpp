@@ -357,6 +357,9 @@ void resolve_analysis(const Scene& s, const GeometryParams& geo, const GrainPara
   ap.min_grains = static_cast<int>(s.integer("analysis.min_grains"));
   if (s.is_set("analysis.map_upstream")) ap.map_upstream = s.real("analysis.map_upstream");
   ap.arrest_fraction = s.real("analysis.arrest_fraction");
+  ap.headline_window = s.real("analysis.headline_window");
+  ap.bottom_layer_zrel = s.real("analysis.bottom_layer_zrel");
+  ap.headline_min_R2 = s.real("analysis.headline_min_R2");
   a.interval = s.integer("analysis.interval");
   a.dissipation_count = s.string("analysis.dissipation_count");
   a.field_times = s.reals("analysis.field_times");
@@ -399,6 +402,7 @@ RunParams resolve(const Scene& s) {
   auto& rc = p.run;
   rc.scene_file = s.name();
   rc.name = s.string("scene.name");
+  rc.configuration = s.string("scene.configuration");
   rc.output_dir = s.string("run.output_dir");
   rc.end_time = s.real("run.end_time");
   rc.max_steps = s.integer("run.max_steps");

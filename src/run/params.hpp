@@ -122,10 +122,11 @@ struct AnalysisSetup {
 
 /// Run control ([scene], [run]).
 struct RunControl {
-  std::string scene_file;  ///< the scene's file (or its name), for messages
-  std::string name;        ///< scene.name (output file stem)
-  std::string output_dir;  ///< run.output_dir
-  double end_time = 0;     ///< [s]
+  std::string scene_file;     ///< the scene's file (or its name), for messages
+  std::string name;           ///< scene.name (output file stem)
+  std::string configuration;  ///< scene.configuration: reference, or reduced and how (for the summary)
+  std::string output_dir;     ///< run.output_dir
+  double end_time = 0;        ///< [s]
   long long max_steps = 0;
   long long n_steps = 0;           ///< DEM steps to end_time (or max_steps)
   long long thermo_interval = 1;   ///< steps

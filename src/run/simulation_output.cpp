@@ -25,6 +25,19 @@ void write_atomic(const std::string& path, const std::string& text) {
   std::filesystem::rename(tmp, path);
 }
 
+std::string json_string(const std::string& v) {
+  std::string m = "\"";
+  for (char ch : v) {
+    if (ch == '"' || ch == '\\') m += '\\';
+    if (ch == '\n') {
+      m += "\\n";
+      continue;
+    }
+    m += ch;
+  }
+  return m + "\"";
+}
+
 std::string json_number(double v) {
   if (!std::isfinite(v)) return "null";
   char buf[64];
@@ -93,32 +106,47 @@ std::string Simulation::Impl::headline_text() {
     auto it = headline.find(k);
     return it == headline.end() ? std::nan("") : it->second;
   };
-  char note[160];
-  std::string arrest, edge;
-  if (std::isfinite(v("flow_t_arrest"))) {
-    std::snprintf(note, sizeof note, " (the last frame while the flow moved; it stopped at t = %.4f s)",
-                  v("flow_t_arrest"));
-    arrest = note;
+  char note[256];
+  std::string when, arrest, edge;
+  if (v("hdz_window_frames") > 1) {
+    const bool inside = v("hdz_window_zone_inside") > 0, resolved = v("hdz_window_transition_resolved") > 0;
+    std::snprintf(
+        note, sizeof note,
+        "over t = %.3f to %.3f s (the mean maps of %.0f frames; the last block while the flow moved %s)",
+        v("hdz_window_start"), v("hdz_time"), v("hdz_window_frames"),
+        resolved ? "with a zone inside the maps and its T_s(x) transition resolved"
+        : inside ? "with a zone inside the maps; no such block resolved the T_s(x) transition"
+                 : "; no block had a dead zone inside the maps");
+    when = note;
+  } else {
+    std::snprintf(note, sizeof note, "at t = %.4f s", v("hdz_time"));
+    when = note;
+    if (std::isfinite(v("flow_t_arrest"))) {
+      std::snprintf(note, sizeof note, " (the last frame while the flow moved; it stopped at t = %.4f s)",
+                    v("flow_t_arrest"));
+      arrest = note;
+    }
   }
   if (v("hdz_L_d_at_map_edge") > 0) {
-    std::snprintf(note, sizeof note, "; at the map's upstream edge %.3f m from t = %.3f s: a lower bound",
+    std::snprintf(note, sizeof note,
+                  "; a frame's zone reached the map's upstream edge (%.3f m) at t = %.3f s",
                   v("hdz_map_upstream"), v("hdz_t_map_edge"));
     edge = note;
   }
-  char buf[1024];
+  char buf[1600];
   std::snprintf(
       buf, sizeof buf,
       "hdz: HDZ headline figures\n"
       "  impact of the front at t = %.3f s; pre-impact flow: h = %.4f m, v = %.3f m/s, N_Fr = %.2f, "
       "H_B/h = %.2f; front velocity v_front = %.3f m/s, N_Fr_front = %.2f\n"
-      "  dead zone at t = %.4f s%s: L_d = %.3f m (largest while moving %.3f m%s), alpha = %.1f deg, "
+      "  dead zone %s%s: L_d = %.3f m (largest in a frame while moving %.3f m%s), alpha = %.1f deg, "
       "rotational share %.3f\n"
       "  T_s(x) sigmoid on the bottom layer: x_i = %.3f m, d = %.3g m, R2 = %.3f, delta = %.3g m, Q = "
       "%.3g\n"
       "  fabric: principal direction %.1f deg, anisotropy %.3f; energy closure (largest, relative) %.3g",
       v("flow_t_impact"), v("flow_h_pre_impact"), v("flow_v_pre_impact"), v("flow_N_Fr_pre_impact"),
       v("flow_HB_over_h_pre_impact"), v("flow_v_front_pre_impact"), v("flow_N_Fr_front_pre_impact"),
-      v("hdz_time"), arrest.c_str(), v("hdz_L_d"), v("hdz_L_d_max"), edge.c_str(), v("hdz_alpha_deg"),
+      when.c_str(), arrest.c_str(), v("hdz_L_d"), v("hdz_L_d_max"), edge.c_str(), v("hdz_alpha_deg"),
       v("hdz_Tr_share"), v("fit_space_x_i"), v("fit_space_d"), v("fit_space_R2"), v("fit_space_delta"),
       v("fit_space_Q"), v("fabric_principal_deg"), v("fabric_anisotropy"), v("energy_closure_rel_max"));
   // A figure that is nan is undefined for this flow: say why, in words, rather than print nan alone.
@@ -169,14 +197,9 @@ void Simulation::Impl::write_summary(const RunResult& r, const std::string& stat
   js << "  \"scene\": \"" << scene.name() << "\",\n";
   js << "  \"scene_hash\": \"" << scene.hash() << "\",\n";
   js << "  \"status\": \"" << status << "\",\n";
-  if (!r.blowup.empty()) {
-    std::string m;
-    for (char ch : r.blowup) {
-      if (ch == '"' || ch == '\\') m += '\\';
-      m += ch;
-    }
-    js << "  \"blowup\": \"" << m << "\",\n";
-  }
+  if (!r.blowup.empty()) js << "  \"blowup\": " << json_string(r.blowup) << ",\n";
+  js << "  \"configuration\": " << json_string(prm.run.configuration) << ",\n";
+  js << "  \"coupling_scheme\": \"" << (!cpl ? "none" : cpl->cfdem() ? "cfdem" : "converged") << "\",\n";
   js << "  \"version\": \"" << HDZ_VERSION << " " << hdz::git_version() << "\",\n";
   js << "  \"backend\": \"" << HDZ_BACKEND << "\",\n";
   js << "  \"threads\": " << ExecSpace().concurrency() << ",\n";

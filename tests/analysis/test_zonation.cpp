@@ -34,7 +34,8 @@ AnalysisParams wedge_params() {
   AnalysisParams p;
   p.window = 0.008;
   p.cells_per_window = 2;
-  p.alpha_depth = 0.06;  // boundary points within this depth of the bed (SPEC: one flow depth)
+  p.alpha_depth = 0.06;   // boundary points within this depth of the bed (SPEC: one flow depth)
+  p.headline_window = 0;  // the per-frame headline; the block headline has its own test below
   return p;
 }
 
@@ -42,11 +43,11 @@ AnalysisParams wedge_params() {
 // static below the planted line z = (x - x_toe) tan(alpha), moving above it with speeds of
 // `speed` times [1, 1.5] m/s (and spins of `speed` times [0, 100] rad/s).
 std::vector<HostGrain> wedge_grains(const WindowGrid& g, const AnalysisGeometry& geom, const Planted& pl,
-                                    double speed = 1.0, std::uint64_t seed = 99) {
+                                    double speed = 1.0, std::uint64_t seed = 99, int i_first = 5) {
   Rng rng(seed);
   std::vector<HostGrain> hg;
   const double r = 0.002, s = g.s, ta = std::tan(pl.alpha_deg * M_PI / 180.0), x_toe = geom.x_B - pl.L;
-  for (int i = 5; i < 150; ++i)
+  for (int i = i_first; i < 150; ++i)
     for (int j = 0; j < 25; ++j)
       for (int l = 0; l < 5; ++l) {
         HostGrain h;
@@ -191,4 +192,144 @@ TEST(Zonation, ZoneReachingTheMapEdgeIsFlagged) {
                         0.25, 1);
   post2.finalize(f2);
   EXPECT_FALSE(post2.L_d_at_map_edge());
+}
+
+TEST(Zonation, HeadlineIsTheMeanMapsOfTheLastBlockWithItsZoneInsideTheMaps) {
+  // Frames every 0.01 s in blocks of 0.05 s (six frames each). Blocks 0 and 1: the planted wedge
+  // (L = 0.2 m, 30 deg) under a moving layer drawn afresh each frame; block 2: a zone longer than
+  // the maps (0.7 m against 0.6 m), which must not replace the headline; the flow moves
+  // throughout. The headline is then block 1's mean maps: the planted L_d and alpha within the
+  // per-frame test's tolerances, and a resumed run (state saved in the middle of block 1) gives
+  // the same summary to the last bit. (The wedge's bottom-layer profile is no sigmoid: the windows
+  // that straddle the boundary hold static and moving grains and peak in T_s, so its transition
+  // does not count as resolved; the ranking by the fit is tested on maps below.)
+  const AnalysisGeometry geom = wedge_geometry();
+  AnalysisParams p = wedge_params();
+  p.headline_window = 0.05;
+  InSituAnalysis an(geom, p, 0.0);
+  AnalysisPost post(an.geometry(), an.params());
+  AnalysisPost resumed(an.geometry(), an.params());
+  const Planted pl{0.2, 30.0};
+  for (int k = 0; k < 18; ++k) {
+    const Planted now = k < 12 ? pl : Planted{0.7, 30.0};
+    // The lattice from the maps' upstream edge (i_first = 0), so that the long zone reaches it.
+    auto frame = an.compute(make_grains(wedge_grains(an.grid(), geom, now, 1.0, 1000 + k, 0)),
+                            ContactSnapshot{}, 0.01 * k, k);
+    auto copy = frame;
+    post.finalize(frame);
+    if (k == 8) resumed.load_state(post.save_state());
+    if (k > 8) resumed.finalize(copy);
+    if (k == 5) EXPECT_TRUE(post.has_headline());  // block 0 complete at t = 0.05 s
+    if (k < 5) EXPECT_FALSE(post.has_headline());
+  }
+  const auto s = post.summary();
+  EXPECT_NEAR(s.at("hdz_window_start"), 0.06, 1e-12);
+  EXPECT_NEAR(s.at("hdz_time"), 0.11, 1e-12);
+  EXPECT_EQ(s.at("hdz_window_frames"), 6.0);
+  EXPECT_EQ(s.at("hdz_window_zone_inside"), 1.0);
+  const double window = p.window, dz = p.alpha_depth, ta = std::tan(pl.alpha_deg * M_PI / 180);
+  EXPECT_NEAR(s.at("hdz_L_d"), pl.L, window);
+  EXPECT_NEAR(s.at("hdz_alpha_deg"), pl.alpha_deg,
+              pl.alpha_deg - std::atan(dz / (dz / ta + window)) * 180 / M_PI);
+  // The last frame, reported beside it, is the long zone cut at the maps' edge.
+  EXPECT_NEAR(s.at("hdz_frame_time"), 0.17, 1e-12);
+  EXPECT_GT(s.at("hdz_frame_L_d"), 0.55);
+  EXPECT_EQ(s.at("hdz_L_d_at_map_edge"), 1.0);
+  // The headline's mean frame is what the summary reports.
+  const AnalysisFrame m = post.headline_frame();
+  EXPECT_DOUBLE_EQ(m.zone_s.L_d, s.at("hdz_L_d"));
+  EXPECT_DOUBLE_EQ(m.zone_s.alpha_deg, s.at("hdz_alpha_deg"));
+  const auto r = resumed.summary();
+  for (const auto& [key, value] : s) {
+    if (std::isnan(value))
+      EXPECT_TRUE(std::isnan(r.at(key))) << key;
+    else
+      EXPECT_EQ(r.at(key), value) << key;
+  }
+}
+
+TEST(Zonation, HeadlineBlockNeedsTheFlowMovingThroughout) {
+  // A block in which the flow stops is not a headline: after the arrest the maps are noise.
+  const AnalysisGeometry geom = wedge_geometry();
+  AnalysisParams p = wedge_params();
+  p.headline_window = 0.05;
+  InSituAnalysis an(geom, p, 0.0);
+  AnalysisPost post(an.geometry(), an.params());
+  for (int k = 0; k < 12; ++k) {
+    const double speed = k < 8 ? 1.0 : 1e-3;  // stops within block 1 (frames 6 to 11)
+    auto frame = an.compute(make_grains(wedge_grains(an.grid(), geom, Planted{0.2, 30.0}, speed, 2000 + k)),
+                            ContactSnapshot{}, 0.01 * k, k);
+    post.finalize(frame);
+  }
+  const auto s = post.summary();
+  EXPECT_NEAR(s.at("hdz_time"), 0.05, 1e-12);  // block 0
+  EXPECT_NEAR(s.at("flow_t_arrest"), 0.08, 1e-12);
+}
+
+namespace {
+// A frame made of maps alone: T_s(x, z) given per window centre, T_t = T_r = T_s / 2, eight grains
+// per window; the flow's other raw parts empty (no gauge, no front), E_kt = 1 J (moving).
+template <class Fn>
+AnalysisFrame map_frame(const WindowGrid& g, double t, std::int64_t step, Fn&& T) {
+  AnalysisFrame f;
+  f.grid = g;
+  f.time = t;
+  f.step = step;
+  f.E_kt = 1.0;
+  const int n = g.n_windows();
+  f.T_s.resize(n);
+  f.T_t.resize(n);
+  f.T_r.resize(n);
+  f.count.assign(n, 8.0);
+  for (int j = 0; j < g.nwz(); ++j)
+    for (int i = 0; i < g.nwx(); ++i) {
+      const int q = g.index(i, j);
+      f.T_s[q] = T(g.center_x(i), g.center_z(j));
+      f.T_t[q] = f.T_r[q] = 0.5 * f.T_s[q];
+    }
+  return f;
+}
+}  // namespace
+
+TEST(Zonation, HeadlinePrefersTheLastBlockThatResolvesTheTransition) {
+  // Blocks of six frames. Blocks 0 and 1: a Boltzmann profile T_s(x) = 1 / (1 + exp((x - x_i) / d))
+  // with x_i = x_B - 0.15 m, d = 1 cm (a dead zone T^N < 1e-3 from x_i + d ln 999 on), with 10 %
+  // multiplicative noise per frame: rank 2, its fit resolves the transition. Block 2: the same
+  // zone under a random upstream field (no sigmoid: rank 1). Block 3: a zone over the whole map
+  // (rank 0). The headline is block 1; with an R^2 threshold no fit reaches, block 2.
+  const AnalysisGeometry geom = wedge_geometry();
+  for (double min_R2 : {0.5, 1.01}) {
+    AnalysisParams p = wedge_params();
+    p.headline_window = 0.05;
+    p.headline_min_R2 = min_R2;
+    InSituAnalysis an(geom, p, 0.0);
+    AnalysisPost post(an.geometry(), an.params());
+    const double x_i = geom.x_B - 0.15, d = 0.01;
+    Rng rng(7);
+    std::vector<double> field(an.grid().n_windows());
+    for (auto& v : field) v = rng.uniform(0.2, 1.0);
+    for (int k = 0; k < 24; ++k) {
+      const int block = k / 6;
+      auto frame = map_frame(an.grid(), 0.01 * k, k, [&](double x, double) {
+        const double sig = 1.0 / (1.0 + std::exp((x - x_i) / d));
+        if (block < 2) return sig * (1.0 + 0.1 * (2 * rng.uniform() - 1));
+        if (block == 2)
+          return sig < 1e-3 ? 0.0 : field[static_cast<std::size_t>((x - an.grid().x0) / an.grid().s)];
+        return 0.0;  // at rest relative to nothing: the zone fills the maps
+      });
+      post.finalize(frame);
+    }
+    const auto s = post.summary();
+    const bool resolvable = min_R2 <= 1;
+    EXPECT_NEAR(s.at("hdz_window_start"), resolvable ? 0.06 : 0.12, 1e-12) << "min R2 " << min_R2;
+    EXPECT_EQ(s.at("hdz_window_zone_inside"), 1.0);
+    EXPECT_EQ(s.at("hdz_window_transition_resolved"), resolvable ? 1.0 : 0.0);
+    // The zone starts where T^N = 1e-3: x_i + d ln 999, within a window; its boundary is vertical.
+    EXPECT_NEAR(s.at("hdz_L_d"), geom.x_B - (x_i + d * std::log(999.0)), p.window);
+    if (resolvable) {
+      EXPECT_NEAR(s.at("fit_space_x_i"), x_i, 0.1 * d);
+      EXPECT_NEAR(std::fabs(s.at("fit_space_d")), d, 0.1 * d);
+      EXPECT_GT(s.at("fit_space_R2"), 0.9);
+    }
+  }
 }
