@@ -114,48 +114,108 @@ def savefig(fig, out, name):
     print(path)
 
 
+def _map_panels(g, thr, x_B, H_B, title):
+    """The T_s^N, T_t^N, T_r^N (log10, HDZ in red, T^N = thr in white) and solid-fraction maps of a
+    field group, or None if it holds none."""
+    if "x" not in g or "z" not in g:
+        return None
+    x, z = np.asarray(g["x"]), np.asarray(g["z"])
+    panels = [("T_sN", "hdz_s", r"$T_s^N$"), ("T_tN", "hdz_t", r"$T_t^N$"), ("T_rN", "hdz_r", r"$T_r^N$"),
+              ("phi", None, "solid fraction")]
+    panels = [p for p in panels if p[0] in g]
+    if not panels:
+        return None
+    fig, axes = plt.subplots(len(panels), 1, figsize=(10, 2.2 * len(panels)), sharex=True, squeeze=False)
+    for ax, (name, mask, label) in zip(axes[:, 0], panels):
+        data = np.asarray(g[name], dtype=float)
+        if name.endswith("N"):
+            with np.errstate(divide="ignore", invalid="ignore"):
+                img = np.log10(np.where(data > 0, data, 1e-12))
+            img = np.where(np.isfinite(data), img, np.nan)
+            im = ax.pcolormesh(x, z, img, shading="nearest", cmap="viridis", vmin=-6, vmax=0)
+            fig.colorbar(im, ax=ax, label="log10 " + label)
+            ax.contour(x, z, np.nan_to_num(data, nan=1.0), levels=[thr], colors="w", linewidths=0.6)
+            if mask and mask in g and np.any(np.asarray(g[mask]) > 0):
+                ax.contour(x, z, np.asarray(g[mask], dtype=float), levels=[0.5], colors="r", linewidths=1.2)
+        else:
+            im = ax.pcolormesh(x, z, data, shading="nearest", cmap="cividis")
+            fig.colorbar(im, ax=ax, label=label)
+        if np.isfinite(x_B) and np.isfinite(H_B):
+            ax.axvline(x_B, color="k", lw=0.8)
+            ax.plot([x_B, x_B], [0, H_B], color="k", lw=3)
+        ax.set_ylabel("z [m]")
+        ax.set_aspect("equal", adjustable="box")
+    axes[0, 0].set_title(title)
+    axes[-1, 0].set_xlabel("x [m]")
+    return fig, axes
+
+
+def _analysis_attrs(f):
+    a = f["analysis"].attrs if "analysis" in f else {}
+    return a.get("hdz_threshold", 1e-3), a.get("x_B", np.nan), a.get("H_B", np.nan)
+
+
 def fig_maps(f, out):
     if "fields" not in f:
         note("no /fields: no maps")
         return
-    thr = f["analysis"].attrs.get("hdz_threshold", 1e-3) if "analysis" in f else 1e-3
-    x_B = f["analysis"].attrs.get("x_B", np.nan) if "analysis" in f else np.nan
-    H_B = f["analysis"].attrs.get("H_B", np.nan) if "analysis" in f else np.nan
+    thr, x_B, H_B = _analysis_attrs(f)
     for step in sorted(f["fields"].keys(), key=lambda s: int(s) if s.isdigit() else 0):
         g = f["fields"][step]
-        if "x" not in g or "z" not in g:
-            continue
-        x, z = np.asarray(g["x"]), np.asarray(g["z"])
-        panels = [("T_sN", "hdz_s", r"$T_s^N$"), ("T_tN", "hdz_t", r"$T_t^N$"), ("T_rN", "hdz_r", r"$T_r^N$"),
-                  ("phi", None, "solid fraction")]
-        panels = [p for p in panels if p[0] in g]
-        if not panels:
-            continue
-        fig, axes = plt.subplots(len(panels), 1, figsize=(10, 2.2 * len(panels)), sharex=True, squeeze=False)
-        for ax, (name, mask, label) in zip(axes[:, 0], panels):
-            data = np.asarray(g[name], dtype=float)
-            if name.endswith("N"):
-                with np.errstate(divide="ignore", invalid="ignore"):
-                    img = np.log10(np.where(data > 0, data, 1e-12))
-                img = np.where(np.isfinite(data), img, np.nan)
-                im = ax.pcolormesh(x, z, img, shading="nearest", cmap="viridis", vmin=-6, vmax=0)
-                fig.colorbar(im, ax=ax, label="log10 " + label)
-                ax.contour(x, z, np.nan_to_num(data, nan=1.0), levels=[thr], colors="w", linewidths=0.6)
-                if mask and mask in g and np.any(np.asarray(g[mask]) > 0):
-                    ax.contour(x, z, np.asarray(g[mask], dtype=float), levels=[0.5], colors="r", linewidths=1.2)
-            else:
-                im = ax.pcolormesh(x, z, data, shading="nearest", cmap="cividis")
-                fig.colorbar(im, ax=ax, label=label)
-            if np.isfinite(x_B) and np.isfinite(H_B):
-                ax.axvline(x_B, color="k", lw=0.8)
-                ax.plot([x_B, x_B], [0, H_B], color="k", lw=3)
-            ax.set_ylabel("z [m]")
-            ax.set_aspect("equal", adjustable="box")
         t = g.attrs.get("time", np.nan)
-        axes[0, 0].set_title("step %s, t = %.4g s (red: HDZ, white: T^N = %g)" % (step, t, thr))
-        axes[-1, 0].set_xlabel("x [m]")
-        fig.tight_layout()
-        savefig(fig, out, "maps_%s.png" % step)
+        made = _map_panels(g, thr, x_B, H_B, "step %s, t = %.4g s (red: HDZ, white: T^N = %g)" % (step, t, thr))
+        if made is None:
+            continue
+        made[0].tight_layout()
+        savefig(made[0], out, "maps_%s.png" % step)
+
+
+def fig_headline(f, out):
+    """The headline's mean maps (the block the summary reports, docs/analysis.md "Headline") with the
+    zone's boundary points and alpha's line, and its bottom-layer profile with the sigmoid fit."""
+    if "headline" not in f:
+        note("no /headline: no headline figure (no 0.1 s block completed while the flow moved)")
+        return
+    g = f["headline"]
+    thr, x_B, H_B = _analysis_attrs(f)
+    t0, t1, n = g.attrs.get("t_first", np.nan), g.attrs.get("t_last", np.nan), g.attrs.get("frames", 0)
+    L_d, alpha = (list(g["L_d_alpha"]) + [np.nan, np.nan])[:2] if "L_d_alpha" in g else (np.nan, np.nan)
+    made = _map_panels(g, thr, x_B, H_B, "headline: mean maps of %d frames, t = %.3f to %.3f s: L_d = %.3f m, "
+                       "alpha = %.1f deg" % (n, t0, t1, L_d, alpha))
+    if made is None:
+        return
+    fig, axes = made
+    bx, bz = get(f, "headline/boundary_x"), get(f, "headline/boundary_z")
+    if bx is not None and len(bx) > 0:
+        axes[0, 0].plot(bx, bz, "o", color="orange", ms=3)
+        if len(bx) >= 2:
+            b, a = np.polyfit(bz, bx, 1)
+            zz = np.array([0.0, max(bz)])
+            axes[0, 0].plot(a + b * zz, zz, "-", color="orange", lw=1)
+    fig.tight_layout()
+    savefig(fig, out, "headline_maps.png")
+    if "profile_x" not in g:
+        return
+    x, y = np.asarray(g["profile_x"]), np.asarray(g["profile_Ts"])
+    fig, ax = plt.subplots(figsize=(8, 4))
+    ax.plot(x, y, ".", ms=4, label=r"$T_s$ (bottom layer, block mean)")
+    p = get(f, "headline/fit_params")
+    R2 = get(f, "headline/fit_R2")
+    if p is not None and np.all(np.isfinite(p)) and p[3] != 0 and len(x) > 1:
+        xx = np.linspace(x.min(), x.max(), 2000)
+        with np.errstate(over="ignore"):
+            s = 1 / (1 + np.exp(-(xx - p[2]) / p[3]))
+        ax.plot(xx, p[0] + (p[1] - p[0]) * s, "-",
+                label="Boltzmann fit: x_i = %.3f m, d = %.3g m, R2 = %.3f" % (p[2], p[3], R2[0] if R2 is not None else np.nan))
+    if np.isfinite(L_d) and L_d > 0:
+        ax.axvline(x_B - L_d, color="r", lw=0.8, ls=":", label="dead zone's toe (x_B - L_d)")
+    resolved = g.attrs.get("transition_resolved", 0)
+    ax.set_title("headline profile, t = %.3f to %.3f s (transition %s)" % (t0, t1, "resolved" if resolved else "not resolved"))
+    ax.set_xlabel("x [m]")
+    ax.set_ylabel(r"$T_s$")
+    ax.legend(loc="upper right", fontsize=8)
+    fig.tight_layout()
+    savefig(fig, out, "headline_profile.png")
 
 
 def _space_fit_at(f, t):
@@ -440,13 +500,13 @@ def main(argv=None):
     ap.add_argument("run", help="run file (RUN.h5 or RUN.h5.partial)")
     ap.add_argument("--out", default=None, help="output folder (default: RUN_plots next to the file)")
     ap.add_argument("--figures", default="all",
-                    help="comma-separated subset of: maps,profile,timeseries,front,roses,monitored,tracers,energy,fluid")
+                    help="comma-separated subset of: maps,headline,profile,timeseries,front,roses,monitored,tracers,energy,fluid")
     a = ap.parse_args(argv)
     out = a.out or os.path.splitext(a.run.replace(".partial", ""))[0] + "_plots"
     os.makedirs(out, exist_ok=True)
     f, tmp = open_run(a.run)
     try:
-        figures = {"maps": fig_maps, "profile": fig_profile, "timeseries": fig_timeseries, "front": fig_front,
+        figures = {"maps": fig_maps, "headline": fig_headline, "profile": fig_profile, "timeseries": fig_timeseries, "front": fig_front,
                    "roses": fig_roses,
                    "monitored": fig_monitored, "tracers": fig_tracers, "energy": fig_energy, "fluid": fig_fluid}
         wanted = list(figures) if a.figures == "all" else [w.strip() for w in a.figures.split(",")]

@@ -192,7 +192,14 @@ void AnalysisPost::write_run_end(io::H5File& file, double t_sel) const {
   if (has_headline()) {
     // The headline block's mean maps, zone and profile, as a field group with its time span.
     const Headline& h = headline_;
-    write_maps(headline_frame(), file, "/headline/");
+    const AnalysisFrame m = headline_frame();
+    write_maps(m, file, "/headline/");
+    write_vector(file, "/headline/fit_params",
+                 {m.fit_space.T_HDZ, m.fit_space.T_DGI, m.fit_space.x_i, m.fit_space.d});
+    write_vector(file, "/headline/fit_R2", {m.fit_space.R2});
+    write_vector(file, "/headline/L_d_alpha", {m.zone_s.L_d, m.zone_s.alpha_deg});
+    write_vector(file, "/headline/boundary_x", m.zone_s.boundary_x);
+    write_vector(file, "/headline/boundary_z", m.zone_s.boundary_z);
     file.write_attr("/headline", "t_first", h.t_first);
     file.write_attr("/headline", "t_last", h.t_last);
     file.write_attr("/headline", "frames", h.frames);

@@ -165,6 +165,23 @@ TEST(AnalysisOutput, FixedNamesAndPlotScript) {
     }
   }
   EXPECT_FALSE(in.exists("/fields/10/T_s"));  // maps only where asked
+  // The headline block (0.1 s blocks of the frames every 0.1 s: two frames each) and its mean maps.
+  ASSERT_TRUE(post.has_headline());
+  {
+    const AnalysisFrame h = post.headline_frame();
+    for (const auto& [name, ref] : std::vector<std::pair<const char*, const std::vector<double>*>>{
+             {"T_s", &h.T_s}, {"T_sN", &h.T_sN}, {"T_r", &h.T_r}, {"count", &h.count}}) {
+      const auto v = in.read_doubles(std::string("/headline/") + name);
+      ASSERT_EQ(v.size(), ref->size()) << name;
+      int diff = 0;
+      for (std::size_t q = 0; q < v.size(); ++q) diff += !same(v[q], (*ref)[q]);
+      EXPECT_EQ(diff, 0) << "/headline/" << name;
+    }
+    EXPECT_FALSE(in.exists("/headline/phi"));  // the block keeps no solid fraction
+    const auto s = post.summary();
+    EXPECT_EQ(in.read_doubles("/headline/L_d_alpha")[0], s.at("hdz_L_d"));
+    EXPECT_EQ(s.at("hdz_window_frames"), 2.0);
+  }
   EXPECT_EQ(in.read_attr_string("/fields/0", "normalization"), "spec");
   EXPECT_EQ(in.dims("/fits/space/params"), (std::vector<std::uint64_t>{n_frames, 4}));
   EXPECT_TRUE(in.exists("/fits/time/0/params"));
@@ -185,8 +202,8 @@ TEST(AnalysisOutput, FixedNamesAndPlotScript) {
     const std::string cmd = python + " " HDZ_SOURCE_DIR "/scripts/hdz_plot.py " + path + " --out " +
                             (dir / "final").string() + " >/dev/null 2>&1";
     EXPECT_EQ(std::system(cmd.c_str()), 0) << cmd;
-    for (const char* png :
-         {"timeseries_Ld_alpha.png", "energy_budget.png", "tracers.png", "Ts_monitored.png"})
+    for (const char* png : {"timeseries_Ld_alpha.png", "energy_budget.png", "tracers.png", "Ts_monitored.png",
+                            "headline_maps.png", "headline_profile.png"})
       EXPECT_TRUE(fs::exists(dir / "final" / png)) << png;
     EXPECT_TRUE(fs::exists(dir / "final" / ("maps_" + std::to_string(last_step) + ".png")));
     EXPECT_TRUE(fs::exists(dir / "final" / ("profile_" + std::to_string(last_step) + ".png")));
