@@ -27,6 +27,13 @@ run the keys are:
   Tr_share                    rotational share T_r/(T_t + T_r) over the dead zone, last frame
   Tr_share_mean               its mean from impact to arrest
   energy_closure_rel_final    the energy budget's relative closure at the last frame
+  coupling_scheme, configuration
+                              the run's coupling scheme (none, converged, cfdem) and what the scene
+                              is against SPEC's case (reference, or reduced and how); null for a
+                              run made before the summary had them
+  headline                    the run's block headline (docs/analysis.md "Headline"): L_d, alpha,
+                              the block's span, its rank flags, the fit's R^2 and x_i, Tr_share;
+                              null for a run made before it
   wall_s, simulated_s, grain_steps_per_s, threads, status
   config                      Young's modulus [Pa], step [s], grains, scene, its hash, build
 The top level repeats the keys of the --main run (default: the first) and lists all under "runs".
@@ -151,6 +158,13 @@ def run_summary(run):
         "Tr_share_mean": num(np.mean(tr[after])) if after.any() else None,
         "energy_closure_rel_final": num(clo[-1]) if clo is not None and len(clo) else None,
         "time_last_frame": num(t[-1]) if n else None,
+        "coupling_scheme": js.get("coupling_scheme"),
+        "configuration": js.get("configuration"),
+        "headline": ({k: num(js.get(k)) for k in ("hdz_L_d", "hdz_alpha_deg", "hdz_window_start", "hdz_time",
+                                                  "hdz_window_frames", "hdz_window_zone_inside",
+                                                  "hdz_window_transition_resolved", "fit_space_R2",
+                                                  "fit_space_x_i", "hdz_Tr_share")}
+                     if "hdz_window_frames" in js else None),
         "wall_s": num(js.get("wall_s")),
         "simulated_s": num(js.get("simulated_s")),
         "grain_steps_per_s": num(js.get("grain_steps_per_s")),
