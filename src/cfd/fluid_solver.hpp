@@ -136,6 +136,7 @@ class FluidSolver {
   void cell_velocity(const Kokkos::View<double*** [3], MemSpace>& out);
   /// div(2 mu D(u)) of the current velocity at the cell centres (mean of the two faces of each
   /// axis; faces that are not unknowns count as 0) into out [N/m^3]. Updates the viscosity first.
+  /// The stress alone: an implicit exchange drag (set_implicit_drag) is not part of it.
   void viscous_stress_divergence(const Kokkos::View<double*** [3], MemSpace>& out);
   /// Mixture inertia (coupled mode): the grains held to the fluid by their drag add their mass to
   /// the inertia the fluid's own forces act on (gravity, pressure, viscous stress and the reaction

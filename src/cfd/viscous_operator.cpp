@@ -11,8 +11,15 @@ using namespace detail;
 void FluidSolver::viscous_stress_divergence(const Kokkos::View<double*** [3], MemSpace>& out) {
   ensure_viscosity();
   if (edge_stamp_ != mu_stamp_) update_edge_viscosity();
-  // apply_viscous with dt = 1 gives y = rho u - div(2 mu D u) on the unknown faces.
+  // apply_viscous with dt = 1 gives y = rho u - div(2 mu D u) on the unknown faces, and with an
+  // implicit exchange drag set (the cfdem scheme's fluid side) y carries + k u as well: that is the
+  // drag's diagonal, not a stress, so it is left out here. Read as part of div tau it handed every
+  // grain a held force -V k u against the fluid's velocity, which grew without bound in the
+  // polydisperse reduced cases (docs/coupling_schemes.md, "The cfdem scheme on polydisperse samples").
+  const bool hk = implicit_drag_;
+  implicit_drag_ = false;
   apply_viscous(u_, cg_q_, 1.0, 1.0);
+  implicit_drag_ = hk;
   const MacGrid g = g_;
   const FaceSet<> U = u_, Y = cg_q_;
   const MaskSet M{{mask_[0], mask_[1], mask_[2]}};

@@ -1,7 +1,8 @@
 // The cfdem coupling scheme (src/coupling/cfdem_scheme.cpp) against closed forms: a single
 // sphere's held-drag relaxation by the factor 1 - K per interval and its stability bound K < 2,
 // the per-step drag's factors for theta = 0, 1/2, 1, momentum exchanged exactly with the explicit
-// fluid side, and the semi-implicit fluid side's relaxation of a uniform flow through a lattice bed.
+// fluid side, the semi-implicit fluid side's relaxation of a uniform flow through a lattice bed, and
+// the viscous force the grains read there (the stress's alone, without the fluid side's drag).
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -276,4 +277,66 @@ TEST(CouplingCfdem, SemiImplicitFluidSideRelaxesAUniformFlowAsBackwardEuler) {
   EXPECT_NEAR(lo, expect, 1e-6 * u0);
   EXPECT_NEAR(hi, expect, 1e-6 * u0);
   EXPECT_LT(expect, 0.8 * u0);  // the drag did act on the fluid
+}
+
+// The viscous force V div(tau) the grains read must be the stress's alone, also once the
+// semi-implicit fluid side has set its exchange drag in the fluid. The lattice bed above, with the
+// viscous force on: after the first exchange the fluid moves uniformly through the middle layers
+// (u = u0 / (1 + dt_s k / rho)^n_sub there), where div(2 mu D u) vanishes, so the second exchange's
+// viscous force on those grains is zero up to the walls' layer. Read with the fluid's viscous
+// operator as it stood, it was -V k u: the exchange drag's diagonal k u taken for a stress, 0.63 of
+// the grain's own drag beta u here (k of the first exchange's slip), and for a large grain among small ones
+// many times its drag (the blow-up of the polydisperse reduced cases, docs/coupling_schemes.md).
+TEST(CouplingCfdem, ViscousForceIsTheStressAloneUnderTheSemiImplicitFluidSide) {
+  const int n = 8;
+  const double h = 0.01, L = n * h, r = 0.0045, dt = 2e-5, u0 = 0.05, mu = 0.5;
+  auto prm = dem::test::two_material_params(5e7, 0.3, 2650, 5e8, 0.3, 0.5, 0.5, 0.0, dt);
+  prm.gravity = Vec3{0, 0, 0};
+  prm.track_dissipation = false;
+  std::vector<dem::test::Sphere> g;
+  for (int q = 0; q < n * n * n; ++q) {
+    const int i = q % n, j = (q / n) % n, k = q / (n * n);
+    g.push_back(dem::test::Sphere{Vec3{(i + 0.5) * h, (j + 0.5) * h, (k + 0.5) * h}, Vec3{0, 0, 0},
+                                  Vec3{0, 0, 0}, r, 1e12});  // immovable: held at rest by their mass
+  }
+  dem::DemSolver dem(prm, dem::test::make_grains(g));
+  CouplingParams cp;
+  cp.interval = 50;
+  cp.smoothing.bandwidth = 0.01;
+  cp.virtual_mass = false;
+  cp.viscous_force = true;
+  cp.scheme = CouplingScheme::cfdem;
+  cp.cfdem.fluid = FluidDrag::semi_implicit;
+  CoupledFluid cf(box_fluid(n, L, mu, true, Vec3{0, 0, 0}), cp);
+  cf.fluid().fill_slurry();
+  Kokkos::deep_copy(cf.fluid().velocity(0), u0);
+  cf.start(dem);
+  const double T = cp.interval * dt;
+  for (int e = 0; e < 2; ++e) {
+    for (int s = 0; s < cp.interval; ++s) dem.step();
+    cf.exchange(dem, T);
+  }
+  ASSERT_TRUE(cf.fluid().implicit_drag());  // the second exchange read the fluid with it set
+  HostGrains hg(dem.grains().capacity(), "copy");
+  deep_copy_grains(hg, dem.grains());
+  auto S = Kokkos::create_mirror_view_and_copy(HostSpace(), cf.drag()->view());
+  double worst = 0.0, drag_min = 1e300;
+  int checked = 0;
+  for (int i = 0; i < hg.n_owned; ++i) {
+    const double z = hg.x(i, 2);
+    if (z < 3 * h || z > 5 * h) continue;  // the middle layers, three cells from either wall
+    const Vec3 fv{S(i, DragState::visc), S(i, DragState::visc + 1), S(i, DragState::visc + 2)};
+    const Vec3 fd{S(i, DragState::drag_held), S(i, DragState::drag_held + 1), S(i, DragState::drag_held + 2)};
+    worst = std::max(worst, norm(fv) / norm(fd));
+    drag_min = std::min(drag_min, norm(fd));
+    ++checked;
+  }
+  std::printf(
+      "%d grains in the middle layers: |V div tau| / |beta (u_f - v)| at most %.3e (drag >= %.3e N)\n",
+      checked, worst, drag_min);
+  EXPECT_EQ(checked, 2 * n * n);
+  EXPECT_GT(drag_min, 0.0);  // the fluid still moves through the bed: a drag to compare with
+  // The walls' layer: (nu dt_s / h^2)^3 of u0 in the velocity (the test above), times mu / h^2 in
+  // div tau, about 1e-8 of the drag; the drag's diagonal, if read as a stress, gave 0.63.
+  EXPECT_LT(worst, 1e-6);
 }
