@@ -23,9 +23,9 @@
 namespace {
 
 hdz::Scene load(const std::string& path, const std::vector<std::string>& sets) {
-  hdz::Scene s = path.empty()
-                     ? hdz::Scene::from_string(hdz::default_scene_text(), "default scene (inputs/demo_dry.toml)")
-                     : hdz::Scene::from_file(path);
+  hdz::Scene s = path.empty() ? hdz::Scene::from_string(hdz::default_scene_text(),
+                                                        "default scene (inputs/demo_dry.toml)")
+                              : hdz::Scene::from_file(path);
   for (const auto& kv : sets) {
     auto eq = kv.find('=');
     if (eq == std::string::npos) throw hdz::SceneError("--set " + kv + ": expected KEY=VALUE");

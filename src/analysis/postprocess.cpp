@@ -305,12 +305,11 @@ void AnalysisPost::add_to_headline_block(const AnalysisFrame& f, bool moving, do
   h.transition_resolved = h.zone_inside && resolved;
   // Keep the last block of the highest rank so far: 0 no zone inside the maps, 1 a zone inside
   // them, 2 that zone with its transition resolved.
-  const int rank = (h.zone_inside ? 1 : 0) + (h.transition_resolved ? 1 : 0);
-  if (!headline_.valid || rank >= headline_rank()) headline_ = std::move(h);
+  if (!headline_.valid || rank_of(h) >= rank_of(headline_)) headline_ = std::move(h);
 }
 
-int AnalysisPost::headline_rank() const {
-  return (headline_.zone_inside ? 1 : 0) + (headline_.transition_resolved ? 1 : 0);
+int AnalysisPost::rank_of(const Headline& h) {
+  return (h.zone_inside ? 1 : 0) + (h.transition_resolved ? 1 : 0);
 }
 
 AnalysisFrame AnalysisPost::headline_frame_of(const Headline& h) const {

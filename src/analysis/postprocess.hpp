@@ -144,7 +144,7 @@ class AnalysisPost {
   };
   Headline headline_;  // the last block while moving of the highest rank so far
   AnalysisFrame headline_frame_of(const Headline& h) const;
-  int headline_rank() const;
+  static int rank_of(const Headline& h);
 };
 
 }  // namespace hdz::analysis
