@@ -229,30 +229,59 @@ TEST(CouplingCfdem, MomentumIsExchangedExactlyWithTheExplicitFluidSide) {
 // and z = L the viscous term vanishes for a uniform flow, and each fluid sub-step of dt_s is
 // backward Euler on du/dt = -(k/rho) (u - U_s) with U_s = 0: after the first exchange
 // u = u0 / (1 + dt_s k / rho)^n_sub, k = K_sl / eps = beta / (eps V_c).
-TEST(CouplingCfdem, SemiImplicitFluidSideRelaxesAUniformFlowAsBackwardEuler) {
-  const int n = 8;
-  const double h = 0.01, L = n * h, r = 0.0045, dt = 2e-5, u0 = 0.05, mu = 0.5;
-  auto prm = dem::test::two_material_params(5e7, 0.3, 2650, 5e8, 0.3, 0.5, 0.5, 0.0, dt);
-  prm.gravity = Vec3{0, 0, 0};
-  prm.track_dissipation = false;
-  std::vector<dem::test::Sphere> g;
-  for (int q = 0; q < n * n * n; ++q) {
-    const int i = q % n, j = (q / n) % n, k = q / (n * n);
-    g.push_back(dem::test::Sphere{Vec3{(i + 0.5) * h, (j + 0.5) * h, (k + 0.5) * h}, Vec3{0, 0, 0},
-                                  Vec3{0, 0, 0}, r, 1e12});  // immovable: held at rest by their mass
-  }
-  dem::DemSolver dem(prm, dem::test::make_grains(g));
+namespace {
+// Grains at rest on a lattice, one per cell of a box periodic in x and y (so K_sl and eps are the
+// same in every cell, as in test_bed.cpp), the fluid filling it and moving uniformly at u0 through
+// them, no gravity; the cfdem scheme with the semi-implicit fluid side, started.
+struct LatticeBed {
+  static constexpr int n = 8;
+  static constexpr double h = 0.01, L = n * h, r = 0.0045, dt = 2e-5, u0 = 0.05, mu = 0.5;
   CouplingParams cp;
-  cp.interval = 50;
-  cp.smoothing.bandwidth = 0.01;
-  cp.virtual_mass = false;
-  cp.viscous_force = false;
-  cp.scheme = CouplingScheme::cfdem;
-  cp.cfdem.fluid = FluidDrag::semi_implicit;
-  CoupledFluid cf(box_fluid(n, L, mu, true, Vec3{0, 0, 0}), cp);
-  cf.fluid().fill_slurry();
-  Kokkos::deep_copy(cf.fluid().velocity(0), u0);
-  cf.start(dem);
+  dem::DemSolver dem;
+  CoupledFluid cf;
+
+  static dem::DemParams dem_params() {
+    auto prm = dem::test::two_material_params(5e7, 0.3, 2650, 5e8, 0.3, 0.5, 0.5, 0.0, dt);
+    prm.gravity = Vec3{0, 0, 0};
+    prm.track_dissipation = false;
+    return prm;
+  }
+  static std::vector<dem::test::Sphere> spheres() {
+    std::vector<dem::test::Sphere> g;
+    for (int q = 0; q < n * n * n; ++q) {
+      const int i = q % n, j = (q / n) % n, k = q / (n * n);
+      g.push_back(dem::test::Sphere{Vec3{(i + 0.5) * h, (j + 0.5) * h, (k + 0.5) * h}, Vec3{0, 0, 0},
+                                    Vec3{0, 0, 0}, r, 1e12});  // immovable: held at rest by their mass
+    }
+    return g;
+  }
+  static CouplingParams coupling(bool viscous_force) {
+    CouplingParams c;
+    c.interval = 50;
+    c.smoothing.bandwidth = 0.01;
+    c.virtual_mass = false;
+    c.viscous_force = viscous_force;
+    c.scheme = CouplingScheme::cfdem;
+    c.cfdem.fluid = FluidDrag::semi_implicit;
+    return c;
+  }
+  explicit LatticeBed(bool viscous_force)
+      : cp(coupling(viscous_force)),
+        dem(dem_params(), dem::test::make_grains(spheres())),
+        cf(box_fluid(n, L, mu, true, Vec3{0, 0, 0}), cp) {
+    cf.fluid().fill_slurry();
+    Kokkos::deep_copy(cf.fluid().velocity(0), u0);
+    cf.start(dem);
+  }
+};
+}  // namespace
+
+TEST(CouplingCfdem, SemiImplicitFluidSideRelaxesAUniformFlowAsBackwardEuler) {
+  LatticeBed bed(false);
+  auto& [cp, dem, cf] = bed;
+  constexpr int n = LatticeBed::n;
+  constexpr double h = LatticeBed::h, r = LatticeBed::r, dt = LatticeBed::dt, u0 = LatticeBed::u0,
+                   mu = LatticeBed::mu;
   const double T = cp.interval * dt;
   for (int s = 0; s < cp.interval; ++s) dem.step();
   const auto st = cf.exchange(dem, T);
@@ -288,29 +317,10 @@ TEST(CouplingCfdem, SemiImplicitFluidSideRelaxesAUniformFlowAsBackwardEuler) {
 // the grain's own drag beta u here (k of the first exchange's slip), and for a large grain among small ones
 // many times its drag (the blow-up of the polydisperse reduced cases, docs/coupling_schemes.md).
 TEST(CouplingCfdem, ViscousForceIsTheStressAloneUnderTheSemiImplicitFluidSide) {
-  const int n = 8;
-  const double h = 0.01, L = n * h, r = 0.0045, dt = 2e-5, u0 = 0.05, mu = 0.5;
-  auto prm = dem::test::two_material_params(5e7, 0.3, 2650, 5e8, 0.3, 0.5, 0.5, 0.0, dt);
-  prm.gravity = Vec3{0, 0, 0};
-  prm.track_dissipation = false;
-  std::vector<dem::test::Sphere> g;
-  for (int q = 0; q < n * n * n; ++q) {
-    const int i = q % n, j = (q / n) % n, k = q / (n * n);
-    g.push_back(dem::test::Sphere{Vec3{(i + 0.5) * h, (j + 0.5) * h, (k + 0.5) * h}, Vec3{0, 0, 0},
-                                  Vec3{0, 0, 0}, r, 1e12});  // immovable: held at rest by their mass
-  }
-  dem::DemSolver dem(prm, dem::test::make_grains(g));
-  CouplingParams cp;
-  cp.interval = 50;
-  cp.smoothing.bandwidth = 0.01;
-  cp.virtual_mass = false;
-  cp.viscous_force = true;
-  cp.scheme = CouplingScheme::cfdem;
-  cp.cfdem.fluid = FluidDrag::semi_implicit;
-  CoupledFluid cf(box_fluid(n, L, mu, true, Vec3{0, 0, 0}), cp);
-  cf.fluid().fill_slurry();
-  Kokkos::deep_copy(cf.fluid().velocity(0), u0);
-  cf.start(dem);
+  LatticeBed bed(true);
+  auto& [cp, dem, cf] = bed;
+  constexpr int n = LatticeBed::n;
+  constexpr double h = LatticeBed::h, dt = LatticeBed::dt;
   const double T = cp.interval * dt;
   for (int e = 0; e < 2; ++e) {
     for (int s = 0; s < cp.interval; ++s) dem.step();
