@@ -252,22 +252,25 @@ void AnalysisPost::add_to_headline_block(const AnalysisFrame& f, bool moving, do
   h.t_last = b.t_last;
   h.frames = b.frames;
   h.depth = depth;
-  h.grid = f.grid;
-  h.fabric_dx = f.fabric_dx;
-  h.fabric_cols = f.fabric_cols;
+  AnalysisFrame& mf = h.maps;
+  mf.grid = f.grid;
+  mf.time = b.t_last;
+  mf.normalization = params_.normalization;
+  mf.fabric_dx = f.fabric_dx;
+  mf.fabric_cols = f.fabric_cols;
   auto mean = [&](const std::vector<double>& sum, const std::vector<double>& cnt) {
     std::vector<double> m(n, nan);
     for (std::size_t q = 0; q < n; ++q)
       if (2 * cnt[q] > static_cast<double>(b.frames)) m[q] = sum[q] / cnt[q];
     return m;
   };
-  h.T_s = mean(b.sum_s, b.n_s);
-  h.T_t = mean(b.sum_t, b.n_t);
-  h.T_r = mean(b.sum_r, b.n_r);
-  h.count.resize(n);
-  for (std::size_t q = 0; q < n; ++q) h.count[q] = b.sum_count[q] / b.frames;
-  h.fabric_hist = b.fabric_hist;
-  h.fabric_tensor = b.fabric_tensor;
+  mf.T_s = mean(b.sum_s, b.n_s);
+  mf.T_t = mean(b.sum_t, b.n_t);
+  mf.T_r = mean(b.sum_r, b.n_r);
+  mf.count.resize(n);
+  for (std::size_t q = 0; q < n; ++q) mf.count[q] = b.sum_count[q] / b.frames;
+  mf.fabric_hist = b.fabric_hist;
+  mf.fabric_tensor = b.fabric_tensor;
   h.valid = true;
   const bool all_moving = b.all_moving;
   b.frames = 0;
@@ -313,18 +316,7 @@ int AnalysisPost::rank_of(const Headline& h) {
 }
 
 AnalysisFrame AnalysisPost::headline_frame_of(const Headline& h) const {
-  AnalysisFrame m;
-  m.grid = h.grid;
-  m.time = h.t_last;
-  m.normalization = params_.normalization;
-  m.T_s = h.T_s;
-  m.T_t = h.T_t;
-  m.T_r = h.T_r;
-  m.count = h.count;
-  m.fabric_dx = h.fabric_dx;
-  m.fabric_cols = static_cast<int>(h.fabric_cols);
-  m.fabric_hist = h.fabric_hist;
-  m.fabric_tensor = h.fabric_tensor;
+  AnalysisFrame m = h.maps;
   derive_from_maps(m, h.depth);
   return m;
 }
@@ -447,10 +439,16 @@ void AnalysisPost::state_io(IO& io, Self& p, std::uint64_t version) {
     io.pod(h->valid);
     io.pod(h->zone_inside);
     io.pod(h->transition_resolved);
-    io.pod(h->grid);
-    io.pod(h->fabric_dx);
-    io.pod(h->fabric_cols);
-    for (auto* v : {&h->T_s, &h->T_t, &h->T_r, &h->count, &h->fabric_hist, &h->fabric_tensor}) io.vec(*v);
+    // The mean frame's raw part; its time and normalization follow from t_last and the params.
+    AnalysisFrame& mf = h->maps;
+    io.pod(mf.grid);
+    io.pod(mf.fabric_dx);
+    std::int64_t cols = mf.fabric_cols;
+    io.pod(cols);
+    mf.fabric_cols = static_cast<int>(cols);
+    mf.time = h->t_last;
+    mf.normalization = p.params_.normalization;
+    for (auto* v : {&mf.T_s, &mf.T_t, &mf.T_r, &mf.count, &mf.fabric_hist, &mf.fabric_tensor}) io.vec(*v);
   }
 }
 

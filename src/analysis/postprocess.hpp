@@ -137,10 +137,9 @@ class AnalysisPost {
     double t_first = nan, t_last = nan, depth = nan;
     std::int64_t frames = 0;
     bool valid = false, zone_inside = false, transition_resolved = false;  // the last two: the rank
-    WindowGrid grid;
-    double fabric_dx = 0;
-    std::int64_t fabric_cols = 0;
-    std::vector<double> T_s, T_t, T_r, count, fabric_hist, fabric_tensor;
+    /// The block's raw mean frame: grid, time, normalization, T_s, T_t, T_r, count and the fabric
+    /// sums (the rest is derived from them by headline_frame_of).
+    AnalysisFrame maps;
   };
   Headline headline_;  // the last block while moving of the highest rank so far
   AnalysisFrame headline_frame_of(const Headline& h) const;
