@@ -245,6 +245,10 @@ class FluidSolver {
   /// differences; needs update_edge_viscosity() after the viscosity changed). Returns x.y over
   /// the unknown faces (the CG's p.Ap).
   double apply_viscous(const FaceSet<>& x, const FaceSet<>& y, double dt, double bc);
+  /// The same with the diagonal mass term (rho/dt plus the implicit drag) read from ro_face_,
+  /// which viscous_solve fills once per solve with the values apply_viscous computes per face
+  /// (bit-identical; the mass term was about a tenth of a wet run when formed every iteration).
+  double apply_viscous_cached(const FaceSet<>& x, const FaceSet<>& y, double bc);
   /// The same operator face by face (the reference the two-pass form is tested against).
   void apply_viscous_facewise(const FaceSet<>& x, const FaceSet<>& y, double dt, double bc);
   void update_edge_viscosity();
@@ -287,6 +291,7 @@ class FluidSolver {
   Field3<> kdrag_, kdrag_u_[3];  // the implicit exchange drag (set_implicit_drag)
   bool implicit_drag_ = false;
   FaceSet<> cg_r_, cg_z_, cg_p_, cg_q_, diag_;
+  FaceSet<> ro_face_;       // the viscous step's mass term per unknown face (apply_viscous_cached)
   FaceSet<> visc_inc_;      // u** - u* of the last viscous solve (its warm start)
   double visc_inc_dt_ = 0;  // the step it was made with (0: none yet)
   PoissonMG mg_;

@@ -80,6 +80,7 @@ FluidSolver::FluidSolver(const FluidParams& prm) : prm_(prm) {
     cg_p_.c[d] = Field3<>("hdz::cfd::cg_p_" + s, e0, e1, e2);
     cg_q_.c[d] = Field3<>("hdz::cfd::cg_q_" + s, e0, e1, e2);
     diag_.c[d] = Field3<>("hdz::cfd::cg_diag_" + s, e0, e1, e2);
+    ro_face_.c[d] = Field3<>("hdz::cfd::viscous_mass_term_" + s, e0, e1, e2);
     visc_inc_.c[d] = Field3<>("hdz::cfd::viscous_increment_" + s, e0, e1, e2);
   }
   for (int f = 0; f < 3; ++f) {

@@ -127,7 +127,7 @@ KOKKOS_INLINE_FUNCTION double shifted(const Field3<>& f, int i, int j, int k, in
 template <int D>
 double viscous_apply_dir(const MacGrid& g, const MaskSet& M, const Field3<>& rho, const FaceSet<>& X,
                          const Field3<>& tc, const Field3<>& te1, const Field3<>& te2, const Field3<>& y,
-                         double idt, const Field3<>& kd, const Flag3<>& solid) {
+                         double idt, const Field3<>& kd, const Flag3<>& solid, const Field3<>& roc) {
   constexpr int E1 = (D + 1) % 3, E2 = (D + 2) % 3;
   const Field3<> q = X.c[D];
   const Flag3<> m = M.c[D];
@@ -136,6 +136,7 @@ double viscous_apply_dir(const MacGrid& g, const MaskSet& M, const Field3<>& rho
   const int nD = g.n[D], n1 = g.n[E1], n2 = g.n[E2];
   const double ihD = 1.0 / g.h[D], ih1 = 1.0 / g.h[E1], ih2 = 1.0 / g.h[E2];
   const bool hk = kd.extent(0) > 0;  // the implicit exchange drag (FluidSolver::set_implicit_drag)
+  const bool cached = roc.extent(0) > 0;  // the mass term of each face, formed once per solve
   double xy = 0.0;
   reduce3(
       "hdz::cfd::viscous_apply", face_policy(g, D),
@@ -151,8 +152,9 @@ double viscous_apply_dir(const MacGrid& g, const MaskSet& M, const Field3<>& rho
         if (!f1) div += (shifted<E1>(te1, i, j, k, 1, p1, n1) - te1(i, j, k)) * ih1;
         if (!f2) div += (shifted<E2>(te2, i, j, k, 1, p2, n2) - te2(i, j, k)) * ih2;
         const double xv = q(i, j, k);
-        const double ro = hk ? face_density(g, rho, D, I) * idt + face_fluid_mean(g, solid, kd, D, I)
-                             : face_density(g, rho, D, I) * idt;
+        const double ro = cached ? roc(i, j, k)
+                          : hk   ? face_density(g, rho, D, I) * idt + face_fluid_mean(g, solid, kd, D, I)
+                                 : face_density(g, rho, D, I) * idt;
         const double yv = ro * xv - div;
         y(i, j, k) = yv;
         acc += xv * yv;
@@ -181,12 +183,27 @@ double FluidSolver::apply_viscous(const FaceSet<>& x, const FaceSet<>& y, double
   const double idt = 1.0 / dt;
   const Field3<> kd = implicit_drag_ ? kdrag_ : Field3<>();
   // Families: xy = 0, xz = 1, yz = 2; component D reads the families (D, D+1) and (D, D+2).
+  const Field3<> none;
   return viscous_apply_dir<0>(g, M, rho_, x, tau_cell_[0], tau_edge_[0], tau_edge_[1], y.c[0], idt, kd,
-                              solid_) +
+                              solid_, none) +
          viscous_apply_dir<1>(g, M, rho_, x, tau_cell_[1], tau_edge_[2], tau_edge_[0], y.c[1], idt, kd,
-                              solid_) +
+                              solid_, none) +
          viscous_apply_dir<2>(g, M, rho_, x, tau_cell_[2], tau_edge_[1], tau_edge_[2], y.c[2], idt, kd,
-                              solid_);
+                              solid_, none);
+}
+
+double FluidSolver::apply_viscous_cached(const FaceSet<>& x, const FaceSet<>& y, double bc) {
+  viscous_stresses(x, bc);
+  const MacGrid g = g_;
+  const MaskSet M{{mask_[0], mask_[1], mask_[2]}};
+  const Field3<> kd;
+  const FaceSet<>& R = ro_face_;
+  return viscous_apply_dir<0>(g, M, rho_, x, tau_cell_[0], tau_edge_[0], tau_edge_[1], y.c[0], 0.0, kd,
+                              solid_, R.c[0]) +
+         viscous_apply_dir<1>(g, M, rho_, x, tau_cell_[1], tau_edge_[2], tau_edge_[0], y.c[1], 0.0, kd,
+                              solid_, R.c[1]) +
+         viscous_apply_dir<2>(g, M, rho_, x, tau_cell_[2], tau_edge_[1], tau_edge_[2], y.c[2], 0.0, kd,
+                              solid_, R.c[2]);
 }
 
 void FluidSolver::apply_viscous_facewise(const FaceSet<>& x, const FaceSet<>& y, double dt, double bc) {

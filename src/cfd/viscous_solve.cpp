@@ -35,7 +35,7 @@ struct ViscousCgSystem {
     return fs->face_dot(rs, zs);
   }
   // q = A p and p.q in one pass.
-  double apply() { return fs->apply_viscous(ps, qs, dt, 0.0); }
+  double apply() { return fs->apply_viscous_cached(ps, qs, 0.0); }
   double update(double al) {
     double rr = 0.0, rz_new = 0.0;
     for (int d = 0; d < 3; ++d) {
@@ -121,7 +121,7 @@ void FluidSolver::viscous_solve(double dt) {
   for (int d = 0; d < 3; ++d) {
     const int D = d;
     const Field3<> x = us_.c[d], q = cg_q_.c[d], r = cg_r_.c[d], z = cg_z_.c[d], p = cg_p_.c[d],
-                   dg = diag_.c[d];
+                   dg = diag_.c[d], roc = ro_face_.c[d];
     double s = 0.0;
     reduce3(
         "hdz::cfd::viscous_init", face_policy(g, d),
@@ -140,6 +140,7 @@ void FluidSolver::viscous_solve(double dt) {
             ro += face_fluid_mean(g, solid, kd, D, I);
           }
           acc += b * b;
+          roc(i, j, k) = ro;  // the operator's mass term for the iterations (apply_viscous_cached)
           if (warm) x(i, j, k) = z(i, j, k);
           r(i, j, k) = b - q(i, j, k);
           dg(i, j, k) = viscous_diagonal(g, mu, solid, D, I, ro);
