@@ -282,6 +282,7 @@ class FluidSolver {
   // viscosities, and 1 on the edges whose shear needs no boundary logic (edge families xy, xz, yz).
   Field3<> tau_cell_[3], tau_edge_[3], mu_edge_[3];
   Flag3<> edge_inner_[3];
+  Field3<> shear_edge_[3];  // update_viscosity's edge shear rates, each formed once (not per cell)
   // rho_: the density the momentum's inertia sees (the fluid's, plus the held grains' lam_ in
   // mixture mode); rhof_: the fluid's alone.
   Field3<> alpha_, alpha0_, wy_, rho_, rhof_, lam_, phth_, mu_, gdot_, p_, phi_, div_, eps_;

@@ -91,6 +91,7 @@ FluidSolver::FluidSolver(const FluidParams& prm) : prm_(prm) {
     tau_edge_[f] = Field3<>("hdz::cfd::tau_edge_" + s, x.n[0], x.n[1], x.n[2]);
     mu_edge_[f] = Field3<>("hdz::cfd::mu_edge_" + s, x.n[0], x.n[1], x.n[2]);
     edge_inner_[f] = Flag3<>("hdz::cfd::edge_inner_" + s, x.n[0], x.n[1], x.n[2]);
+    shear_edge_[f] = Field3<>("hdz::cfd::shear_edge_" + s, x.n[0], x.n[1], x.n[2]);
   }
   // Solid blocks: cells whose centre lies inside a box.
   auto hs = Kokkos::create_mirror_view(solid_);

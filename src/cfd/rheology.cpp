@@ -16,6 +16,30 @@ void FluidSolver::update_viscosity() {
   const Flag3<> solid = solid_;
   const HerschelBulkley hb = prm_.slurry;
   const double mu_air = prm_.mu_air;
+  // The shear rate of every edge once (the interior ones by the plain difference, which is what
+  // edge_shear gives there), then each cell the mean square of its four per family: the same
+  // doubles as calling edge_shear from every cell, which formed each edge four times.
+  for (int f = 0; f < 3; ++f) {
+    int d, e, t;
+    edge_axes(f, d, e, t);
+    if (g.flat(d) && g.flat(e)) continue;
+    const Field3<> se = shear_edge_[f];
+    const Flag3<> inner = edge_inner_[f];
+    const Field3<> qd = U.c[d], qe = U.c[e];
+    const double ihd = 1.0 / g.h[d], ihe = 1.0 / g.h[e];
+    const int dx = d == 0, dy = d == 1, dz = d == 2, ex = e == 0, ey = e == 1, ez = e == 2;
+    for3(
+        "hdz::cfd::viscosity_edge_shear", edge_policy(g, f), KOKKOS_LAMBDA(int i, int j, int k) {
+          if (inner(i, j, k)) {
+            se(i, j, k) = (qd(i, j, k) - qd(i - ex, j - ey, k - ez)) * ihe +
+                          (qe(i, j, k) - qe(i - dx, j - dy, k - dz)) * ihd;
+          } else {
+            const int J[3] = {i, j, k};
+            se(i, j, k) = edge_shear(g, U, M, d, e, J, J[d], J[e], 1.0);
+          }
+        });
+  }
+  const Field3<> se0 = shear_edge_[0], se1 = shear_edge_[1], se2 = shear_edge_[2];
   for3(
       "hdz::cfd::viscosity", cell_policy(g), KOKKOS_LAMBDA(int i, int j, int k) {
         if (solid(i, j, k)) {
@@ -34,10 +58,16 @@ void FluidSolver::update_viscosity() {
         for (int d = 0; d < 3; ++d)
           for (int e = d + 1; e < 3; ++e) {
             if (g.flat(d) && g.flat(e)) continue;
+            const Field3<>& se = d == 0 ? (e == 1 ? se0 : se1) : se2;
             double s2 = 0.0;
             for (int p = 0; p <= 1; ++p)
               for (int q = 0; q <= 1; ++q) {
-                const double s = edge_shear(g, U, M, d, e, I, I[d] + p, I[e] + q, 1.0);
+                int K[3] = {i, j, k};
+                K[d] += p;
+                K[e] += q;
+                if (g.periodic[d] && K[d] >= g.n[d]) K[d] -= g.n[d];
+                if (g.periodic[e] && K[e] >= g.n[e]) K[e] -= g.n[e];
+                const double s = se(K[0], K[1], K[2]);
                 s2 += s * s;
               }
             g2 += 0.25 * s2;
