@@ -171,7 +171,7 @@ def run_summary(run):
         "threads": js.get("threads"),
         "status": js.get("status"),
         "config": {
-            "scene": js.get("scene"),
+            "scene": repo_relative(js.get("scene")),
             "scene_hash": js.get("scene_hash"),
             "n_grains": js.get("n_grains"),
             "timestep_s": dt,
@@ -180,6 +180,15 @@ def run_summary(run):
         },
     }
     return out
+
+
+def repo_relative(path):
+    """A scene path inside this repository as a path from its root (a batch passes it absolute)."""
+    if not path or not os.path.isabs(path):
+        return path
+    root = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+    rel = os.path.relpath(path, root)
+    return path if rel.startswith("..") else rel
 
 
 def main():
