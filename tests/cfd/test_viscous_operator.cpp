@@ -15,7 +15,9 @@
 #include <cstdio>
 #include <random>
 #include <string>
+#include <utility>
 
+#include "kernels/cfd/viscous_stress.hpp"
 #include "src/cfd/fluid_solver.hpp"
 
 using namespace hdz::cfd;
@@ -309,4 +311,120 @@ TEST(CfdViscousOperator, TwoPassEqualsFacewiseFullyPeriodicPlane) {
   p.gravity[1] = 0.0;
   p.gravity[2] = 0.0;
   compare(p, 4);
+}
+
+// --- Two speed-ups that must leave every double as it was -------------------------------------
+
+// update_viscosity forms each edge's shear rate once and each cell reads its four per family; the
+// reference here is the per-cell form it replaced: every cell calls edge_shear for its twelve
+// edges. The same doubles are required (EXPECT_EQ), on grids with walls, a solid, the open top, a
+// lid, periodic axes (whose last edge wraps onto the first) and a flat axis.
+void compare_shear_rate(const FluidParams& p, unsigned seed) {
+  FluidSolver s(p);
+  s.fill_slurry();
+  const MacGrid g = s.grid();
+  {
+    std::mt19937 rng(seed);
+    std::uniform_real_distribution<double> u(-1.0, 1.0);
+    for (int d = 0; d < 3; ++d) {
+      auto h = Kokkos::create_mirror_view(s.velocity(d));
+      for (std::size_t i = 0; i < h.extent(0); ++i)
+        for (std::size_t j = 0; j < h.extent(1); ++j)
+          for (std::size_t k = 0; k < h.extent(2); ++k) h(i, j, k) = u(rng);
+      Kokkos::deep_copy(s.velocity(d), h);
+    }
+  }
+  s.update_viscosity();
+  const MaskSet M{{s.face_mask(0), s.face_mask(1), s.face_mask(2)}};
+  FaceSet<> U;
+  for (int d = 0; d < 3; ++d) U.c[d] = std::as_const(s).velocity(d);
+  Field3<> ref("reference_shear_rate", g.n[0], g.n[1], g.n[2]);
+  const Flag3<> solid = s.solid();
+  Kokkos::parallel_for(
+      "test::shear_rate_per_cell",
+      Kokkos::MDRangePolicy<hdz::ExecSpace, Kokkos::Rank<3>>({0, 0, 0}, {g.n[0], g.n[1], g.n[2]}),
+      KOKKOS_LAMBDA(int i, int j, int k) {
+        if (solid(i, j, k)) {
+          ref(i, j, k) = 0.0;
+          return;
+        }
+        const int I[3] = {i, j, k};
+        double g2 = 0.0;
+        for (int d = 0; d < 3; ++d) {
+          const double Ddd = face_gradient(g, U.c[d], M.c[d], d, d, i, j, k, 1.0);
+          g2 += 2.0 * Ddd * Ddd;
+        }
+        for (int d = 0; d < 3; ++d)
+          for (int e = d + 1; e < 3; ++e) {
+            if (g.flat(d) && g.flat(e)) continue;
+            double s2 = 0.0;
+            for (int a = 0; a <= 1; ++a)
+              for (int b = 0; b <= 1; ++b) {
+                const double sh = edge_shear(g, U, M, d, e, I, I[d] + a, I[e] + b, 1.0);
+                s2 += sh * sh;
+              }
+            g2 += 0.25 * s2;
+          }
+        ref(i, j, k) = hdz::math::sqrt(g2);
+      });
+  auto got = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), std::as_const(s).shear_rate());
+  auto want = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), ref);
+  int cells = 0, nonzero = 0;
+  for (int i = 0; i < g.n[0]; ++i)
+    for (int j = 0; j < g.n[1]; ++j)
+      for (int k = 0; k < g.n[2]; ++k) {
+        ++cells;
+        nonzero += want(i, j, k) > 0.0;
+        EXPECT_EQ(got(i, j, k), want(i, j, k)) << "cell " << i << " " << j << " " << k;
+      }
+  EXPECT_GT(nonzero, cells / 2);  // the comparison is not of zeros
+}
+
+TEST(CfdViscosity, EdgeShearFormedOnceGivesTheSameShearRateAsPerCell) {
+  compare_shear_rate(walls_solid_open_top(), 21);
+  compare_shear_rate(lid_periodic_x(), 22);
+  compare_shear_rate(flat_axis(), 23);
+  FluidParams p = lid_periodic_x();  // periodic in x and y: both wraps
+  p.periodic_y = true;
+  compare_shear_rate(p, 24);
+}
+
+// The viscous CG reads the operator's mass term from the values viscous_solve stored in the pass
+// that forms the right-hand side; apply_viscous forms it per face. After a solve, the two applies
+// must give the same doubles. A different step must change the result, so the term is not zero.
+void compare_cached_mass_term(const FluidParams& p, unsigned seed) {
+  FluidSolver s(p);
+  s.fill_slurry();
+  const MacGrid& g = s.grid();
+  FaceSet<> x = make_faces(g, "x"), y1 = make_faces(g, "y1"), y2 = make_faces(g, "y2"),
+            y3 = make_faces(g, "y3");
+  fill_random(s, x, seed);
+  s.update_edge_viscosity();
+  const double dt = 1e-3;
+  s.viscous_solve(dt);
+  for (double bc : {0.0, 1.0}) {
+    s.apply_viscous(x, y1, dt, bc);
+    s.apply_viscous_cached(x, y2, bc);
+    s.apply_viscous(x, y3, 2.0 * dt, bc);
+    double differs = 0.0;
+    for (int d = 0; d < 3; ++d) {
+      auto a = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), y1.c[d]);
+      auto b = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), y2.c[d]);
+      auto c = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), y3.c[d]);
+      for (std::size_t i = 0; i < a.extent(0); ++i)
+        for (std::size_t j = 0; j < a.extent(1); ++j)
+          for (std::size_t k = 0; k < a.extent(2); ++k) {
+            EXPECT_EQ(a(i, j, k), b(i, j, k)) << "bc " << bc << " component " << d << " face " << i << " "
+                                              << j << " " << k;
+            differs = std::max(differs, std::fabs(a(i, j, k) - c(i, j, k)));
+          }
+    }
+    EXPECT_GT(differs, 0.0) << "the mass term should depend on the step";
+  }
+}
+
+TEST(CfdViscousOperator, CachedMassTermGivesTheSameOperator) {
+  compare_cached_mass_term(walls_solid_open_top(), 31);
+  compare_cached_mass_term(lid_periodic_x(), 32);
+  compare_cached_mass_term(flat_axis(), 33);
 }
