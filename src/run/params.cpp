@@ -260,6 +260,7 @@ void resolve_fluid(const Scene& s, const GeometryParams& geo, const GrainParams&
   c.interval = static_cast<int>(s.integer("fluid.coupling_interval"));
   c.smoothing.bandwidth =
       s.is_set("fluid.kernel_width") ? s.real("fluid.kernel_width") : std::max(h, 2 * gr.r_max);
+  c.smoothing.support = s.real("fluid.kernel_support");
   c.smoothing.eps_min = s.real("fluid.eps_min");
   c.virtual_mass = s.boolean("fluid.virtual_mass");
   c.vm_mass_limit = s.real("fluid.vm_mass_limit");
