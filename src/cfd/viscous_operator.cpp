@@ -135,7 +135,7 @@ double viscous_apply_dir(const MacGrid& g, const MaskSet& M, const Field3<>& rho
   const bool pD = g.periodic[D], p1 = g.periodic[E1], p2 = g.periodic[E2];
   const int nD = g.n[D], n1 = g.n[E1], n2 = g.n[E2];
   const double ihD = 1.0 / g.h[D], ih1 = 1.0 / g.h[E1], ih2 = 1.0 / g.h[E2];
-  const bool hk = kd.extent(0) > 0;  // the implicit exchange drag (FluidSolver::set_implicit_drag)
+  const bool hk = kd.extent(0) > 0;       // the implicit exchange drag (FluidSolver::set_implicit_drag)
   const bool cached = roc.extent(0) > 0;  // the mass term of each face, formed once per solve
   double xy = 0.0;
   reduce3(

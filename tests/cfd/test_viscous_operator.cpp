@@ -414,8 +414,8 @@ void compare_cached_mass_term(const FluidParams& p, unsigned seed) {
       for (std::size_t i = 0; i < a.extent(0); ++i)
         for (std::size_t j = 0; j < a.extent(1); ++j)
           for (std::size_t k = 0; k < a.extent(2); ++k) {
-            EXPECT_EQ(a(i, j, k), b(i, j, k)) << "bc " << bc << " component " << d << " face " << i << " "
-                                              << j << " " << k;
+            EXPECT_EQ(a(i, j, k), b(i, j, k))
+                << "bc " << bc << " component " << d << " face " << i << " " << j << " " << k;
             differs = std::max(differs, std::fabs(a(i, j, k) - c(i, j, k)));
           }
     }
