@@ -23,7 +23,6 @@ struct ViscousCgSystem {
   FluidSolver* fs;
   MacGrid g;
   FaceSet<> xs, rs, zs, ps, qs, dgs;
-  double dt;
   bool mgp;
   double rz_update = 0.0;  // r.z of the last update (diagonal preconditioner)
 
@@ -155,7 +154,7 @@ void FluidSolver::viscous_solve(double dt) {
   const double rn = std::sqrt(face_dot(cg_r_, cg_r_));
   // Relative to the larger of |b| and |r0|: a fluid at rest set in motion by a lid has b = 0.
   const double target = prm_.viscous_rtol * std::max(std::sqrt(bnorm2), rn);
-  ViscousCgSystem sys{this, g, us_, cg_r_, cg_z_, cg_p_, cg_q_, diag_, dt, mgp};
+  ViscousCgSystem sys{this, g, us_, cg_r_, cg_z_, cg_p_, cg_q_, diag_, mgp};
   const PcgResult res = pcg(sys, rn, target, prm_.viscous_max_iter);
   stats_.viscous_iterations = res.iterations;
   stats_.viscous_residual = res.residual;
