@@ -101,6 +101,7 @@ void DemSolver::set_grains(const HostGrains& hg) {
   t_scatter_ = Scatter3(t_pair_);
   allocate_dissipation(cap);
   kick_.reset();
+  decomp_.reset();
   list_ = NeighborList();
   step_ = 0;
   last_sort_step_ = 0;
@@ -294,7 +295,16 @@ void DemSolver::neighbour_update() {
   Kokkos::Profiling::pushRegion("hdz::dem::neighbour_update");
   update_wall_mask();
   const double half = 0.5 * params_.skin;
-  if (rebuild_requested_ || max_disp2_ > half * half) rebuild(true);
+  if (decomp_) {
+    // Every rank rebuilds when one must: the ghosts and the migration are collective.
+    const double d2 = decomp_->max_over_ranks(rebuild_requested_ ? 1e300 : max_disp2_);
+    if (d2 > half * half)
+      rebuild_decomposed(true, false);
+    else
+      decomp_->forward(g_);
+  } else if (rebuild_requested_ || max_disp2_ > half * half) {
+    rebuild(true);
+  }
   Kokkos::Profiling::popRegion();
 }
 
@@ -495,10 +505,14 @@ DemCheckpoint DemSolver::save() const {
     c.dissipation_pending[k] = diss_pending_[k];
   }
   c.outflow = outflow_;
+  if (decomp_) c.decomposition = decomp_->save_state();
   return c;
 }
 
-void DemSolver::restore(const DemCheckpoint& c) {
+void DemSolver::restore(const DemCheckpoint& c, std::shared_ptr<Decomposition> d) {
+  if (!c.decomposition.empty() && !d)
+    throw std::runtime_error(
+        "hdz::dem: this checkpoint is of a decomposed run: restore it with its decomposition");
   const int cap = c.grains.capacity();
   g_ = Grains(cap, "hdz::dem::grains");
   g_tmp_ = Grains(cap, "hdz::dem::grains_tmp");
@@ -530,6 +544,11 @@ void DemSolver::restore(const DemCheckpoint& c) {
   }
   outflow_ = c.outflow;
   kick_.reset();
+  decomp_.reset();
+  if (!c.decomposition.empty()) {
+    d->restore_state(c.decomposition);
+    decomp_ = std::move(d);
+  }
   rebuild_requested_ = false;
   max_disp2_ = 0;
   wall_mask_ = 0;

@@ -10,6 +10,7 @@
 
 #include "src/core_base/scatter_reduce.hpp"
 #include "src/dem/contact_list.hpp"
+#include "src/dem/decomposition.hpp"
 #include "src/dem/dem_params.hpp"
 #include "src/dem/grains.hpp"
 #include "src/dem/half_kick.hpp"
@@ -43,6 +44,8 @@ struct DemCheckpoint {
   double dissipated[3] = {0, 0, 0};           ///< normal damping, sliding, rolling [J]
   double dissipation_pending[3] = {0, 0, 0};  ///< counted at the next half kick [J]
   OutflowStats outflow;
+  /// A decomposed domain's state on this rank (Decomposition::save_state); empty otherwise.
+  std::vector<double> decomposition;
 };
 
 class DemSolver {
@@ -84,7 +87,10 @@ class DemSolver {
 
   ContactList contacts() const;
   DemCheckpoint save() const;
-  void restore(const DemCheckpoint& c);
+  /// Resume from c. A checkpoint of a decomposed run needs the same rank's decomposition (the
+  /// same rank count), which takes back its cuts and halo; without one the result is this rank's
+  /// part alone.
+  void restore(const DemCheckpoint& c, std::shared_ptr<Decomposition> d = nullptr);
 
   Grains& grains() { return g_; }
   const Grains& grains() const { return g_; }
@@ -106,11 +112,23 @@ class DemSolver {
   /// Replace the grains (e.g. after a scene edit); rebuilds everything, history lost.
   void set_grains(const HostGrains& grains);
 
+  /// Decompose the domain over ranks (src/dem/decomposition.hpp), before the first step: every
+  /// rank built the same solver on all the grains; each keeps those of its box, takes the ghosts
+  /// of its halo and recomputes the initial forces. The reductions (energies(), momentum(),
+  /// outflow(), n_grains()) are then this rank's; Decomposition::sum_over_ranks sums them. The
+  /// pair reductions (contacts, elastic energy, largest overlap) count a pair that spans two
+  /// ranks on both. Not with a half-kick hook (the coupled run is not decomposed yet).
+  void set_decomposition(std::shared_ptr<Decomposition> d);
+  const Decomposition* decomposition() const { return decomp_.get(); }
+  int n_ghosts() const { return g_.n_ghost; }
+
   // Implementation steps. Public only because nvcc refuses a KOKKOS_LAMBDA inside a private or
   // protected member function; not part of the interface.
   void setup_tables();
   void check_time_step();
   void rebuild(bool allow_sort);
+  void rebuild_decomposed(bool allow_sort, bool initial);
+  void ensure_capacity(int n);
   void apply_order(const IntView<>& old_index, int n_new);  // gather grains + wall history
   void update_wall_mask();
   void take_half_kick();  // the hook's velocity half kick, its dissipation counted
@@ -133,7 +151,8 @@ class DemSolver {
   IntView<> wall_touch_, wall_touch_tmp_;
   IntView<> wall_cand_;  // bit w: wall w within r + skin at the last build
   Kokkos::View<double**, MemSpace> wall_hist_, wall_hist_tmp_;
-  std::shared_ptr<HalfKick> kick_;  // the velocity half kicks, when another component takes them
+  std::shared_ptr<HalfKick> kick_;         // the velocity half kicks, when another component takes them
+  std::shared_ptr<Decomposition> decomp_;  // the ranks, when the domain is decomposed
   Vec3View<> x_ref_;
   Vec3View<> f_pair_, t_pair_;  // scatter targets of the j-side contributions
   using Scatter3 = ScatterOf<Vec3View<>>;

@@ -34,10 +34,11 @@ void bin_grains(const Vec3View<>& x, const ScalarView<>& r, int n, double skin, 
 }
 
 void build_half_list(const Vec3View<>& x, const ScalarView<>& r, int n, double skin, const CellBins& bins,
-                     NeighborList& list, bool with_roll) {
+                     NeighborList& list, bool with_roll, int n_rows) {
   Kokkos::Profiling::pushRegion("hdz::dem::build_half_list");
-  list.n = n;
-  list.offsets = IntView<>("hdz::dem::nlist_offsets", n + 1);
+  if (n_rows < 0 || n_rows > n) n_rows = n;
+  list.n = n_rows;
+  list.offsets = IntView<>("hdz::dem::nlist_offsets", n_rows + 1);
   auto offsets = list.offsets;
   const CellBins cells = bins;
 
@@ -59,17 +60,17 @@ void build_half_list(const Vec3View<>& x, const ScalarView<>& r, int n, double s
   };
   IntView<> none;
   Kokkos::parallel_for(
-      "hdz::dem::nlist_count", Kokkos::RangePolicy<ExecSpace>(0, n),
+      "hdz::dem::nlist_count", Kokkos::RangePolicy<ExecSpace>(0, n_rows),
       KOKKOS_LAMBDA(int i) { offsets(i) = visit(i, false, 0, none); });
   Kokkos::parallel_scan(
-      "hdz::dem::nlist_scan", Kokkos::RangePolicy<ExecSpace>(0, n + 1),
+      "hdz::dem::nlist_scan", Kokkos::RangePolicy<ExecSpace>(0, n_rows + 1),
       KOKKOS_LAMBDA(int i, int& upd, bool fin) {
-        const int c = i < n ? offsets(i) : 0;
+        const int c = i < n_rows ? offsets(i) : 0;
         if (fin) offsets(i) = upd;
         upd += c;
       });
   int total = 0;
-  Kokkos::deep_copy(total, Kokkos::subview(offsets, n));
+  Kokkos::deep_copy(total, Kokkos::subview(offsets, n_rows));
   list.n_slots = total;
   list.neighbors = IntView<>("hdz::dem::nlist_neighbors", total);
   list.shear = Vec3View<>("hdz::dem::nlist_shear", total);
@@ -77,7 +78,7 @@ void build_half_list(const Vec3View<>& x, const ScalarView<>& r, int n, double s
   list.overlap = ScalarView<>("hdz::dem::nlist_overlap", total);
   auto nb = list.neighbors;
   Kokkos::parallel_for(
-      "hdz::dem::nlist_fill", Kokkos::RangePolicy<ExecSpace>(0, n),
+      "hdz::dem::nlist_fill", Kokkos::RangePolicy<ExecSpace>(0, n_rows),
       KOKKOS_LAMBDA(int i) { visit(i, true, offsets(i), nb); });
   Kokkos::Profiling::popRegion();
 }
@@ -103,13 +104,17 @@ void carry_history(const NeighborList& old, const IntView<>& old_index, Neighbor
   Kokkos::parallel_for(
       "hdz::dem::carry_history", Kokkos::RangePolicy<ExecSpace>(0, n), KOKKOS_LAMBDA(int i) {
         const int oi = old_index(i);
+        if (oi < 0) return;
         for (int s = offsets(i); s < offsets(i + 1); ++s) {
           const int oj = old_index(nb(s));
+          if (oj < 0) continue;
           int found = -1;
           double sign = 1.0;
-          for (int q = o_off(oi); q < o_off(oi + 1); ++q)
-            if (o_nb(q) == oj) found = q;
-          if (found < 0) {
+          // Ghosts of the old list (index >= old_n) had no rows.
+          if (oi < old_n)
+            for (int q = o_off(oi); q < o_off(oi + 1); ++q)
+              if (o_nb(q) == oj) found = q;
+          if (found < 0 && oj < old_n) {
             for (int q = o_off(oj); q < o_off(oj + 1); ++q)
               if (o_nb(q) == oi) found = q;
             sign = -1.0;

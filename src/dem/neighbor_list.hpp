@@ -28,13 +28,16 @@ struct NeighborList {
 /// Bin grains [0, n). Deterministic for any thread count.
 void bin_grains(const Vec3View<>& x, const ScalarView<>& r, int n, double skin, CellBins& bins);
 
-/// Build the half list from the bins (history Views allocated and zeroed).
+/// Build the half list from the bins (history Views allocated and zeroed). Rows [0, n_rows) are
+/// listed against every binned grain j > i; with a decomposed domain the grains [n_rows, n) are
+/// the ghosts, which have no rows (n_rows < 0: every grain has a row).
 void build_half_list(const Vec3View<>& x, const ScalarView<>& r, int n, double skin, const CellBins& bins,
-                     NeighborList& list, bool with_roll);
+                     NeighborList& list, bool with_roll, int n_rows = -1);
 
 /// Copy the history of pairs still listed from `old` into `list`. `old_index(i)` is the index
-/// in `old` of the grain now at i (identity when nothing was re-ordered). A pair found as (j, i)
-/// in the old list carries the negated springs (they are defined for i relative to j).
+/// in `old` of the grain now at i (identity when nothing was re-ordered; -1 for a grain that was
+/// not there, which carries nothing). A pair found as (j, i) in the old list carries the negated
+/// springs (they are defined for i relative to j).
 void carry_history(const NeighborList& old, const IntView<>& old_index, NeighborList& list, bool with_roll);
 
 }  // namespace dem
