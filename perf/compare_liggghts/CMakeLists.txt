@@ -1,6 +1,9 @@
 # hdz side of the LIGGGHTS comparison: the dam-break scene of the LIGGGHTS anchor (in.dambreak).
 add_executable(hdz_dambreak hdz_dambreak.cpp)
 target_link_libraries(hdz_dambreak PRIVATE hdz::dem hdz_warnings)
+if(HDZ_ENABLE_MPI)
+  target_link_libraries(hdz_dambreak PRIVATE hdz::parallel)  # decomposed under mpirun
+endif()
 set_target_properties(hdz_dambreak PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/perf)
 # Tiny smoke run (a 10 x 6 x 10 lattice, 200 steps) so the program never rots.
 # The smoke runs check what they compute (perf/check_smoke.cmake): the grain count kept, the
@@ -10,6 +13,19 @@ add_test(NAME hdz_dambreak_smoke
                  "-DCHECKS=grains=600:0;ke=1.730118e-07:1e-5;rke=1.114794e-10:1e-5;contacts=856:0"
                  -P ${CMAKE_SOURCE_DIR}/perf/check_smoke.cmake)
 set_tests_properties(hdz_dambreak_smoke PROPERTIES LABELS perf)
+# The same smoke run decomposed over 2 and 3 ranks: the same energies to 1e-9 and the same counts
+# (the values agree to all 13 digits printed at 1, 2 and 3 ranks and at 1 and 2 threads).
+if(HDZ_ENABLE_MPI)
+  foreach(np 2 3)
+    add_test(NAME hdz_dambreak_smoke_np${np}
+             COMMAND ${CMAKE_COMMAND}
+                     "-DCMD=${MPIEXEC_EXECUTABLE};${MPIEXEC_NUMPROC_FLAG};${np};--oversubscribe;--bind-to;none;$<TARGET_FILE:hdz_dambreak>;--nsettle;100;--nmeasure;100;--lattice;10;6;10"
+                     "-DCHECKS=grains=600:0;ke=1.730117690877e-07:1e-9;rke=1.114793527757e-10:1e-9;contacts=856:0;ranks=${np}:0"
+                     -P ${CMAKE_SOURCE_DIR}/perf/check_smoke.cmake)
+    set_tests_properties(hdz_dambreak_smoke_np${np} PROPERTIES LABELS perf
+                         ENVIRONMENT "OMPI_ALLOW_RUN_AS_ROOT=1;OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1;OMP_NUM_THREADS=1;OMP_PROC_BIND=false")
+  endforeach()
+endif()
 
 # Second comparison: both codes start from one LIGGGHTS data file of a random, moving,
 # polydisperse packing (gen_imported writes it, in.imported and hdz_imported read it).

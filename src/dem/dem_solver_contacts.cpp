@@ -302,9 +302,27 @@ double DemSolver::max_overlap_ratio() const {
 int DemSolver::n_contacts() const {
   auto overlap = list_.overlap;
   int c = 0;
+  if (g_.n_ghost == 0) {
+    Kokkos::parallel_reduce(
+        "hdz::dem::count_contacts", Kokkos::RangePolicy<ExecSpace>(0, list_.n_slots),
+        KOKKOS_LAMBDA(int s, int& a) { a += overlap(s) > 0 ? 1 : 0; }, c);
+    return c;
+  }
+  // Decomposed: a pair with a ghost is listed on both ranks; the one owning the lower id counts it,
+  // so that the sum over the ranks counts every contact once.
+  auto off = list_.offsets;
+  auto nb = list_.neighbors;
+  auto gid = g_.gid;
+  const int n_owned = g_.n_owned;
   Kokkos::parallel_reduce(
-      "hdz::dem::count_contacts", Kokkos::RangePolicy<ExecSpace>(0, list_.n_slots),
-      KOKKOS_LAMBDA(int s, int& a) { a += overlap(s) > 0 ? 1 : 0; }, c);
+      "hdz::dem::count_contacts_decomposed", Kokkos::RangePolicy<ExecSpace>(0, list_.n),
+      KOKKOS_LAMBDA(int i, int& a) {
+        for (int s = off(i); s < off(i + 1); ++s) {
+          const int j = nb(s);
+          if (overlap(s) > 0 && (j < n_owned || gid(i) < gid(j))) ++a;
+        }
+      },
+      c);
   return c;
 }
 

@@ -2,6 +2,7 @@
 #include "src/parallel/mpi_decomposition.hpp"
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <limits>
@@ -13,6 +14,14 @@ namespace hdz {
 namespace parallel {
 
 namespace {
+
+// Adds the seconds of its scope to acc.
+struct ScopedSeconds {
+  explicit ScopedSeconds(double& a) : acc(a), t0(std::chrono::steady_clock::now()) {}
+  ~ScopedSeconds() { acc += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(); }
+  double& acc;
+  std::chrono::steady_clock::time_point t0;
+};
 
 // Every grain field, one double per component (ids and materials are exact as doubles).
 int grain_row_width() {
@@ -169,6 +178,7 @@ void MpiDecomposition::balance(const HostGrains& owned, bool global) {
 std::vector<dem::PairRecord> MpiDecomposition::migrate(dem::HostOwned& owned,
                                                        const std::vector<dem::PairRecord>& pairs,
                                                        std::int64_t step) {
+  const ScopedSeconds timer(rebuild_s_);
   HostGrains& g = owned.grains;
   const int n = g.n_owned;
   const int nc = static_cast<int>(owned.wall_hist.extent(1));
@@ -293,6 +303,7 @@ std::vector<dem::PairRecord> MpiDecomposition::migrate(dem::HostOwned& owned,
 }
 
 HostGrains MpiDecomposition::borders(const HostGrains& owned, double r_max, double skin) {
+  const ScopedSeconds timer(rebuild_s_);
   const double w = 2 * r_max + skin;  // every listed partner of a grain of a slab lies this close to it
   const int n = owned.n_owned;
   std::vector<std::vector<int>> to(size_);
@@ -341,6 +352,7 @@ HostGrains MpiDecomposition::borders(const HostGrains& owned, double r_max, doub
 
 void MpiDecomposition::forward(Grains& g) {
   Kokkos::Profiling::pushRegion("hdz::parallel::forward");
+  const auto t0 = std::chrono::steady_clock::now();
   auto x = g.x;
   auto v = g.v;
   auto w = g.w;
@@ -373,6 +385,8 @@ void MpiDecomposition::forward(Grains& g) {
         }
       });
   Kokkos::fence();
+  forward_s_ += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  ++forward_calls_;
   Kokkos::Profiling::popRegion();
 }
 

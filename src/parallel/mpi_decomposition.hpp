@@ -51,6 +51,11 @@ class MpiDecomposition final : public dem::Decomposition {
   int n_rebalances() const { return n_rebalances_; }
   std::int64_t grains_migrated() const { return migrated_; }  ///< sent by this rank, in all
   int n_ghosts_sent() const { return static_cast<int>(send_idx_host_.size()); }
+  /// Wall seconds spent in forward() (pack, MPI, unpack) and in migrate() + borders().
+  double forward_seconds() const { return forward_s_; }
+  double rebuild_seconds() const { return rebuild_s_; }
+  std::int64_t forward_calls() const { return forward_calls_; }
+  int n_ghosts() const { return n_ghost_; }
   /// One line per rebalance: step, cuts, counts before.
   const std::vector<std::string>& rebalance_log() const { return log_; }
 
@@ -72,6 +77,8 @@ class MpiDecomposition final : public dem::Decomposition {
   IntView<> send_idx_;
   Kokkos::View<double*, MemSpace> sbuf_, rbuf_;
   int n_ghost_ = 0;
+  double forward_s_ = 0, rebuild_s_ = 0;
+  std::int64_t forward_calls_ = 0;
 };
 
 }  // namespace parallel
