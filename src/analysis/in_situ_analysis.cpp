@@ -63,6 +63,7 @@ struct GrainPass {
   IntView<MemSpace> offsets, neighbors;
   ScalarView<MemSpace> overlap;
   int n_rows = 0;
+  int n_local = 0;  // owned grains; neighbours at or past it are ghosts (decomposed domain)
   double x_B = 0, H_B = 0, fdx = 0;
   int ncol = 0;
   // tracers
@@ -173,6 +174,7 @@ struct GrainPass {
       for (int c = offsets(p); c < offsets(p + 1); ++c) {
         if (overlap(c) <= 0) continue;
         const int j = neighbors(c);
+        if (j >= n_local && gid(p) > gid(j)) continue;  // a ghost's pair: its other rank counts it
         const Vec3 d = xi - load3(x, j);
         const double inv = 1.0 / norm(d);
         const double f = rp / (rp + r(j));
@@ -346,6 +348,7 @@ void InSituAnalysis::grain_pass(const Grains& grains, const dem::ContactList* ro
   f.r = grains.r;
   f.m = grains.m;
   f.gid = grains.gid;
+  f.n_local = n;
   f.has_ed = e_diss_.extent(0) >= static_cast<std::size_t>(n) && n > 0;
   f.e_d = f.has_ed ? e_diss_ : ScalarView<MemSpace>();
   f.g_sin = geom_.g * std::sin(th);
@@ -378,6 +381,16 @@ void InSituAnalysis::grain_pass(const Grains& grains, const dem::ContactList* ro
   Kokkos::parallel_reduce("hdz::analysis::grain_pass", Kokkos::RangePolicy<ExecSpace>(0, n), f, sums_);
   if (snapshot) snapshot_fabric(grains, *snapshot);
   Kokkos::Experimental::contribute(acc1_, sv_acc1_);
+  if (ranks_) {
+    // The partial sums of every rank: the scatter array, then the reduction's sums and maxima.
+    reduce_over_ranks(acc1_);
+    std::vector<double> add, top;
+    for (int k = 0; k < f.value_count; ++k) (f.is_max(k) ? top : add).push_back(sums_(k));
+    ranks_->sum(add.data(), static_cast<int>(add.size()));
+    ranks_->max(top.data(), static_cast<int>(top.size()));
+    std::size_t ia = 0, it = 0;
+    for (int k = 0; k < f.value_count; ++k) sums_(k) = f.is_max(k) ? top[it++] : add[ia++];
+  }
   for (int b = 0; b < gauge_bins_; ++b) gauge_top_(b) = sums_(off_top + b);
 
   frame.E_kt = sums_(0);
@@ -385,7 +398,7 @@ void InSituAnalysis::grain_pass(const Grains& grains, const dem::ContactList* ro
   frame.E_p = sums_(2);
   frame.mass = sums_(3);
   frame.n_grains = sums_(4);
-  frame.x_front = n > 0 ? sums_(front_slot) : nan;
+  frame.x_front = sums_(4) > 0 ? sums_(front_slot) : nan;
   frame.tracers.clear();
   for (std::size_t k = 0; k < groups_.size(); ++k) {
     const int o = n_system + n_tracer * static_cast<int>(k);
@@ -471,6 +484,7 @@ void InSituAnalysis::fluctuation_pass(const Grains& grains) {
           }
       });
   Kokkos::Experimental::contribute(acc2_, sv2);
+  if (ranks_) reduce_over_ranks(acc2_);
   Kokkos::Profiling::popRegion();
 }
 
@@ -536,6 +550,12 @@ void InSituAnalysis::collect(AnalysisFrame& frame) {
   const double area = front_dx_ * geom_.W;
   for (int b = 0; b < front_bins_; ++b) frame.front_depth[b] = h1(off_front_ + b) / area;
   Kokkos::Profiling::popRegion();
+}
+
+void InSituAnalysis::reduce_over_ranks(const FlatView& a) const {
+  auto h = Kokkos::create_mirror_view_and_copy(HostSpace(), a);
+  ranks_->sum(h.data(), static_cast<int>(h.extent(0)));
+  Kokkos::deep_copy(a, h);
 }
 
 }  // namespace hdz::analysis

@@ -10,6 +10,7 @@
 #include <Kokkos_Core.hpp>
 
 #include "src/analysis/analysis_types.hpp"
+#include "src/core_base/rank_reduction.hpp"
 #include "src/core_base/scatter_reduce.hpp"
 #include "src/dem/contact_list.hpp"
 #include "src/dem/grains.hpp"
@@ -45,6 +46,10 @@ class InSituAnalysis {
   /// the tracked groups' F^f: in a wet run the held forces plus the drag, which the DEM integrates
   /// in its kicks and does not hold (coupling::DragState::total_fluid_force). An empty View: f_fluid.
   void set_fluid_force(const Vec3View<MemSpace>& f) { ff_total_ = f; }
+  /// On a decomposed domain: each rank passes its owned grains (and its rows, whose ghosts follow
+  /// the owned grains), and the frame is reduced over the ranks, the same frame on every rank.
+  /// A contact with a ghost is counted by the rank that owns its lower id. Null: this rank alone.
+  void set_rank_reduction(const RankReduction* r) { ranks_ = r; }
 
   /// Device kernels on the snapshot; fences, copies the small results to the host and returns.
   /// Reads grains.{x, v, w, r, m, f_fluid, gid} of the owned grains and the contacts.
@@ -73,6 +78,7 @@ class InSituAnalysis {
 
  private:
   using FlatView = Kokkos::View<double*, Kokkos::LayoutRight, MemSpace>;
+  void reduce_over_ranks(const FlatView& a) const;
   using FlatScatter = ScatterOf<FlatView>;
 
   AnalysisGeometry geom_;
@@ -83,6 +89,7 @@ class InSituAnalysis {
   Kokkos::View<int*, MemSpace> tracer_offsets_;       // group g: [offsets(g), offsets(g + 1))
   ScalarView<MemSpace> e_diss_;
   Vec3View<MemSpace> ff_total_;
+  const RankReduction* ranks_ = nullptr;
 
   // Work arrays, allocated once (a call must not allocate on the run loop's critical path).
   // acc1_: pass-1 sums, one flat array so that one scatter serves them all: window moments

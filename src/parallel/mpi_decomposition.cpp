@@ -134,6 +134,11 @@ void MpiDecomposition::sum_over_ranks(double* v, int n) const {
   MPI_Allreduce(in.data(), v, n, MPI_DOUBLE, MPI_SUM, comm_);
 }
 
+void MpiDecomposition::max(double* v, int n) const {
+  std::vector<double> in(v, v + n);
+  MPI_Allreduce(in.data(), v, n, MPI_DOUBLE, MPI_MAX, comm_);
+}
+
 int MpiDecomposition::owner_of(double x) const {
   // The number of inner cuts at or below x.
   const auto it = std::upper_bound(cuts_.begin() + 1, cuts_.end() - 1, x);

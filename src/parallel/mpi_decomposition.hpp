@@ -13,6 +13,7 @@
 #include <string>
 #include <vector>
 
+#include "src/core_base/rank_reduction.hpp"
 #include "src/dem/decomposition.hpp"
 
 namespace hdz {
@@ -30,7 +31,8 @@ struct DecompositionOptions {
   std::vector<double> fixed_cuts;
 };
 
-class MpiDecomposition final : public dem::Decomposition {
+/// Also the ranks' reduction of the analysis (RankReduction: InSituAnalysis::set_rank_reduction).
+class MpiDecomposition final : public dem::Decomposition, public RankReduction {
  public:
   explicit MpiDecomposition(MPI_Comm comm, DecompositionOptions opt = {});
 
@@ -38,6 +40,8 @@ class MpiDecomposition final : public dem::Decomposition {
   int size() const override { return size_; }
   double max_over_ranks(double v) const override;
   void sum_over_ranks(double* v, int n) const override;
+  void sum(double* v, int n) const override { sum_over_ranks(v, n); }
+  void max(double* v, int n) const override;
   std::vector<dem::PairRecord> migrate(dem::HostOwned& owned, const std::vector<dem::PairRecord>& pairs,
                                        std::int64_t step) override;
   HostGrains borders(const HostGrains& owned, double r_max, double skin) override;

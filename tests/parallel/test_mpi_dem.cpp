@@ -13,6 +13,7 @@
 #include <set>
 #include <vector>
 
+#include "src/analysis/in_situ_analysis.hpp"
 #include "src/dem/dem_solver.hpp"
 #include "src/dem/deposition.hpp"
 #include "src/parallel/mpi_decomposition.hpp"
@@ -414,6 +415,76 @@ TEST(DecomposedDem, ResumesFromItsCheckpointBitForBit) {
     EXPECT_THROW(z.restore(bad, std::make_shared<parallel::MpiDecomposition>(MPI_COMM_WORLD, opt)),
                  std::runtime_error);
   }
+}
+
+// The in-situ analysis of a decomposed run (each rank its grains and rows, reduced over the ranks)
+// against the analysis of the whole sample on one rank: the same maps to round-off.
+TEST(DecomposedDem, AnalysisFrameEqualsTheOneRankFrame) {
+  const HostGrains grains = dam_break_grains(3);
+  const DemParams p = dam_break_params();
+  DemSolver ref(p, grains), dist(p, grains);
+  parallel::DecompositionOptions opt;
+  opt.log = false;
+  auto dec = std::make_shared<parallel::MpiDecomposition>(MPI_COMM_WORLD, opt);
+  dist.set_decomposition(dec);
+  ref.run(300);
+  dist.run(300);
+  analysis::AnalysisGeometry geom;
+  geom.x_B = 0.08;
+  geom.H_B = 0.03;
+  geom.W_B = 0.01;
+  geom.W = 0.03;
+  geom.theta_deg = 30;
+  geom.x_gauge = 0.04;
+  analysis::AnalysisParams ap;
+  ap.window = 0.006;
+  ap.map_upstream = 0.08;
+  analysis::InSituAnalysis a1(geom, ap, 0.0), a2(geom, ap, 0.0);
+  a2.set_rank_reduction(dec.get());
+  const analysis::AnalysisFrame f1 = a1.compute(ref.grains(), ref.contacts(), ref.time(), ref.step_count());
+  const analysis::AnalysisFrame f2 =
+      a2.compute(dist.grains(), dist.contacts(), dist.time(), dist.step_count());
+  // Largest difference relative to the largest magnitude of each field; NaNs (empty windows) must match.
+  auto compare = [](const char* name, const std::vector<double>& a, const std::vector<double>& b) {
+    ASSERT_EQ(a.size(), b.size()) << name;
+    double scale = 0, worst = 0;
+    int nan_mismatch = 0, finite = 0;
+    for (std::size_t k = 0; k < a.size(); ++k) {
+      if (std::isnan(a[k]) || std::isnan(b[k])) {
+        nan_mismatch += std::isnan(a[k]) != std::isnan(b[k]);
+        continue;
+      }
+      ++finite;
+      scale = std::max(scale, std::abs(a[k]));
+      worst = std::max(worst, std::abs(a[k] - b[k]));
+    }
+    EXPECT_EQ(nan_mismatch, 0) << name;
+    EXPECT_LE(worst, 1e-9 * scale) << name << ": " << worst << " of " << scale;
+    if (root())
+      std::printf("  %-14s %5d values, largest difference %.2e of %.3e\n", name, finite, worst, scale);
+  };
+  if (root())
+    std::printf("ranks %d: analysis frame at step %lld against one rank\n", n_ranks(), (long long)f1.step);
+  compare("count", f1.count, f2.count);
+  compare("T_s", f1.T_s, f2.T_s);
+  compare("T_t", f1.T_t, f2.T_t);
+  compare("T_r", f1.T_r, f2.T_r);
+  compare("phi", f1.phi, f2.phi);
+  compare("vx", f1.vx, f2.vx);
+  compare("vz", f1.vz, f2.vz);
+  compare("fabric_hist", f1.fabric_hist, f2.fabric_hist);
+  compare("fabric_tensor", f1.fabric_tensor, f2.fabric_tensor);
+  compare("gauge_phi", f1.gauge_phi, f2.gauge_phi);
+  compare("gauge_top", f1.gauge_top, f2.gauge_top);
+  compare("front_depth", f1.front_depth, f2.front_depth);
+  compare("system", {f1.E_kt, f1.E_kr, f1.E_p, f1.mass, f1.n_grains, f1.x_front},
+          {f2.E_kt, f2.E_kr, f2.E_p, f2.mass, f2.n_grains, f2.x_front});
+  double contacts = 0;
+  for (double c : f1.fabric_hist) contacts += c;
+  EXPECT_GT(contacts, 50);  // the fabric does see contacts (spanning ones among them on 2+ ranks)
+  int occupied = 0;
+  for (double c : f1.count) occupied += c >= ap.min_grains;
+  EXPECT_GT(occupied, 20);  // and the map has temperatures
 }
 
 TEST(DecomposedDem, RepeatsItselfBitForBit) {
