@@ -48,11 +48,14 @@ int run(int argc, char** argv, int ranks, int rank) {
   int nsettle = 4000, nmeasure = 4000;
   int lx = 50, ly = 12, lz = 70;  // lattice sc 0.008 origin 0.5 in the 0.4 x 0.1 x 0.56 block
   int sort_interval = 2000;
+  bool overlap = true;  // decomposed: the ghosts' exchange behind the interior contacts
   for (int a = 1; a < argc; ++a) {
     if (!std::strcmp(argv[a], "--nsettle") && a + 1 < argc)
       nsettle = std::atoi(argv[++a]);
     else if (!std::strcmp(argv[a], "--nmeasure") && a + 1 < argc)
       nmeasure = std::atoi(argv[++a]);
+    else if (!std::strcmp(argv[a], "--no-overlap"))
+      overlap = false;
     else if (!std::strcmp(argv[a], "--sort") && a + 1 < argc)
       sort_interval = std::atoi(argv[++a]);
     else if (!std::strcmp(argv[a], "--lattice") && a + 3 < argc) {
@@ -85,6 +88,7 @@ int run(int argc, char** argv, int ranks, int rank) {
   if (ranks > 1) {
     parallel::DecompositionOptions opt;
     opt.log = rank == 0;
+    opt.overlap = overlap;
     dec = std::make_shared<parallel::MpiDecomposition>(MPI_COMM_WORLD, opt);
     s.set_decomposition(dec);
   }
@@ -94,6 +98,7 @@ int run(int argc, char** argv, int ranks, int rank) {
 #if HDZ_ENABLE_MPI
   MPI_Barrier(MPI_COMM_WORLD);
   const double fw0 = dec ? dec->forward_seconds() : 0.0, rb0 = dec ? dec->rebuild_seconds() : 0.0;
+  const double wt0 = dec ? dec->forward_wait_seconds() : 0.0;
 #endif
   const auto t0 = std::chrono::steady_clock::now();
   s.run(nmeasure);
@@ -117,18 +122,20 @@ int run(int argc, char** argv, int ranks, int rank) {
         s.n_rebuilds(), static_cast<int>(sums[3]), ExecSpace::concurrency(), ranks);
 #if HDZ_ENABLE_MPI
   if (dec) {
-    // Per rank: ghosts, owned grains, the forward exchange's and the rebuild exchange's seconds.
-    double mine[4] = {static_cast<double>(dec->n_ghosts()), static_cast<double>(s.n_grains()),
-                      dec->forward_seconds() - fw0, dec->rebuild_seconds() - rb0};
-    std::vector<double> all(4 * static_cast<std::size_t>(ranks));
-    MPI_Gather(mine, 4, MPI_DOUBLE, all.data(), 4, MPI_DOUBLE, 0, MPI_COMM_WORLD);
+    // Per rank: ghosts, owned grains, the seconds of the ghosts' exchange (and of its wait) and of
+    // the rebuild's exchanges.
+    double mine[5] = {static_cast<double>(dec->n_ghosts()), static_cast<double>(s.n_grains()),
+                      dec->forward_seconds() - fw0, dec->rebuild_seconds() - rb0,
+                      dec->forward_wait_seconds() - wt0};
+    std::vector<double> all(5 * static_cast<std::size_t>(ranks));
+    MPI_Gather(mine, 5, MPI_DOUBLE, all.data(), 5, MPI_DOUBLE, 0, MPI_COMM_WORLD);
     if (rank == 0)
       for (int q = 0; q < ranks; ++q)
         std::printf(
-            "hdz rank %d owned %.0f ghosts %.0f forward_share %.4f rebuild_exchange_share %.4f "
-            "forward_bytes_per_step %.0f rebalances %d\n",
-            q, all[4 * q + 1], all[4 * q], all[4 * q + 2] / sec, all[4 * q + 3] / sec, all[4 * q] * 9 * 8.0,
-            dec->n_rebalances());
+            "hdz rank %d owned %.0f ghosts %.0f forward_share %.4f forward_wait_share %.4f "
+            "rebuild_exchange_share %.4f forward_bytes_per_step %.0f rebalances %d overlap %d\n",
+            q, all[5 * q + 1], all[5 * q], all[5 * q + 2] / sec, all[5 * q + 4] / sec, all[5 * q + 3] / sec,
+            all[5 * q] * 9 * 8.0, dec->n_rebalances(), overlap ? 1 : 0);
   }
 #endif
   return 0;

@@ -54,8 +54,21 @@ class Decomposition {
   /// who sends what for forward(). r_max and skin fix the halo width.
   virtual HostGrains borders(const HostGrains& owned, double r_max, double skin) = 0;
   /// Between rebuilds: the ghosts' positions, velocities and spins from their owners
-  /// (entries [n_owned, n_owned + n_ghost) of g).
-  virtual void forward(Grains& g) = 0;
+  /// (entries [n_owned, n_owned + n_ghost) of g), in two halves: forward_begin posts the
+  /// exchange, forward_end completes it and writes the ghosts. DemSolver computes the interior
+  /// grains' contacts in between (they have no ghost partner), hiding the messages.
+  virtual void forward_begin(Grains& g) = 0;
+  virtual void forward_end(Grains& g) = 0;
+  /// Between forward_begin and forward_end: let the messages advance (MPI progresses only when it
+  /// is called; DemSolver calls this between chunks of the interior rows).
+  virtual void forward_progress() {}
+  void forward(Grains& g) {
+    forward_begin(g);
+    forward_end(g);
+  }
+  /// The x range [lo, hi) whose owned grains can have no ghost partner: this rank's slab less the
+  /// halo width 2 r_max + skin on each side (lo >= hi: none).
+  virtual void interior(double r_max, double skin, double& lo, double& hi) const = 0;
   /// What a checkpoint keeps of the decomposition (the cuts, the halo's send plan), so that a run
   /// on the same rank count resumes bit for bit; restore_state takes it back.
   virtual std::vector<double> save_state() const = 0;

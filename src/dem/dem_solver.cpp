@@ -102,6 +102,8 @@ void DemSolver::set_grains(const HostGrains& hg) {
   allocate_dissipation(cap);
   kick_.reset();
   decomp_.reset();
+  n_interior_ = -1;
+  forward_pending_ = false;
   list_ = NeighborList();
   step_ = 0;
   last_sort_step_ = 0;
@@ -300,8 +302,10 @@ void DemSolver::neighbour_update() {
     const double d2 = decomp_->max_over_ranks(rebuild_requested_ ? 1e300 : max_disp2_);
     if (d2 > half * half)
       rebuild_decomposed(true, false);
-    else
-      decomp_->forward(g_);
+    else {
+      decomp_->forward_begin(g_);  // completed in compute_forces, after the interior rows
+      forward_pending_ = true;
+    }
   } else if (rebuild_requested_ || max_disp2_ > half * half) {
     rebuild(true);
   }
@@ -505,7 +509,10 @@ DemCheckpoint DemSolver::save() const {
     c.dissipation_pending[k] = diss_pending_[k];
   }
   c.outflow = outflow_;
-  if (decomp_) c.decomposition = decomp_->save_state();
+  if (decomp_) {
+    c.decomposition = decomp_->save_state();
+    c.n_interior = n_interior_;
+  }
   return c;
 }
 
@@ -545,9 +552,12 @@ void DemSolver::restore(const DemCheckpoint& c, std::shared_ptr<Decomposition> d
   outflow_ = c.outflow;
   kick_.reset();
   decomp_.reset();
+  n_interior_ = -1;
+  forward_pending_ = false;
   if (!c.decomposition.empty()) {
     d->restore_state(c.decomposition);
     decomp_ = std::move(d);
+    n_interior_ = c.n_interior;
   }
   rebuild_requested_ = false;
   max_disp2_ = 0;

@@ -46,6 +46,7 @@ struct DemCheckpoint {
   OutflowStats outflow;
   /// A decomposed domain's state on this rank (Decomposition::save_state); empty otherwise.
   std::vector<double> decomposition;
+  int n_interior = -1;  ///< decomposed: the owned grains without a ghost partner come first
 };
 
 class DemSolver {
@@ -153,6 +154,8 @@ class DemSolver {
   Kokkos::View<double**, MemSpace> wall_hist_, wall_hist_tmp_;
   std::shared_ptr<HalfKick> kick_;         // the velocity half kicks, when another component takes them
   std::shared_ptr<Decomposition> decomp_;  // the ranks, when the domain is decomposed
+  int n_interior_ = -1;                    // decomposed: owned grains [0, n_interior_) have no ghost partner
+  bool forward_pending_ = false;           // the ghosts' exchange is posted, not yet completed
   Vec3View<> x_ref_;
   Vec3View<> f_pair_, t_pair_;  // scatter targets of the j-side contributions
   using Scatter3 = ScatterOf<Vec3View<>>;

@@ -66,146 +66,173 @@ void DemSolver::contact_kernel(bool update_history) {
   auto dfv = diss_force_;
   auto dsc = diss_scatter_;
   if (exact) diss_scatter_.reset();
+  auto row = KOKKOS_LAMBDA(int i, Sum3& acc) {
+    auto fa = fs.access();
+    auto ta = ts.access();
+    double Di[12] = {0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0};  // i's rate-dissipative forces
+    const Vec3 xi = load3(x, i);
+    const Vec3 vi = load3(v, i);
+    const Vec3 wi = load3(w, i);
+    const double ri = r(i), mi = m(i);
+    const int mati = mat(i);
+    Vec3 Fi = mi * g + load3(ff, i);
+    Vec3 Ti{};
+    int touch = wt(i);
+    // Walls: the same law with j of infinite radius and mass, at rest. Only the walls
+    // within r + skin at the last list build can be touched (wall neighbour list).
+    const std::uint32_t cand = static_cast<std::uint32_t>(wc(i)) & mask;
+    walk(
+        i, cand,
+        [&](int s, int j) HDZ_INLINE_LAMBDA {
+          const Vec3 d = xi - load3(x, j);
+          const double rj = r(j);
+          const double radsum = ri + rj;
+          const double rsq = dot(d, d);
+          if (rsq >= radsum * radsum) {
+            // Out of touch: the springs of this pair start afresh at the next contact.
+            if (update_history && overlap(s) != 0.0) {
+              overlap(s) = 0.0;
+              store3(shear, s, Vec3{});
+              if (with_roll) store3(roll, s, Vec3{});
+            }
+            return;
+          }
+          const double rr = math::sqrt(rsq);
+          const double mj = m(j);
+          ContactState st;
+          st.en = (1.0 / rr) * d;
+          st.delta = radsum - rr;
+          st.reff = ri * rj / radsum;
+          st.meff = mi * mj / (mi + mj);
+          st.ri = ri;
+          st.rj = rj;
+          st.vi = vi;
+          st.vj = load3(v, j);
+          st.wi = wi;
+          st.wj = load3(w, j);
+          Vec3 sh = load3(shear, s);
+          Vec3 ro = with_roll ? load3(roll, s) : Vec3{};
+          const ContactResult c = hertz_mindlin(coeff(mati, mat(j)), st, dt, rolling, sh, ro);
+          // The overlap is the touch flag and the contact export (also at setup, so that the
+          // first contact snapshot and elastic energy see the initial contacts).
+          overlap(s) = st.delta;
+          if (update_history) {
+            store3(shear, s, sh);
+            if (with_roll) store3(roll, s, ro);
+          }
+          if (half_step) {
+            acc.v[0] += c.diss.normal;
+            acc.v[1] += c.diss.sliding;
+            acc.v[2] += c.diss.rolling;
+          }
+          if (exact) {
+            // Rate forces to the work count (i and j sides); spring cut-backs counted here.
+            acc.v[1] += c.cap.sliding;
+            acc.v[2] += c.cap.rolling;
+            const Vec3 fnd = c.fn_damp * st.en;
+            const Vec3 ent = cross(st.en, c.ft_damp);
+            const double dj[12] = {-fnd.x,       -fnd.y,       -fnd.z,      -c.ft_damp.x,
+                                   -c.ft_damp.y, -c.ft_damp.z, -rj * ent.x, -rj * ent.y,
+                                   -rj * ent.z,  -c.m_rate.x,  -c.m_rate.y, -c.m_rate.z};
+            const double di[12] = {fnd.x,       fnd.y,       fnd.z,       c.ft_damp.x,
+                                   c.ft_damp.y, c.ft_damp.z, -ri * ent.x, -ri * ent.y,
+                                   -ri * ent.z, c.m_rate.x,  c.m_rate.y,  c.m_rate.z};
+            auto da = dsc.access();
+            for (int k = 0; k < 12; ++k) {
+              Di[k] += di[k];
+              da(j, k) += dj[k];
+            }
+          }
+          Fi = Fi + c.F;
+          Ti = Ti + c.Ti;
+          fa(j, 0) -= c.F.x;
+          fa(j, 1) -= c.F.y;
+          fa(j, 2) -= c.F.z;
+          ta(j, 0) += c.Tj.x;
+          ta(j, 1) += c.Tj.y;
+          ta(j, 2) += c.Tj.z;
+        },
+        [&](int q) HDZ_INLINE_LAMBDA {
+          Vec3 en;
+          const double delta = wall_overlap(walls(q), xi, ri, en);
+          if (delta <= 0.0) {
+            if (update_history && ((touch >> q) & 1)) {
+              wh.clear(i, q);
+              touch &= ~(1 << q);
+            }
+            return;
+          }
+          ContactState st;
+          st.en = en;
+          st.delta = delta;
+          st.reff = ri;
+          st.meff = mi;
+          st.ri = ri;
+          st.rj = 0.0;
+          st.vi = vi;
+          st.vj = Vec3{};
+          st.wi = wi;
+          st.wj = Vec3{};
+          Vec3 sh = wh.shear(i, q);
+          Vec3 ro = wh.roll(i, q);
+          const ContactResult c = hertz_mindlin(coeff(mati, wall_mat(q)), st, dt, rolling, sh, ro);
+          if (update_history) wh.store(i, q, sh, ro);
+          if (half_step) {
+            acc.v[0] += c.diss.normal;
+            acc.v[1] += c.diss.sliding;
+            acc.v[2] += c.diss.rolling;
+          }
+          if (exact) {
+            acc.v[1] += c.cap.sliding;
+            acc.v[2] += c.cap.rolling;
+            const Vec3 fnd = c.fn_damp * en;
+            const Vec3 ent = cross(en, c.ft_damp);
+            const double di[12] = {fnd.x,       fnd.y,       fnd.z,       c.ft_damp.x,
+                                   c.ft_damp.y, c.ft_damp.z, -ri * ent.x, -ri * ent.y,
+                                   -ri * ent.z, c.m_rate.x,  c.m_rate.y,  c.m_rate.z};
+            for (int k = 0; k < 12; ++k) Di[k] += di[k];
+          }
+          touch |= (1 << q);
+          Fi = Fi + c.F;
+          Ti = Ti + c.Ti;
+        });
+    wt(i) = touch;
+    store3(f, i, Fi);
+    store3(t, i, Ti);
+    if (exact)
+      for (int k = 0; k < 12; ++k) dfv(i, k) = Di[k];
+  };
+  // Decomposed: the interior rows (no ghost partner) while the ghosts' exchange travels, then the
+  // boundary rows. Undecomposed, one launch over every row.
+  const int n_own = g_.n_owned;
+  const int n_int = decomp_ && n_interior_ >= 0 && n_interior_ <= n_own ? n_interior_ : n_own;
   Sum3 diss;
-  Kokkos::parallel_reduce(
-      "hdz::dem::contact_forces", Kokkos::RangePolicy<ExecSpace>(0, g_.n_owned),
-      KOKKOS_LAMBDA(int i, Sum3& acc) {
-        auto fa = fs.access();
-        auto ta = ts.access();
-        double Di[12] = {0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0};  // i's rate-dissipative forces
-        const Vec3 xi = load3(x, i);
-        const Vec3 vi = load3(v, i);
-        const Vec3 wi = load3(w, i);
-        const double ri = r(i), mi = m(i);
-        const int mati = mat(i);
-        Vec3 Fi = mi * g + load3(ff, i);
-        Vec3 Ti{};
-        int touch = wt(i);
-        // Walls: the same law with j of infinite radius and mass, at rest. Only the walls
-        // within r + skin at the last list build can be touched (wall neighbour list).
-        const std::uint32_t cand = static_cast<std::uint32_t>(wc(i)) & mask;
-        walk(
-            i, cand,
-            [&](int s, int j) HDZ_INLINE_LAMBDA {
-              const Vec3 d = xi - load3(x, j);
-              const double rj = r(j);
-              const double radsum = ri + rj;
-              const double rsq = dot(d, d);
-              if (rsq >= radsum * radsum) {
-                // Out of touch: the springs of this pair start afresh at the next contact.
-                if (update_history && overlap(s) != 0.0) {
-                  overlap(s) = 0.0;
-                  store3(shear, s, Vec3{});
-                  if (with_roll) store3(roll, s, Vec3{});
-                }
-                return;
-              }
-              const double rr = math::sqrt(rsq);
-              const double mj = m(j);
-              ContactState st;
-              st.en = (1.0 / rr) * d;
-              st.delta = radsum - rr;
-              st.reff = ri * rj / radsum;
-              st.meff = mi * mj / (mi + mj);
-              st.ri = ri;
-              st.rj = rj;
-              st.vi = vi;
-              st.vj = load3(v, j);
-              st.wi = wi;
-              st.wj = load3(w, j);
-              Vec3 sh = load3(shear, s);
-              Vec3 ro = with_roll ? load3(roll, s) : Vec3{};
-              const ContactResult c = hertz_mindlin(coeff(mati, mat(j)), st, dt, rolling, sh, ro);
-              // The overlap is the touch flag and the contact export (also at setup, so that the
-              // first contact snapshot and elastic energy see the initial contacts).
-              overlap(s) = st.delta;
-              if (update_history) {
-                store3(shear, s, sh);
-                if (with_roll) store3(roll, s, ro);
-              }
-              if (half_step) {
-                acc.v[0] += c.diss.normal;
-                acc.v[1] += c.diss.sliding;
-                acc.v[2] += c.diss.rolling;
-              }
-              if (exact) {
-                // Rate forces to the work count (i and j sides); spring cut-backs counted here.
-                acc.v[1] += c.cap.sliding;
-                acc.v[2] += c.cap.rolling;
-                const Vec3 fnd = c.fn_damp * st.en;
-                const Vec3 ent = cross(st.en, c.ft_damp);
-                const double dj[12] = {-fnd.x,       -fnd.y,       -fnd.z,      -c.ft_damp.x,
-                                       -c.ft_damp.y, -c.ft_damp.z, -rj * ent.x, -rj * ent.y,
-                                       -rj * ent.z,  -c.m_rate.x,  -c.m_rate.y, -c.m_rate.z};
-                const double di[12] = {fnd.x,       fnd.y,       fnd.z,       c.ft_damp.x,
-                                       c.ft_damp.y, c.ft_damp.z, -ri * ent.x, -ri * ent.y,
-                                       -ri * ent.z, c.m_rate.x,  c.m_rate.y,  c.m_rate.z};
-                auto da = dsc.access();
-                for (int k = 0; k < 12; ++k) {
-                  Di[k] += di[k];
-                  da(j, k) += dj[k];
-                }
-              }
-              Fi = Fi + c.F;
-              Ti = Ti + c.Ti;
-              fa(j, 0) -= c.F.x;
-              fa(j, 1) -= c.F.y;
-              fa(j, 2) -= c.F.z;
-              ta(j, 0) += c.Tj.x;
-              ta(j, 1) += c.Tj.y;
-              ta(j, 2) += c.Tj.z;
-            },
-            [&](int q) HDZ_INLINE_LAMBDA {
-              Vec3 en;
-              const double delta = wall_overlap(walls(q), xi, ri, en);
-              if (delta <= 0.0) {
-                if (update_history && ((touch >> q) & 1)) {
-                  wh.clear(i, q);
-                  touch &= ~(1 << q);
-                }
-                return;
-              }
-              ContactState st;
-              st.en = en;
-              st.delta = delta;
-              st.reff = ri;
-              st.meff = mi;
-              st.ri = ri;
-              st.rj = 0.0;
-              st.vi = vi;
-              st.vj = Vec3{};
-              st.wi = wi;
-              st.wj = Vec3{};
-              Vec3 sh = wh.shear(i, q);
-              Vec3 ro = wh.roll(i, q);
-              const ContactResult c = hertz_mindlin(coeff(mati, wall_mat(q)), st, dt, rolling, sh, ro);
-              if (update_history) wh.store(i, q, sh, ro);
-              if (half_step) {
-                acc.v[0] += c.diss.normal;
-                acc.v[1] += c.diss.sliding;
-                acc.v[2] += c.diss.rolling;
-              }
-              if (exact) {
-                acc.v[1] += c.cap.sliding;
-                acc.v[2] += c.cap.rolling;
-                const Vec3 fnd = c.fn_damp * en;
-                const Vec3 ent = cross(en, c.ft_damp);
-                const double di[12] = {fnd.x,       fnd.y,       fnd.z,       c.ft_damp.x,
-                                       c.ft_damp.y, c.ft_damp.z, -ri * ent.x, -ri * ent.y,
-                                       -ri * ent.z, c.m_rate.x,  c.m_rate.y,  c.m_rate.z};
-                for (int k = 0; k < 12; ++k) Di[k] += di[k];
-              }
-              touch |= (1 << q);
-              Fi = Fi + c.F;
-              Ti = Ti + c.Ti;
-            });
-        wt(i) = touch;
-        store3(f, i, Fi);
-        store3(t, i, Ti);
-        if (exact)
-          for (int k = 0; k < 12; ++k) dfv(i, k) = Di[k];
-      },
-      Kokkos::Sum<Sum3>(diss));
+  if (!forward_pending_) {
+    Kokkos::parallel_reduce("hdz::dem::contact_forces", Kokkos::RangePolicy<ExecSpace>(0, n_int), row,
+                            Kokkos::Sum<Sum3>(diss));
+  } else {
+    // The interior in chunks, the messages advanced between them.
+    constexpr int chunks = 4;
+    for (int c = 0; c < chunks; ++c) {
+      const int b = static_cast<int>(static_cast<long long>(n_int) * c / chunks);
+      const int e = static_cast<int>(static_cast<long long>(n_int) * (c + 1) / chunks);
+      Sum3 part;
+      Kokkos::parallel_reduce("hdz::dem::contact_forces", Kokkos::RangePolicy<ExecSpace>(b, e), row,
+                              Kokkos::Sum<Sum3>(part));
+      for (int k = 0; k < 3; ++k) diss.v[k] += part.v[k];
+      decomp_->forward_progress();
+    }
+  }
+  if (forward_pending_) {
+    decomp_->forward_end(g_);
+    forward_pending_ = false;
+  }
+  if (n_int < n_own) {
+    Sum3 rest;
+    Kokkos::parallel_reduce("hdz::dem::contact_forces_boundary", Kokkos::RangePolicy<ExecSpace>(n_int, n_own),
+                            row, Kokkos::Sum<Sum3>(rest));
+    for (int k = 0; k < 3; ++k) diss.v[k] += rest.v[k];
+  }
   // j-side contributions, summed per thread copy in a fixed order (deterministic).
   Kokkos::Experimental::contribute(f, f_scatter_);
   Kokkos::Experimental::contribute(t, t_scatter_);

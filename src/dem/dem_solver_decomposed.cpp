@@ -190,6 +190,15 @@ void DemSolver::rebuild_decomposed(bool allow_sort, bool initial) {
   g_.n_owned = n_own;
   g_.n_ghost = 0;
 
+  double r_max = 0;
+  {
+    auto r = g_.r;
+    Kokkos::parallel_reduce(
+        "hdz::dem::rmax_owned", Kokkos::RangePolicy<ExecSpace>(0, n_own),
+        KOKKOS_LAMBDA(int i, double& m) { m = math::fmax(m, r(i)); }, Kokkos::Max<double>(r_max));
+    r_max = decomp_->max_over_ranks(r_max);
+  }
+
   // 4. Periodic re-sort of the owned grains into cell order.
   if (allow_sort && params_.sort_interval > 0 && step_ - last_sort_step_ >= params_.sort_interval) {
     bin_grains(g_.x, g_.r, n_own, params_.skin, bins_);
@@ -199,15 +208,31 @@ void DemSolver::rebuild_decomposed(bool allow_sort, bool initial) {
     last_sort_step_ = step_;
   }
 
-  // 5. The halo: ghosts from the other ranks, appended.
-  double r_max = 0;
+  // 4b. The interior grains (farther than the halo width from the cuts: no ghost can be their
+  //     partner) first, the boundary grains after, each in their order: the contact kernel
+  //     computes the interior while the ghosts' exchange travels.
   {
-    auto r = g_.r;
+    double lo = 0, hi = 0;
+    decomp_->interior(r_max, params_.skin, lo, hi);
+    auto x = g_.x;
+    IntView<> perm("hdz::dem::interior_first", n_own);
+    int n_int = 0;
     Kokkos::parallel_reduce(
-        "hdz::dem::rmax_owned", Kokkos::RangePolicy<ExecSpace>(0, n_own),
-        KOKKOS_LAMBDA(int i, double& m) { m = math::fmax(m, r(i)); }, Kokkos::Max<double>(r_max));
-    r_max = decomp_->max_over_ranks(r_max);
+        "hdz::dem::count_interior", Kokkos::RangePolicy<ExecSpace>(0, n_own),
+        KOKKOS_LAMBDA(int i, int& c) { c += x(i, 0) >= lo && x(i, 0) < hi ? 1 : 0; }, n_int);
+    Kokkos::parallel_scan(
+        "hdz::dem::interior_first", Kokkos::RangePolicy<ExecSpace>(0, n_own),
+        KOKKOS_LAMBDA(int i, int& upd, bool fin) {
+          const bool in = x(i, 0) >= lo && x(i, 0) < hi;
+          // upd counts the interior grains before i; i - upd the boundary ones.
+          if (fin) perm(in ? upd : n_int + (i - upd)) = i;
+          if (in) ++upd;
+        });
+    if (n_int > 0 && n_int < n_own) apply_order(perm, n_own);
+    n_interior_ = n_int;
   }
+
+  // 5. The halo: ghosts from the other ranks, appended.
   const HostGrains owned_now = grains_to_host(g_, 0, n_own);
   const HostGrains ghosts = decomp_->borders(owned_now, r_max, params_.skin);
   const int n_ghost = ghosts.n_owned;

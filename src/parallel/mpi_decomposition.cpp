@@ -355,15 +355,25 @@ HostGrains MpiDecomposition::borders(const HostGrains& owned, double r_max, doub
   return ghosts;
 }
 
-void MpiDecomposition::forward(Grains& g) {
-  Kokkos::Profiling::pushRegion("hdz::parallel::forward");
+void MpiDecomposition::interior(double r_max, double skin, double& lo, double& hi) const {
+  const double w = 2 * r_max + skin;
+  lo = cuts_[rank_] + w;  // -inf + w = -inf
+  hi = cuts_[rank_ + 1] - w;
+}
+
+// The ghosts' exchange, point to point with the ranks that send or receive any: the receives and
+// sends are posted in forward_begin and completed in forward_end, so that the interior contacts
+// are computed while the messages travel (as far as the MPI library progresses them without being
+// called: Open MPI's shared-memory transport copies a message up to its eager limit at the send).
+// With DecompositionOptions::overlap false, forward_begin completes the exchange itself.
+void MpiDecomposition::forward_begin(Grains& g) {
+  Kokkos::Profiling::pushRegion("hdz::parallel::forward_begin");
   const auto t0 = std::chrono::steady_clock::now();
   auto x = g.x;
   auto v = g.v;
   auto w = g.w;
   auto idx = send_idx_;
   auto sb = sbuf_;
-  auto rb = rbuf_;
   const int ns = static_cast<int>(send_idx_.extent(0));
   Kokkos::parallel_for(
       "hdz::parallel::pack_forward", Kokkos::RangePolicy<ExecSpace>(0, ns), KOKKOS_LAMBDA(int k) {
@@ -374,11 +384,52 @@ void MpiDecomposition::forward(Grains& g) {
           sb(9 * k + 6 + d) = w(i, d);
         }
       });
-  auto sh = Kokkos::create_mirror_view_and_copy(HostSpace(), sb);
-  auto rh = Kokkos::create_mirror_view(rb);
-  MPI_Alltoallv(sh.data(), send_counts_.data(), send_displs_.data(), MPI_DOUBLE, rh.data(),
-                recv_counts_.data(), recv_displs_.data(), MPI_DOUBLE, comm_);
-  Kokkos::deep_copy(rb, rh);
+  sbuf_host_ = Kokkos::create_mirror_view_and_copy(HostSpace(), sb);
+  rbuf_host_ = Kokkos::create_mirror_view(rbuf_);
+  requests_.clear();
+  for (int q = 0; q < size_; ++q)
+    if (recv_counts_[q] > 0) {
+      requests_.emplace_back();
+      MPI_Irecv(rbuf_host_.data() + recv_displs_[q], recv_counts_[q], MPI_DOUBLE, q, 17, comm_,
+                &requests_.back());
+    }
+  for (int q = 0; q < size_; ++q)
+    if (send_counts_[q] > 0) {
+      requests_.emplace_back();
+      MPI_Isend(sbuf_host_.data() + send_displs_[q], send_counts_[q], MPI_DOUBLE, q, 17, comm_,
+                &requests_.back());
+    }
+  in_flight_ = true;
+  forward_s_ += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  Kokkos::Profiling::popRegion();
+  if (!opt_.overlap) forward_end(g);
+}
+
+void MpiDecomposition::forward_progress() {
+  if (requests_.empty()) return;
+  const auto t0 = std::chrono::steady_clock::now();
+  int done = 0;
+  MPI_Testall(static_cast<int>(requests_.size()), requests_.data(), &done, MPI_STATUSES_IGNORE);
+  forward_s_ += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+}
+
+void MpiDecomposition::forward_end(Grains& g) {
+  if (!in_flight_) return;  // completed already (overlap off)
+  in_flight_ = false;
+  if (requests_.empty() && n_ghost_ == 0) {
+    ++forward_calls_;
+    return;
+  }
+  Kokkos::Profiling::pushRegion("hdz::parallel::forward_end");
+  const auto t0 = std::chrono::steady_clock::now();
+  MPI_Waitall(static_cast<int>(requests_.size()), requests_.data(), MPI_STATUSES_IGNORE);
+  requests_.clear();
+  const auto t1 = std::chrono::steady_clock::now();
+  auto rb = rbuf_;
+  Kokkos::deep_copy(rb, rbuf_host_);
+  auto x = g.x;
+  auto v = g.v;
+  auto w = g.w;
   const int off = g.n_owned;
   Kokkos::parallel_for(
       "hdz::parallel::unpack_forward", Kokkos::RangePolicy<ExecSpace>(0, n_ghost_), KOKKOS_LAMBDA(int k) {
@@ -390,7 +441,9 @@ void MpiDecomposition::forward(Grains& g) {
         }
       });
   Kokkos::fence();
-  forward_s_ += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  const auto t2 = std::chrono::steady_clock::now();
+  wait_s_ += std::chrono::duration<double>(t1 - t0).count();
+  forward_s_ += std::chrono::duration<double>(t2 - t0).count();
   ++forward_calls_;
   Kokkos::Profiling::popRegion();
 }

@@ -26,6 +26,9 @@ struct DecompositionOptions {
   std::int64_t rebalance_min_steps = 1000;
   int histogram_bins = 4096;  ///< resolution of the prefix-sum split
   bool log = true;            ///< rank 0 prints each rebalance on stderr
+  /// Post the ghosts' exchange before the interior contacts and complete it after them (false:
+  /// complete it at once, the blocking exchange; for measuring the overlap).
+  bool overlap = true;
   /// The inner cuts (size - 1 ascending x positions) fixed by the user: no prefix-sum split and
   /// no rebalancing. Empty: placed by the grain counts.
   std::vector<double> fixed_cuts;
@@ -45,7 +48,10 @@ class MpiDecomposition final : public dem::Decomposition, public RankReduction {
   std::vector<dem::PairRecord> migrate(dem::HostOwned& owned, const std::vector<dem::PairRecord>& pairs,
                                        std::int64_t step) override;
   HostGrains borders(const HostGrains& owned, double r_max, double skin) override;
-  void forward(Grains& g) override;
+  void forward_begin(Grains& g) override;
+  void forward_end(Grains& g) override;
+  void forward_progress() override;
+  void interior(double r_max, double skin, double& lo, double& hi) const override;
   std::vector<double> save_state() const override;
   void restore_state(const std::vector<double>& s) override;
 
@@ -55,8 +61,11 @@ class MpiDecomposition final : public dem::Decomposition, public RankReduction {
   int n_rebalances() const { return n_rebalances_; }
   std::int64_t grains_migrated() const { return migrated_; }  ///< sent by this rank, in all
   int n_ghosts_sent() const { return static_cast<int>(send_idx_host_.size()); }
-  /// Wall seconds spent in forward() (pack, MPI, unpack) and in migrate() + borders().
+  /// Wall seconds spent in the ghosts' exchange (pack, post, wait, unpack; not the interior
+  /// work between its halves), of which waiting for the messages in forward_end, and in
+  /// migrate() + borders().
   double forward_seconds() const { return forward_s_; }
+  double forward_wait_seconds() const { return wait_s_; }
   double rebuild_seconds() const { return rebuild_s_; }
   std::int64_t forward_calls() const { return forward_calls_; }
   int n_ghosts() const { return n_ghost_; }
@@ -81,7 +90,10 @@ class MpiDecomposition final : public dem::Decomposition, public RankReduction {
   IntView<> send_idx_;
   Kokkos::View<double*, MemSpace> sbuf_, rbuf_;
   int n_ghost_ = 0;
-  double forward_s_ = 0, rebuild_s_ = 0;
+  double forward_s_ = 0, rebuild_s_ = 0, wait_s_ = 0;
+  std::vector<MPI_Request> requests_;
+  bool in_flight_ = false;  // forward_begin posted, forward_end not yet run
+  Kokkos::View<double*, MemSpace>::HostMirror sbuf_host_, rbuf_host_;
   std::int64_t forward_calls_ = 0;
 };
 
