@@ -116,9 +116,10 @@ class DemSolver {
   /// Decompose the domain over ranks (src/dem/decomposition.hpp), before the first step: every
   /// rank built the same solver on all the grains; each keeps those of its box, takes the ghosts
   /// of its halo and recomputes the initial forces. The reductions (energies(), momentum(),
-  /// outflow(), n_grains()) are then this rank's; Decomposition::sum_over_ranks sums them. The
-  /// pair reductions (contacts, elastic energy, largest overlap) count a pair that spans two
-  /// ranks on both. Not with a half-kick hook (the coupled run is not decomposed yet).
+  /// outflow(), n_grains(), n_contacts(), elastic_energy(), max_overlap_ratio()) are then this
+  /// rank's; Decomposition::sum_over_ranks (max_over_ranks for the overlap) reduces them. A pair
+  /// that spans two ranks is counted by the rank owning its lower id. Not with a half-kick hook
+  /// (the coupled run is not decomposed yet).
   void set_decomposition(std::shared_ptr<Decomposition> d);
   const Decomposition* decomposition() const { return decomp_.get(); }
   int n_ghosts() const { return g_.n_ghost; }

@@ -261,10 +261,13 @@ ElasticEnergy DemSolver::elastic_energy() const {
   const std::uint32_t mask = wall_mask_;
   const RollingModel rolling = params_.rolling;
   const bool with_roll = rolling == RollingModel::epsd2;
+  auto gid = g_.gid;
+  const int n_owned = g_.n_owned;
   Sum3 e;
   // The overlaps, springs and touch flags are those of the last force computation, i.e. of the
   // current positions (the analysis is called between steps): the pairs in touch by their stored
-  // overlap, the walls by their touch flags.
+  // overlap, the walls by their touch flags. Decomposed, a pair with a ghost (listed on both its
+  // ranks) is counted by the rank owning its lower id.
   Kokkos::parallel_reduce(
       "hdz::dem::elastic_energy", Kokkos::RangePolicy<ExecSpace>(0, g_.n_owned),
       KOKKOS_LAMBDA(int i, Sum3& acc) {
@@ -276,6 +279,7 @@ ElasticEnergy DemSolver::elastic_energy() const {
             [&](int s, int j) HDZ_INLINE_LAMBDA {
               const double delta = overlap(s);
               if (!(delta > 0.0)) return;
+              if (j >= n_owned && gid(i) > gid(j)) return;
               const double rj = r(j);
               const Vec3 ro = with_roll ? load3(roll, s) : Vec3{};
               const ElasticEnergy c = contact_elastic_energy(coeff(mati, mat(j)), ri * rj / (ri + rj), delta,

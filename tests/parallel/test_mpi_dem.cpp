@@ -271,6 +271,19 @@ TEST(DecomposedDem, DamBreakAgreesWithOneRankAndLosesNoGrain) {
   EXPECT_LT(rel(s[1], er.kinetic_rotational), 1e-9);
   EXPECT_LT(rel(s[2], er.potential), 1e-9);
   EXPECT_GT(s[0], 1e-4);  // it does flow
+  // The pair reductions summed over the ranks count each spanning pair once.
+  const auto el = dist.elastic_energy(), elr = ref.elastic_energy();
+  double es[4] = {el.normal, el.tangential, el.rolling, static_cast<double>(dist.n_contacts())};
+  dec->sum_over_ranks(es, 4);
+  EXPECT_LT(rel(es[0], elr.normal), 1e-9);
+  EXPECT_LT(rel(es[1], elr.tangential), 1e-6);  // springs near zero: differences of round-off size
+  EXPECT_LT(rel(es[2], elr.rolling), 1e-6);
+  EXPECT_EQ(static_cast<int>(es[3]), ref.n_contacts());
+  EXPECT_LT(rel(dec->max_over_ranks(dist.max_overlap_ratio()), ref.max_overlap_ratio()), 1e-6);
+  if (root())
+    std::printf(
+        "ranks %d: elastic energy normal %.6e (one rank %.6e), tangential %.6e (%.6e), contacts %d (%d)\n", P,
+        es[0], elr.normal, es[1], elr.tangential, static_cast<int>(es[3]), ref.n_contacts());
 
   // Positions grain by grain.
   const auto rows = gather_by_gid(dist);
