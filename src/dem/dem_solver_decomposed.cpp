@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <stdexcept>
 #include <unordered_map>
+#include <utility>
 
 #include "src/dem/dem_solver.hpp"
 
@@ -51,6 +52,23 @@ void grains_from_host(Grains& g, int begin, const HostGrains& h) {
     Kokkos::deep_copy(dv, m);
   });
 }
+
+// A View's copy on the host (the View itself on a host backend).
+template <class V>
+using HostCopy = decltype(Kokkos::create_mirror_view_and_copy(HostSpace(), std::declval<const V&>()));
+
+// A neighbour list's rows and history on the host.
+struct HostList {
+  explicit HostList(const NeighborList& l)
+      : offsets(Kokkos::create_mirror_view_and_copy(HostSpace(), l.offsets)),
+        neighbors(Kokkos::create_mirror_view_and_copy(HostSpace(), l.neighbors)),
+        shear(Kokkos::create_mirror_view_and_copy(HostSpace(), l.shear)),
+        roll(Kokkos::create_mirror_view_and_copy(HostSpace(), l.roll)),
+        overlap(Kokkos::create_mirror_view_and_copy(HostSpace(), l.overlap)) {}
+  HostCopy<IntView<>> offsets, neighbors;
+  HostCopy<Vec3View<>> shear, roll;
+  HostCopy<ScalarView<>> overlap;
+};
 
 struct PairKey {
   std::int64_t a, b;
@@ -109,11 +127,12 @@ void DemSolver::rebuild_decomposed(bool allow_sort, bool initial) {
   for (int i = 0; i < n_old; ++i) old_pos[gid_old(i)] = i;
   std::vector<PairRecord> pairs;
   if (!initial && list_.n_slots > 0) {
-    auto off = Kokkos::create_mirror_view_and_copy(HostSpace(), list_.offsets);
-    auto nb = Kokkos::create_mirror_view_and_copy(HostSpace(), list_.neighbors);
-    auto sh = Kokkos::create_mirror_view_and_copy(HostSpace(), list_.shear);
-    auto ro = Kokkos::create_mirror_view_and_copy(HostSpace(), list_.roll);
-    auto ov = Kokkos::create_mirror_view_and_copy(HostSpace(), list_.overlap);
+    const HostList L(list_);
+    const auto& off = L.offsets;
+    const auto& nb = L.neighbors;
+    const auto& sh = L.shear;
+    const auto& ro = L.roll;
+    const auto& ov = L.overlap;
     for (int i = 0; i < list_.n; ++i)
       for (int s = off(i); s < off(i + 1); ++s) {
         PairRecord p;
@@ -263,11 +282,12 @@ void DemSolver::rebuild_decomposed(bool allow_sort, bool initial) {
     rec.reserve(arrived.size() * 2);
     for (std::size_t q = 0; q < arrived.size(); ++q)
       rec[PairKey{arrived[q].a, arrived[q].b}] = static_cast<int>(q);
-    auto off = Kokkos::create_mirror_view_and_copy(HostSpace(), fresh.offsets);
-    auto nb = Kokkos::create_mirror_view_and_copy(HostSpace(), fresh.neighbors);
-    auto sh = Kokkos::create_mirror_view_and_copy(HostSpace(), fresh.shear);
-    auto ro = Kokkos::create_mirror_view_and_copy(HostSpace(), fresh.roll);
-    auto ov = Kokkos::create_mirror_view_and_copy(HostSpace(), fresh.overlap);
+    HostList L(fresh);
+    const auto& off = L.offsets;
+    const auto& nb = L.neighbors;
+    auto& sh = L.shear;
+    auto& ro = L.roll;
+    auto& ov = L.overlap;
     for (int i = 0; i < fresh.n; ++i)
       for (int s = off(i); s < off(i + 1); ++s) {
         const std::int64_t a = gid_new(i), b = gid_new(nb(s));

@@ -344,14 +344,7 @@ HostGrains MpiDecomposition::borders(const HostGrains& owned, double r_max, doub
   HostGrains ghosts(std::max(n_ghost_, 1), "hdz::parallel::ghosts");
   for (int k = 0; k < n_ghost_; ++k) unpack_row(ghosts, k, got.data() + static_cast<std::size_t>(k) * W);
   ghosts.n_owned = n_ghost_;
-  // The forward plan: owned indices to pack, and the buffers.
-  const int ns = static_cast<int>(send_idx_host_.size());
-  send_idx_ = IntView<>("hdz::parallel::send_index", ns);
-  auto sh = Kokkos::create_mirror_view(send_idx_);
-  for (int k = 0; k < ns; ++k) sh(k) = send_idx_host_[k];
-  Kokkos::deep_copy(send_idx_, sh);
-  sbuf_ = Kokkos::View<double*, MemSpace>("hdz::parallel::forward_send", 9 * ns);
-  rbuf_ = Kokkos::View<double*, MemSpace>("hdz::parallel::forward_recv", 9 * n_ghost_);
+  upload_send_plan();
   return ghosts;
 }
 
@@ -499,6 +492,12 @@ void MpiDecomposition::restore_state(const std::vector<double>& s) {
   const int ns = static_cast<int>(next());
   send_idx_host_.resize(ns);
   for (int k = 0; k < ns; ++k) send_idx_host_[k] = static_cast<int>(next());
+  upload_send_plan();
+}
+
+// The ghosts' exchange plan on the device: the owned indices to pack, and the buffers.
+void MpiDecomposition::upload_send_plan() {
+  const int ns = static_cast<int>(send_idx_host_.size());
   send_idx_ = IntView<>("hdz::parallel::send_index", ns);
   auto sh = Kokkos::create_mirror_view(send_idx_);
   for (int k = 0; k < ns; ++k) sh(k) = send_idx_host_[k];

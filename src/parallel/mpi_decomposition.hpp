@@ -74,6 +74,7 @@ class MpiDecomposition final : public dem::Decomposition, public RankReduction {
 
  private:
   void balance(const HostGrains& owned, bool global);
+  void upload_send_plan();
 
   MPI_Comm comm_;
   int rank_ = 0, size_ = 1;

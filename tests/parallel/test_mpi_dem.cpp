@@ -81,6 +81,23 @@ bool root() {
   return r == 0;
 }
 
+// Every rank's values, concatenated in rank order, on every rank.
+std::vector<double> allgather(const std::vector<double>& mine) {
+  const int P = n_ranks();
+  std::vector<int> counts(P), displs(P);
+  int len = static_cast<int>(mine.size());
+  MPI_Allgather(&len, 1, MPI_INT, counts.data(), 1, MPI_INT, MPI_COMM_WORLD);
+  int tot = 0;
+  for (int q = 0; q < P; ++q) {
+    displs[q] = tot;
+    tot += counts[q];
+  }
+  std::vector<double> all(tot);
+  MPI_Allgatherv(mine.data(), len, MPI_DOUBLE, all.data(), counts.data(), displs.data(), MPI_DOUBLE,
+                 MPI_COMM_WORLD);
+  return all;
+}
+
 struct GrainRow {
   Vec3 x, v, w;
 };
@@ -99,18 +116,8 @@ std::map<long, GrainRow> gather_by_gid(const DemSolver& s) {
       mine[10 * i + 7 + d] = h.w(i, d);
     }
   }
-  const int P = n_ranks();
-  std::vector<int> counts(P), displs(P);
-  int len = static_cast<int>(mine.size());
-  MPI_Allgather(&len, 1, MPI_INT, counts.data(), 1, MPI_INT, MPI_COMM_WORLD);
-  int tot = 0;
-  for (int q = 0; q < P; ++q) {
-    displs[q] = tot;
-    tot += counts[q];
-  }
-  std::vector<double> all(tot);
-  MPI_Allgatherv(mine.data(), len, MPI_DOUBLE, all.data(), counts.data(), displs.data(), MPI_DOUBLE,
-                 MPI_COMM_WORLD);
+  const std::vector<double> all = allgather(mine);
+  const int tot = static_cast<int>(all.size());
   std::map<long, GrainRow> out;
   for (int k = 0; k + 10 <= tot; k += 10) {
     const long id = static_cast<long>(all[k]);
@@ -143,18 +150,8 @@ std::map<std::pair<long, long>, Vec3> springs_by_gid(const DemSolver& s) {
       }
       mine.insert(mine.end(), {double(a), double(b), sg * sh(q, 0), sg * sh(q, 1), sg * sh(q, 2)});
     }
-  const int P = n_ranks();
-  std::vector<int> counts(P), displs(P);
-  int len = static_cast<int>(mine.size());
-  MPI_Allgather(&len, 1, MPI_INT, counts.data(), 1, MPI_INT, MPI_COMM_WORLD);
-  int tot = 0;
-  for (int q = 0; q < P; ++q) {
-    displs[q] = tot;
-    tot += counts[q];
-  }
-  std::vector<double> all(tot);
-  MPI_Allgatherv(mine.data(), len, MPI_DOUBLE, all.data(), counts.data(), displs.data(), MPI_DOUBLE,
-                 MPI_COMM_WORLD);
+  const std::vector<double> all = allgather(mine);
+  const int tot = static_cast<int>(all.size());
   std::map<std::pair<long, long>, Vec3> out;
   for (int k = 0; k + 5 <= tot; k += 5)
     out[{static_cast<long>(all[k]), static_cast<long>(all[k + 1])}] =
