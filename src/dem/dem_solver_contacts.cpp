@@ -65,6 +65,8 @@ void DemSolver::contact_kernel(bool update_history) {
   const bool half_step = Count == DissCount::half_step && update_history;
   auto dfv = diss_force_;
   auto dsc = diss_scatter_;
+  auto gid = g_.gid;
+  const int n_own_k = g_.n_owned;
   if (exact) diss_scatter_.reset();
   auto row = KOKKOS_LAMBDA(int i, Sum3& acc) {
     auto fa = fs.access();
@@ -120,15 +122,19 @@ void DemSolver::contact_kernel(bool update_history) {
             store3(shear, s, sh);
             if (with_roll) store3(roll, s, ro);
           }
+          // A pair's own losses are counted once over the ranks: a pair with a ghost (computed
+          // on both its ranks) by the rank that owns its lower id (1.0 without ghosts: exact).
           if (half_step) {
-            acc.v[0] += c.diss.normal;
-            acc.v[1] += c.diss.sliding;
-            acc.v[2] += c.diss.rolling;
+            const double once = j < n_own_k || gid(i) < gid(j) ? 1.0 : 0.0;
+            acc.v[0] += once * c.diss.normal;
+            acc.v[1] += once * c.diss.sliding;
+            acc.v[2] += once * c.diss.rolling;
           }
           if (exact) {
             // Rate forces to the work count (i and j sides); spring cut-backs counted here.
-            acc.v[1] += c.cap.sliding;
-            acc.v[2] += c.cap.rolling;
+            const double once = j < n_own_k || gid(i) < gid(j) ? 1.0 : 0.0;
+            acc.v[1] += once * c.cap.sliding;
+            acc.v[2] += once * c.cap.rolling;
             const Vec3 fnd = c.fn_damp * st.en;
             const Vec3 ent = cross(st.en, c.ft_damp);
             const double dj[12] = {-fnd.x,       -fnd.y,       -fnd.z,      -c.ft_damp.x,

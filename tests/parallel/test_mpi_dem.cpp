@@ -268,6 +268,18 @@ TEST(DecomposedDem, DamBreakAgreesWithOneRankAndLosesNoGrain) {
   EXPECT_LT(rel(s[1], er.kinetic_rotational), 1e-9);
   EXPECT_LT(rel(s[2], er.potential), 1e-9);
   EXPECT_GT(s[0], 1e-4);  // it does flow
+  // The dissipated energies (the half-step count: per pair and per wall contact) summed over
+  // the ranks: each spanning pair's losses counted once.
+  const auto dd = dist.dissipated(), dr = ref.dissipated();
+  double ds[3] = {dd.normal, dd.sliding, dd.rolling};
+  dec->sum_over_ranks(ds, 3);
+  EXPECT_LT(rel(ds[0], dr.normal), 1e-9);
+  EXPECT_LT(rel(ds[1], dr.sliding), 1e-9);
+  EXPECT_LT(rel(ds[2], dr.rolling), 1e-9);
+  if (root())
+    std::printf(
+        "ranks %d: dissipated normal %.9e (one rank %.9e), sliding %.9e (%.9e), rolling %.9e (%.9e)\n", P,
+        ds[0], dr.normal, ds[1], dr.sliding, ds[2], dr.rolling);
   // The pair reductions summed over the ranks count each spanning pair once.
   const auto el = dist.elastic_energy(), elr = ref.elastic_energy();
   double es[4] = {el.normal, el.tangential, el.rolling, static_cast<double>(dist.n_contacts())};
