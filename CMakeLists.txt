@@ -114,7 +114,7 @@ hdz_component(cfd DEPENDS core_base io)
 hdz_component(coupling DEPENDS dem cfd)
 hdz_component(run DEPENDS io dem analysis cfd coupling)
 if(HDZ_ENABLE_MPI)
-  hdz_component(parallel DEPENDS dem)  # the domain decomposition over MPI ranks
+  hdz_component(parallel DEPENDS dem cfd)  # the domain decomposition over MPI ranks
 endif()
 target_sources(hdz_run PRIVATE ${HDZ_GIT_VERSION_CPP})
 add_dependencies(hdz_run hdz_git_version)

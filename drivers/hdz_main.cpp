@@ -81,8 +81,8 @@ int run_main(int argc, char** argv) {
     if (size > 1) {
       if (rank == 0)
         std::fprintf(stderr,
-                     "hdz: error: %d MPI ranks, but a run is not decomposed yet (the DEM alone is: "
-                     "docs/parallel.md); "
+                     "hdz: error: %d MPI ranks, but a run is not decomposed yet (the DEM and the fluid "
+                     "alone are, the coupling is not: docs/parallel.md); "
                      "run one rank (threads come from OMP_NUM_THREADS)\n",
                      size);
       return 2;

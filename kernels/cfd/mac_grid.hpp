@@ -34,6 +34,10 @@ struct MacGrid {
   bool periodic[3] = {false, false, false};  // z is never periodic
   bool top_open = true;             // open top at atmospheric pressure; otherwise a (possibly moving) wall
   double lid[3] = {0.0, 0.0, 0.0};  // tangential velocity of the top wall when !top_open
+  /// The cells [xlo, xhi) along x that this rank's solver stages compute (a decomposed fluid,
+  /// src/cfd/fluid_decomposition.hpp); the whole grid by default. The arrays stay whole: only
+  /// the launches are cut (src/cfd/fluid_solver_detail.hpp).
+  int xlo = 0, xhi = 1 << 30;
 
   /// Extent of the face array of component d along axis e (a periodic axis stores n faces).
   KOKKOS_INLINE_FUNCTION int nface(int d, int e) const { return (d == e && !periodic[e]) ? n[e] + 1 : n[e]; }

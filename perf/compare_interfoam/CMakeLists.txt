@@ -21,3 +21,14 @@ add_test(NAME hdz_slurry_channel_smoke
                  "-DCHECKS=column_height=0.5500:1e-3;front=0.400009:1e-4"
                  -P ${CMAKE_SOURCE_DIR}/perf/check_smoke.cmake)
 set_tests_properties(hdz_slurry_channel_smoke PROPERTIES LABELS perf)
+if(HDZ_ENABLE_MPI)
+  target_link_libraries(hdz_hbdambreak PRIVATE hdz::parallel)  # decomposed under mpirun
+  # The smoke run on 2 ranks: the same figures (the grid's slabs 8 cells each).
+  add_test(NAME hdz_hbdambreak_smoke_np2
+           COMMAND ${CMAKE_COMMAND}
+                   "-DCMD=${MPIEXEC_EXECUTABLE};-np;2;--oversubscribe;--bind-to;none;$<TARGET_FILE:hdz_hbdambreak>;--nx;16;--ny;2;--nz;6;--steps;3"
+                   "-DCHECKS=column_height=0.6000:1e-3;front=0.400000:1e-5;max_speed=0.0013:0.05"
+                   -P ${CMAKE_SOURCE_DIR}/perf/check_smoke.cmake)
+  set_tests_properties(hdz_hbdambreak_smoke_np2 PROPERTIES LABELS perf
+                       ENVIRONMENT "OMPI_ALLOW_RUN_AS_ROOT=1;OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1;OMP_NUM_THREADS=1;OMP_PROC_BIND=false")
+endif()

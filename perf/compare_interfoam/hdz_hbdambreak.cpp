@@ -2,7 +2,9 @@
 // the Herschel–Bulkley slurry (kappa 90 Pa s^n, n 0.34, tau0 180 Pa, rho 1600, apparent
 // kinematic viscosity capped at nu0 = 10 m^2/s as OpenFOAM's HerschelBulkley model) collapses in
 // air on the 18° slope; 1.6 x 0.1 x 0.6 m box, walls but the open top, fixed step 5e-5 s.
-// Prints the time per step (after one warm-up step) and the slurry front on the bed.
+// Prints the time per step (after one warm-up step) and the slurry front on the bed. Under mpirun
+// with more than one rank the grid is decomposed in slabs along x (src/parallel/
+// mpi_fluid_decomposition.hpp); rank 0 prints, with the exchanges' seconds per step.
 //   hdz_hbdambreak [--nx 160 --ny 10 --nz 60] [--end 0.01 | --steps N] [--dt 5e-5]
 #include <Kokkos_Core.hpp>
 #include <algorithm>
@@ -13,9 +15,34 @@
 #include <string>
 #include <vector>
 
+#include "hdz/config.hpp"
 #include "src/cfd/fluid_solver.hpp"
 
+#if HDZ_ENABLE_MPI
+#include <mpi.h>
+
+#include <memory>
+
+#include "src/parallel/mpi_fluid_decomposition.hpp"
+#endif
+
+int run(int argc, char** argv, int ranks, int rank);
+
 int main(int argc, char** argv) {
+  int ranks = 1, rank = 0;
+#if HDZ_ENABLE_MPI
+  MPI_Init(&argc, &argv);
+  MPI_Comm_size(MPI_COMM_WORLD, &ranks);
+  MPI_Comm_rank(MPI_COMM_WORLD, &rank);
+#endif
+  const int rc = run(argc, argv, ranks, rank);
+#if HDZ_ENABLE_MPI
+  MPI_Finalize();
+#endif
+  return rc;
+}
+
+int run(int argc, char** argv, int ranks, int rank) {
   Kokkos::ScopeGuard guard(argc, argv);
   int nx = 160, ny = 10, nz = 60;
   double end = 0.01, dt = 5e-5;
@@ -72,6 +99,13 @@ int main(int argc, char** argv) {
   col.hi[1] = 1.0;
   col.hi[2] = 0.5628;
   s.set_slurry_box(col);
+#if HDZ_ENABLE_MPI
+  std::unique_ptr<hdz::parallel::MpiFluidDecomposition> dec;
+  if (ranks > 1) {  // slabs along x, split evenly
+    dec = std::make_unique<hdz::parallel::MpiFluidDecomposition>(MPI_COMM_WORLD);
+    s.set_decomposition(dec.get());
+  }
+#endif
   const double v0 = s.slurry_volume();
   s.step(dt);  // warm-up: first touch of the memory and the hydrostatic start
   Kokkos::fence();
@@ -87,16 +121,22 @@ int main(int argc, char** argv) {
   Kokkos::fence();
   const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   const long timed = steps > 1 ? steps - 1 : 1;
-  std::printf("hdz hbDamBreak3D %dx%dx%d dt %.3g: %ld steps to t = %.5f s\n", nx, ny, nz, dt, steps,
-              s.time());
-  std::printf("poisson_iterations_per_step %.2f viscous_iterations_per_step %.2f\n", double(pit) / timed,
-              double(vit) / timed);
+  if (rank == 0)
+    std::printf("hdz hbDamBreak3D %dx%dx%d dt %.3g: %ld steps to t = %.5f s\n", nx, ny, nz, dt, steps,
+                s.time());
+  if (rank == 0)
+    std::printf("poisson_iterations_per_step %.2f viscous_iterations_per_step %.2f\n", double(pit) / timed,
+                double(vit) / timed);
   const char* names[6] = {"viscosity", "vof", "predictor", "viscous_solve", "projection", "correct"};
-  std::printf("profile (s/step):");
-  for (int q = 0; q < 6; ++q) std::printf(" %s %.4f", names[q], stage[q] / timed);
-  std::printf("\n");
-  std::printf("volume_rel_change %.3e max_speed %.4f column_height %.4f\n", (s.slurry_volume() - v0) / v0,
-              s.max_speed(), s.column_height());
+  if (rank == 0) {
+    std::printf("profile (s/step):");
+    for (int q = 0; q < 6; ++q) std::printf(" %s %.4f", names[q], stage[q] / timed);
+    std::printf("\n");
+  }
+  // Collective under a decomposition: every rank computes them, rank 0 prints.
+  const double vol = s.slurry_volume(), vmax = s.max_speed(), column = s.column_height();
+  if (rank == 0)
+    std::printf("volume_rel_change %.3e max_speed %.4f column_height %.4f\n", (vol - v0) / v0, vmax, column);
   // How much of the slurry the regularization holds: the share of slurry cells (alpha >= 0.5) at
   // the cap rho nu0 and below three apparent kinematic viscosities, and the median (the same
   // figures run.sh reads from interFoam's nu1 field).
@@ -113,13 +153,26 @@ int main(int argc, char** argv) {
       return double(std::lower_bound(nu.begin(), nu.end(), below) - nu.begin()) / double(nu.size());
     };
     const double cap = p.slurry.mu_max / p.rho_slurry;
-    std::printf(
-        "regularization: slurry cells %zu, at the cap %.4f, nu < 1 %.4f, nu < 0.1 %.4f, nu < 0.01 %.4f, "
-        "median nu %.4g m2/s\n",
-        nu.size(), nu.empty() ? 0.0 : 1.0 - share(0.9999 * cap), share(1.0), share(0.1), share(0.01),
-        nu.empty() ? 0.0 : nu[nu.size() / 2]);
+    if (rank == 0)
+      std::printf(
+          "regularization: slurry cells %zu, at the cap %.4f, nu < 1 %.4f, nu < 0.1 %.4f, nu < 0.01 %.4f, "
+          "median nu %.4g m2/s\n",
+          nu.size(), nu.empty() ? 0.0 : 1.0 - share(0.9999 * cap), share(1.0), share(0.1), share(0.01),
+          nu.empty() ? 0.0 : nu[nu.size() / 2]);
   }
-  std::printf("s_per_step %.6f\n", wall / timed);
-  std::printf("front %.6f\n", s.front_position());
+  double wall_max = wall;
+#if HDZ_ENABLE_MPI
+  if (dec) {
+    dec->max(&wall_max, 1);
+    if (rank == 0)
+      std::printf(
+          "ranks %d threads %d: halo exchanges %.4f s/step, gathers %.4f s/step, sums %.4f s/step (rank 0)\n",
+          ranks, Kokkos::DefaultExecutionSpace().concurrency(), dec->halo_seconds() / timed,
+          dec->gather_seconds() / timed, dec->sum_seconds() / timed);
+  }
+#endif
+  const double front = s.front_position();
+  if (rank == 0) std::printf("s_per_step %.6f\n", wall_max / timed);
+  if (rank == 0) std::printf("front %.6f\n", front);
   return 0;
 }

@@ -21,7 +21,7 @@ double FluidSolver::slurry_volume() const {
         if (!solid(i, j, k)) acc += eps(i, j, k) * a(i, j, k) * vol;
       },
       s);
-  return s;
+  return rank_sum(s);
 }
 
 double FluidSolver::alpha_min() const {
@@ -31,7 +31,7 @@ double FluidSolver::alpha_min() const {
       "hdz::cfd::alpha_min", cell_policy(g_),
       KOKKOS_LAMBDA(int i, int j, int k, double& acc) { acc = math::fmin(acc, a(i, j, k)); },
       Kokkos::Min<double>(m));
-  return m;
+  return -rank_max(-m);
 }
 
 double FluidSolver::alpha_max() const {
@@ -41,7 +41,7 @@ double FluidSolver::alpha_max() const {
       "hdz::cfd::alpha_max", cell_policy(g_),
       KOKKOS_LAMBDA(int i, int j, int k, double& acc) { acc = math::fmax(acc, a(i, j, k)); },
       Kokkos::Max<double>(m));
-  return m;
+  return rank_max(m);
 }
 
 double FluidSolver::max_speed() const {
@@ -55,7 +55,7 @@ double FluidSolver::max_speed() const {
         Kokkos::Max<double>(m));
     best = std::max(best, m);
   }
-  return best;
+  return rank_max(best);
 }
 
 double FluidSolver::max_divergence() const {
@@ -72,7 +72,7 @@ double FluidSolver::max_divergence() const {
         acc = math::fmax(acc, math::fabs(s));
       },
       Kokkos::Max<double>(m));
-  return m;
+  return rank_max(m);
 }
 
 double FluidSolver::front_position() const {

@@ -24,6 +24,7 @@
 
 #include "kernels/cfd/herschel_bulkley.hpp"
 #include "kernels/cfd/mac_grid.hpp"
+#include "src/cfd/fluid_decomposition.hpp"
 #include "src/cfd/poisson_mg.hpp"
 #include "src/core_base/slope.hpp"
 
@@ -112,6 +113,22 @@ class FluidSolver {
   void set_fraction(const std::vector<double>& a);
   /// Single-phase runs (cavity, Poiseuille): every cell slurry.
   void fill_slurry();
+
+  // --- over ranks (src/cfd/fluid_decomposition.hpp; docs/parallel.md) ---
+  /// Compute this rank's slab of cells along x in every stage of a step, exchange the halos
+  /// the stencils read and sum the reductions over the ranks; nullptr (the default): the whole
+  /// grid. Call after the set-up, which every rank makes the same, and before the first step.
+  /// The pressure Poisson problem is gathered: every rank solves it whole (the same solve, so
+  /// the same pressure on every rank). Refused (std::invalid_argument, saying why): a coupled
+  /// solver, the multigrid viscous preconditioner, a slab narrower than the halo.
+  void set_decomposition(const FluidDecomposition* d);
+  const FluidDecomposition* decomposition() const { return dec_; }
+  /// This rank's cells along x, [first, last) (the whole axis without a decomposition).
+  int x_first() const { return g_.xlo; }
+  int x_last() const { return g_.xhi < g_.n[0] ? g_.xhi : g_.n[0]; }
+  /// Make f whole and the same on every rank (a decomposed solver's fields hold their values on
+  /// the rank's slab and halo only). host_cell_field and save_state gather what they read.
+  void gather(const Field3<>& f) const;
 
   // --- optional coupling fields (cell-centred, device); eps_f defaults to 1, f_p to 0 ---
   Field3<>& void_fraction() { return eps_; }
@@ -303,6 +320,16 @@ class FluidSolver {
   bool coupled_ = false;
   Field3<> eps_prev_;
   bool pressure_ready_ = false;
+  // The decomposition over ranks (none: the whole grid) and its cuts along x.
+  const FluidDecomposition* dec_ = nullptr;
+  std::vector<int> xcuts_;
+  /// The halo planes of f (or of each component) from the neighbouring ranks; nothing without a
+  /// decomposition.
+  void halo(const Field3<>& f) const;
+  void halo(const FaceSet<>& f) const;
+  /// A rank's partial sum (maximum) over the ranks; itself without a decomposition.
+  double rank_sum(double v) const;
+  double rank_max(double v) const;
 };
 
 }  // namespace hdz::cfd

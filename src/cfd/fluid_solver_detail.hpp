@@ -10,10 +10,19 @@
 
 namespace hdz::cfd::detail {
 
-inline Ext3 face_policy(const MacGrid& g, int d) {
-  return Ext3{{g.nface(d, 0), g.nface(d, 1), g.nface(d, 2)}};
+// The launch extents cut to the rank's cells [g.xlo, g.xhi) along x (the whole axis unless the
+// fluid is decomposed): an array of x-extent ext, cells or faces, computes the planes [xlo, xhi),
+// and the last rank (xhi reaching n_x) also the planes beyond n_x (the face n_x of the faces and
+// nodes along x).
+inline Ext3 x_window(const MacGrid& g, Ext3 x) {
+  x.lo[0] = g.xlo;
+  if (g.xhi < g.n[0]) x.n[0] = g.xhi;
+  return x;
 }
-inline Ext3 cell_policy(const MacGrid& g) { return Ext3{{g.n[0], g.n[1], g.n[2]}}; }
+inline Ext3 face_policy(const MacGrid& g, int d) {
+  return x_window(g, Ext3{{g.nface(d, 0), g.nface(d, 1), g.nface(d, 2)}});
+}
+inline Ext3 cell_policy(const MacGrid& g) { return x_window(g, Ext3{{g.n[0], g.n[1], g.n[2]}}); }
 // Edges of family f (edge_family): nodes along its two axes, cells along the third.
 inline Ext3 edge_policy(const MacGrid& g, int f) {
   int d, e, t;
@@ -22,7 +31,7 @@ inline Ext3 edge_policy(const MacGrid& g, int f) {
   x.n[d] = g.nface(d, d);
   x.n[e] = g.nface(e, e);
   x.n[t] = g.n[t];
-  return x;
+  return x_window(g, x);
 }
 
 // Mean of a cell quantity, read by at(i, j, k), over the fluid cells of the two beside the face

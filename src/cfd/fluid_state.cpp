@@ -116,7 +116,9 @@ FluidSolver::FluidSolver(const FluidParams& prm) : prm_(prm) {
 }
 
 void FluidSolver::build_masks() {
-  const MacGrid g = g_;
+  MacGrid g = g_;  // the masks are whole on every rank (the gathered pressure solve reads them)
+  g.xlo = 0;
+  g.xhi = 1 << 30;
   const Flag3<> solid = solid_;
   for (int d = 0; d < 3; ++d) {
     const Flag3<> m = mask_[d];
@@ -172,6 +174,7 @@ void FluidSolver::void_fraction_changed() {
           ef(i, j, k) = face_density(g, eps, D, I);  // the same two-cell mean as the density
         });
   }
+  halo(eps_face_);
 }
 
 void FluidSolver::set_coupled(bool on) {
@@ -208,6 +211,8 @@ double FluidSolver::drain_beyond(double x) {
         a(i, j, k) = 0.0;
       },
       removed);
+  halo(alpha_);
+  removed = rank_sum(removed);
   if (removed > 0.0) update_density();
   return removed;
 }
@@ -255,6 +260,8 @@ void FluidSolver::update_density() {
         rf(i, j, k) = r;
         rho(i, j, k) = mix ? r + lam(i, j, k) : r;
       });
+  halo(rho_);
+  halo(rhof_);
 }
 
 void FluidSolver::set_mixture_inertia(const Field3<>& lam, const Field3<>& phth) {
@@ -311,6 +318,7 @@ void FluidSolver::mixture_delta(const Kokkos::View<double*** [3], MemSpace>& out
 }
 
 std::vector<double> FluidSolver::host_cell_field(const Field3<>& f) const {
+  gather(f);
   auto h = Kokkos::create_mirror_view(f);
   Kokkos::deep_copy(h, f);
   std::vector<double> out;

@@ -62,7 +62,7 @@ double FluidSolver::stable_dt() const {
         "hdz::cfd::max_speed", face_policy(g_, d),
         KOKKOS_LAMBDA(int i, int j, int k, double& acc) { acc = math::fmax(acc, math::fabs(u(i, j, k))); },
         Kokkos::Max<double>(m));
-    C += m / g_.h[d];
+    C += rank_max(m) / g_.h[d];
     G2 += std::fabs(prm_.gravity[d]) / g_.h[d];
   }
   const double dt = prm_.cfl * 2.0 / (C + std::sqrt(C * C + 4.0 * G2));

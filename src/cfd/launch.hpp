@@ -12,8 +12,10 @@
 
 namespace hdz::cfd {
 
+/// The index range [lo, n) of a launch per axis (lo is 0 unless a decomposed fluid cuts x).
 struct Ext3 {
   int n[3];
+  int lo[3] = {0, 0, 0};
 };
 
 /// Below this many points a host-accessible launch runs serially.
@@ -23,7 +25,7 @@ namespace detail {
 inline bool run_serial(const Ext3& e) {
 #if defined(KOKKOS_ENABLE_SERIAL)
   return Kokkos::SpaceAccessibility<Kokkos::Serial, MemSpace>::accessible &&
-         std::size_t(e.n[0]) * e.n[1] * e.n[2] < small_launch;
+         std::size_t(e.n[0] - e.lo[0]) * (e.n[1] - e.lo[1]) * (e.n[2] - e.lo[2]) < small_launch;
 #else
   (void)e;
   return false;
@@ -36,15 +38,18 @@ void for3(const char* label, const Ext3& e, const F& f) {
 #if defined(KOKKOS_ENABLE_SERIAL)
   if constexpr (Kokkos::SpaceAccessibility<Kokkos::Serial, MemSpace>::accessible) {
     if (detail::run_serial(e)) {
-      Kokkos::parallel_for(
-          label, Kokkos::MDRangePolicy<Kokkos::Serial, Kokkos::Rank<3>>({0, 0, 0}, {e.n[0], e.n[1], e.n[2]}),
-          f);
+      Kokkos::parallel_for(label,
+                           Kokkos::MDRangePolicy<Kokkos::Serial, Kokkos::Rank<3>>({e.lo[0], e.lo[1], e.lo[2]},
+                                                                                  {e.n[0], e.n[1], e.n[2]}),
+                           f);
       return;
     }
   }
 #endif
-  Kokkos::parallel_for(
-      label, Kokkos::MDRangePolicy<ExecSpace, Kokkos::Rank<3>>({0, 0, 0}, {e.n[0], e.n[1], e.n[2]}), f);
+  Kokkos::parallel_for(label,
+                       Kokkos::MDRangePolicy<ExecSpace, Kokkos::Rank<3>>({e.lo[0], e.lo[1], e.lo[2]},
+                                                                         {e.n[0], e.n[1], e.n[2]}),
+                       f);
 }
 
 template <class F, class R>
@@ -52,16 +57,18 @@ void reduce3(const char* label, const Ext3& e, const F& f, R&& r) {
 #if defined(KOKKOS_ENABLE_SERIAL)
   if constexpr (Kokkos::SpaceAccessibility<Kokkos::Serial, MemSpace>::accessible) {
     if (detail::run_serial(e)) {
-      Kokkos::parallel_reduce(
-          label, Kokkos::MDRangePolicy<Kokkos::Serial, Kokkos::Rank<3>>({0, 0, 0}, {e.n[0], e.n[1], e.n[2]}),
-          f, std::forward<R>(r));
+      Kokkos::parallel_reduce(label,
+                              Kokkos::MDRangePolicy<Kokkos::Serial, Kokkos::Rank<3>>(
+                                  {e.lo[0], e.lo[1], e.lo[2]}, {e.n[0], e.n[1], e.n[2]}),
+                              f, std::forward<R>(r));
       return;
     }
   }
 #endif
-  Kokkos::parallel_reduce(
-      label, Kokkos::MDRangePolicy<ExecSpace, Kokkos::Rank<3>>({0, 0, 0}, {e.n[0], e.n[1], e.n[2]}), f,
-      std::forward<R>(r));
+  Kokkos::parallel_reduce(label,
+                          Kokkos::MDRangePolicy<ExecSpace, Kokkos::Rank<3>>({e.lo[0], e.lo[1], e.lo[2]},
+                                                                            {e.n[0], e.n[1], e.n[2]}),
+                          f, std::forward<R>(r));
 }
 
 }  // namespace hdz::cfd

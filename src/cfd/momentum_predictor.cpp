@@ -101,6 +101,7 @@ void FluidSolver::apply_forcing(double dt) {
           us(i, j, k) += dt * f;
         });
   }
+  halo(us_);
 }
 
 }  // namespace hdz::cfd

@@ -27,6 +27,9 @@ void FluidSolver::pressure_projection(double dt /* the increment is solved as dt
   const bool cpl = coupled_, mix = mixture_;
   const Field3<> eps = eps_, ep = coupled_ ? eps_prev_ : eps_;
   const double idt = 1.0 / dt;
+  // The Poisson problem is solved whole on every rank (src/cfd/fluid_decomposition.hpp): its
+  // coefficients from the gathered density, its right-hand side gathered after the divergence.
+  gather(rho_);
   // Coefficients beta = 1/rho on the faces (zero on walls), periodic duplicates included.
   for (int d = 0; d < 3; ++d) {
     const int D = d;
@@ -82,6 +85,10 @@ void FluidSolver::pressure_projection(double dt /* the increment is solved as dt
         div(i, j, k) = cpl ? -s - (eps(i, j, k) - ep(i, j, k)) * idt : -s;
         phi(i, j, k) = 0.0;  // the increment of an incremental projection starts from zero
       });
+  if (dec_) {
+    gather(div_);
+    Kokkos::deep_copy(phi_, 0.0);
+  }
   const PoissonStats st = mg_.solve(phi_, div_, prm_.poisson_rtol, prm_.poisson_atol, prm_.poisson_max_iter);
   stats_.poisson_iterations = st.iterations;
   stats_.poisson_residual = st.residual;
@@ -118,10 +125,12 @@ void FluidSolver::correct(double dt) {
           if (mix) DL.c[D](i, j, k) += U.c[D](i, j, k) - UP.c[D](i, j, k);
         });
   }
+  halo(u_);
   const double idt = 1.0 / dt;
   for3(
       "hdz::cfd::pressure_store", cell_policy(g),
       KOKKOS_LAMBDA(int i, int j, int k) { p(i, j, k) += phi(i, j, k) * idt; });
+  halo(p_);
   Kokkos::Profiling::popRegion();
 }
 

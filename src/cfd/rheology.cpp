@@ -38,6 +38,7 @@ void FluidSolver::update_viscosity() {
             se(i, j, k) = edge_shear(g, U, M, d, e, J, J[d], J[e], 1.0);
           }
         });
+    halo(se);
   }
   const Field3<> se0 = shear_edge_[0], se1 = shear_edge_[1], se2 = shear_edge_[2];
   for3(
@@ -78,6 +79,8 @@ void FluidSolver::update_viscosity() {
         // Mixture viscosity: volume-fraction weighted, as interFoam's mixture.mu().
         mu(i, j, k) = al * apparent_viscosity(hb, gdot) + (1.0 - al) * mu_air;
       });
+  halo(mu_);
+  halo(gdot_);
   visc_version_ = version_;
   ++mu_stamp_;
   Kokkos::Profiling::popRegion();

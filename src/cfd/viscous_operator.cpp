@@ -56,6 +56,7 @@ void FluidSolver::update_edge_viscosity() {
           const int I[3] = {i, j, k};
           me(i, j, k) = edge_viscosity(g, mu, solid, d, e, I, I[d], I[e]);
         });
+    halo(me);
   }
   edge_stamp_ = mu_stamp_;
 }
@@ -166,6 +167,7 @@ double viscous_apply_dir(const MacGrid& g, const MaskSet& M, const Field3<>& rho
 }  // namespace
 
 void FluidSolver::viscous_stresses(const FaceSet<>& x, double bc) {
+  halo(x);  // the stresses beside the slab's faces read the neighbours' velocities
   const MacGrid g = g_;
   const MaskSet M{{mask_[0], mask_[1], mask_[2]}};
   if (!g.flat(0)) cell_stress<0>(g, x, M, mu_, solid_, tau_cell_[0], bc);
@@ -174,6 +176,11 @@ void FluidSolver::viscous_stresses(const FaceSet<>& x, double bc) {
   if (!(g.flat(0) && g.flat(1))) edge_stress<0>(g, x, M, mu_edge_[0], edge_inner_[0], tau_edge_[0], bc);
   if (!(g.flat(0) && g.flat(2))) edge_stress<1>(g, x, M, mu_edge_[1], edge_inner_[1], tau_edge_[1], bc);
   if (!(g.flat(1) && g.flat(2))) edge_stress<2>(g, x, M, mu_edge_[2], edge_inner_[2], tau_edge_[2], bc);
+  if (dec_)
+    for (int d = 0; d < 3; ++d) {
+      if (tau_cell_[d].extent(0)) halo(tau_cell_[d]);
+      if (tau_edge_[d].extent(0)) halo(tau_edge_[d]);
+    }
 }
 
 double FluidSolver::apply_viscous(const FaceSet<>& x, const FaceSet<>& y, double dt, double bc) {
@@ -184,12 +191,12 @@ double FluidSolver::apply_viscous(const FaceSet<>& x, const FaceSet<>& y, double
   const Field3<> kd = implicit_drag_ ? kdrag_ : Field3<>();
   // Families: xy = 0, xz = 1, yz = 2; component D reads the families (D, D+1) and (D, D+2).
   const Field3<> none;
-  return viscous_apply_dir<0>(g, M, rho_, x, tau_cell_[0], tau_edge_[0], tau_edge_[1], y.c[0], idt, kd,
-                              solid_, none) +
-         viscous_apply_dir<1>(g, M, rho_, x, tau_cell_[1], tau_edge_[2], tau_edge_[0], y.c[1], idt, kd,
-                              solid_, none) +
-         viscous_apply_dir<2>(g, M, rho_, x, tau_cell_[2], tau_edge_[1], tau_edge_[2], y.c[2], idt, kd,
-                              solid_, none);
+  return rank_sum(viscous_apply_dir<0>(g, M, rho_, x, tau_cell_[0], tau_edge_[0], tau_edge_[1], y.c[0], idt,
+                                       kd, solid_, none) +
+                  viscous_apply_dir<1>(g, M, rho_, x, tau_cell_[1], tau_edge_[2], tau_edge_[0], y.c[1], idt,
+                                       kd, solid_, none) +
+                  viscous_apply_dir<2>(g, M, rho_, x, tau_cell_[2], tau_edge_[1], tau_edge_[2], y.c[2], idt,
+                                       kd, solid_, none));
 }
 
 double FluidSolver::apply_viscous_cached(const FaceSet<>& x, const FaceSet<>& y, double bc) {
@@ -198,12 +205,12 @@ double FluidSolver::apply_viscous_cached(const FaceSet<>& x, const FaceSet<>& y,
   const MaskSet M{{mask_[0], mask_[1], mask_[2]}};
   const Field3<> kd;
   const FaceSet<>& R = ro_face_;
-  return viscous_apply_dir<0>(g, M, rho_, x, tau_cell_[0], tau_edge_[0], tau_edge_[1], y.c[0], 0.0, kd,
-                              solid_, R.c[0]) +
-         viscous_apply_dir<1>(g, M, rho_, x, tau_cell_[1], tau_edge_[2], tau_edge_[0], y.c[1], 0.0, kd,
-                              solid_, R.c[1]) +
-         viscous_apply_dir<2>(g, M, rho_, x, tau_cell_[2], tau_edge_[1], tau_edge_[2], y.c[2], 0.0, kd,
-                              solid_, R.c[2]);
+  return rank_sum(viscous_apply_dir<0>(g, M, rho_, x, tau_cell_[0], tau_edge_[0], tau_edge_[1], y.c[0], 0.0,
+                                       kd, solid_, R.c[0]) +
+                  viscous_apply_dir<1>(g, M, rho_, x, tau_cell_[1], tau_edge_[2], tau_edge_[0], y.c[1], 0.0,
+                                       kd, solid_, R.c[1]) +
+                  viscous_apply_dir<2>(g, M, rho_, x, tau_cell_[2], tau_edge_[1], tau_edge_[2], y.c[2], 0.0,
+                                       kd, solid_, R.c[2]));
 }
 
 void FluidSolver::apply_viscous_facewise(const FaceSet<>& x, const FaceSet<>& y, double dt, double bc) {
@@ -249,7 +256,7 @@ double FluidSolver::face_dot(const FaceSet<>& a, const FaceSet<>& b) const {
         s);
     total += s;
   }
-  return total;
+  return rank_sum(total);
 }
 
 }  // namespace hdz::cfd

@@ -67,6 +67,12 @@ struct ViscousCgSystem {
       rr += part.v[0];
       rz_new += part.v[1];
     }
+    if (const FluidDecomposition* dec = fs->decomposition()) {
+      double v[2] = {rr, rz_new};
+      dec->sum(v, 2);
+      rr = v[0];
+      rz_new = v[1];
+    }
     rz_update = rz_new;
     return rr;
   }
@@ -149,6 +155,7 @@ void FluidSolver::viscous_solve(double dt) {
         s);
     bnorm2 += s;
   }
+  bnorm2 = rank_sum(bnorm2);
   const bool mgp = prm_.viscous_multigrid;
   if (mgp) build_viscous_preconditioner(dt);
   const double rn = std::sqrt(face_dot(cg_r_, cg_r_));
@@ -156,6 +163,7 @@ void FluidSolver::viscous_solve(double dt) {
   const double target = prm_.viscous_rtol * std::max(std::sqrt(bnorm2), rn);
   ViscousCgSystem sys{this, g, us_, cg_r_, cg_z_, cg_p_, cg_q_, diag_, mgp};
   const PcgResult res = pcg(sys, rn, target, prm_.viscous_max_iter);
+  halo(us_);  // the divergence of the projection reads the faces beyond the slab
   stats_.viscous_iterations = res.iterations;
   stats_.viscous_residual = res.residual;
   if (warm) {

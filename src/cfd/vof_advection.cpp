@@ -44,6 +44,7 @@ void FluidSolver::advect_vof(double dt) {
             out(i, j, k) = f;
           });
     }
+    halo(vflux_);
   }
   // Weymouth & Yue (2010): the divergence term of each split sweep is weighted by the fixed
   // indicator H(alpha^n - 1/2), so the three sweeps together conserve volume exactly when
@@ -53,6 +54,8 @@ void FluidSolver::advect_vof(double dt) {
         wy(i, j, k) = a(i, j, k) > 0.5 ? 1.0 : 0.0;
         q(i, j, k) = ep(i, j, k) * a(i, j, k);
       });
+  halo(wy_);
+  halo(alpha0_);
   int order[3] = {0, 1, 2};
   if (nstep_ % 2) std::swap(order[0], order[2]);  // alternate the sweep order (Strang-like)
   for (int s = 0; s < 3; ++s) {
@@ -91,6 +94,7 @@ void FluidSolver::advect_vof(double dt) {
           // Slurry volume per face area crossing in +D direction.
           Fd(i, j, k) = (vel > 0.0 ? 1.0 : -1.0) * ec * g.h[D] * frac;
         });
+    halo(Fd);
     for3(
         "hdz::cfd::vof_update", cell_policy(g), KOKKOS_LAMBDA(int i, int j, int k) {
           if (solid(i, j, k)) return;
@@ -102,6 +106,7 @@ void FluidSolver::advect_vof(double dt) {
           const double up = face_value(g, U.c[D], M.c[D], D, P[0], P[1], P[2]);
           q(i, j, k) += (-(fp - fm) + wy(i, j, k) * dt * (up - um)) / g.h[D];
         });
+    halo(q);
   }
   double clipped = 0.0;
   const double vol = g.cell_volume();
@@ -120,7 +125,8 @@ void FluidSolver::advect_vof(double dt) {
         a(i, j, k) = c;
       },
       clipped);
-  stats_.vof_clipped = clipped;
+  halo(alpha_);
+  stats_.vof_clipped = rank_sum(clipped);
   Kokkos::Profiling::popRegion();
 }
 

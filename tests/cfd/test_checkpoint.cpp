@@ -9,6 +9,7 @@
 #include <string>
 
 #include "src/cfd/fluid_output.hpp"
+#include "tests/cfd/fluid_scenes.hpp"
 
 using namespace hdz::cfd;
 
@@ -28,14 +29,7 @@ FluidParams small_scene() {
   return p;
 }
 
-void start(FluidSolver& s) {
-  Box col;
-  col.lo[0] = col.lo[1] = col.lo[2] = -1.0;
-  col.hi[0] = 0.4;
-  col.hi[1] = 1.0;
-  col.hi[2] = 0.5628;
-  s.set_slurry_box(col);
-}
+void start(FluidSolver& s) { test_scenes::fill_slurry_column(s); }
 
 // Largest |u_a - u_b| over the cell-centred velocities, and the largest |u_b|.
 void speed_difference(const FluidSolver& a, const FluidSolver& b, double& dmax, double& umax) {

@@ -11,29 +11,13 @@
 #include <vector>
 
 #include "src/cfd/fluid_solver.hpp"
+#include "tests/cfd/fluid_scenes.hpp"
 
 using namespace hdz::cfd;
 
 namespace {
 
-FluidParams water_tank(double lx, double lz, int nx, int nz) {
-  FluidParams p;
-  p.n[0] = nx;
-  p.n[1] = 1;
-  p.n[2] = nz;
-  p.length[0] = lx;
-  p.length[1] = lx / nx;
-  p.length[2] = lz;
-  p.periodic_y = true;
-  p.gravity[0] = p.gravity[1] = 0.0;
-  p.gravity[2] = -9.81;
-  p.rho_slurry = 1000.0;  // water as the Newtonian limit of the Herschel–Bulkley law
-  p.slurry.tau0 = 0.0;
-  p.slurry.kappa = 1e-3;
-  p.slurry.n = 1.0;
-  p.slurry.mu_max = 1e30;
-  return p;
-}
+using test_scenes::water_tank;
 
 // Martin & Moyce (1952), n^2 = 2, surge front: (T, Z).
 const double mm_T[] = {0.41, 0.84, 1.19, 1.43, 1.63, 1.83, 1.98, 2.20, 2.32, 2.51, 2.65, 2.81, 2.97, 3.12};
@@ -103,23 +87,8 @@ TEST(CfdDamBreak, WaterFrontAgainstMartinMoyce) {
 
 TEST(CfdDamBreak, SlurryVolumeConservedAndBounded) {
   // The hbDamBreak3D scene in 2-D at 2 cm: 1.6 m x 0.6 m, column 0.4 m x 0.5628 m, 18° slope.
-  FluidParams p;
-  p.n[0] = 80;
-  p.n[1] = 1;
-  p.n[2] = 30;
-  p.length[0] = 1.6;
-  p.length[1] = 0.02;
-  p.length[2] = 0.6;
-  p.periodic_y = true;
-  p.set_capped_cap_from_nu0(10.0);
-  p.dt_fixed = 5e-4;
-  FluidSolver s(p);
-  Box col;
-  col.lo[0] = col.lo[1] = col.lo[2] = -1.0;
-  col.hi[0] = 0.4;
-  col.hi[1] = 1.0;
-  col.hi[2] = 0.5628;
-  s.set_slurry_box(col);
+  FluidSolver s(test_scenes::slurry_dam_break_2d());
+  test_scenes::fill_slurry_column(s);
   const double v0 = s.slurry_volume();
   double clipped = 0.0, vmax = 0.0;
   for (int n = 0; n < 200; ++n) {

@@ -1,6 +1,6 @@
-# The decomposed DEM on 1, 2 and 3 ranks (mpirun --oversubscribe: the CI machine has two cores).
-add_executable(test_parallel test_mpi_dem.cpp test_main_mpi.cpp)
-target_link_libraries(test_parallel PRIVATE hdz::parallel hdz::dem hdz::analysis GTest::gtest hdz_warnings)
+# The decomposed DEM and fluid on 1, 2 and 3 ranks (mpirun --oversubscribe: the CI machine has two cores).
+add_executable(test_parallel test_mpi_dem.cpp test_mpi_fluid.cpp test_main_mpi.cpp)
+target_link_libraries(test_parallel PRIVATE hdz::parallel hdz::dem hdz::cfd hdz::analysis GTest::gtest hdz_warnings)
 set_target_properties(test_parallel PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/tests)
 foreach(np 1 2 3)
   add_test(NAME parallel.dem.np${np}

@@ -1,0 +1,167 @@
+#include "src/parallel/mpi_fluid_decomposition.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <stdexcept>
+#include <string>
+
+namespace hdz {
+namespace parallel {
+
+namespace {
+
+// Planes [p0, p0 + np) of f (wrapped modulo the x-extent) into a contiguous host buffer, plane
+// by plane, k fastest, and back.
+void pack_planes(const cfd::Field3<>& f, int p0, int np, std::vector<double>& out) {
+  const int E = int(f.extent(0)), ny = int(f.extent(1)), nz = int(f.extent(2));
+  Kokkos::View<double***, MemSpace> buf("hdz::parallel::fluid_planes", np, ny, nz);
+  Kokkos::parallel_for(
+      "hdz::parallel::pack_planes",
+      Kokkos::MDRangePolicy<ExecSpace, Kokkos::Rank<3>>({0, 0, 0}, {np, ny, nz}),
+      KOKKOS_LAMBDA(int q, int j, int k) { buf(q, j, k) = f(((p0 + q) % E + E) % E, j, k); });
+  auto h = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), buf);
+  out.resize(std::size_t(np) * ny * nz);
+  std::size_t c = 0;
+  for (int q = 0; q < np; ++q)
+    for (int j = 0; j < ny; ++j)
+      for (int k = 0; k < nz; ++k) out[c++] = h(q, j, k);
+}
+
+void unpack_planes(const cfd::Field3<>& f, int p0, int np, const std::vector<double>& in) {
+  const int E = int(f.extent(0)), ny = int(f.extent(1)), nz = int(f.extent(2));
+  Kokkos::View<double***, MemSpace> buf("hdz::parallel::fluid_planes", np, ny, nz);
+  auto h = Kokkos::create_mirror_view(buf);
+  std::size_t c = 0;
+  for (int q = 0; q < np; ++q)
+    for (int j = 0; j < ny; ++j)
+      for (int k = 0; k < nz; ++k) h(q, j, k) = in[c++];
+  Kokkos::deep_copy(buf, h);
+  Kokkos::parallel_for(
+      "hdz::parallel::unpack_planes",
+      Kokkos::MDRangePolicy<ExecSpace, Kokkos::Rank<3>>({0, 0, 0}, {np, ny, nz}),
+      KOKKOS_LAMBDA(int q, int j, int k) { f(((p0 + q) % E + E) % E, j, k) = buf(q, j, k); });
+  Kokkos::fence();
+}
+
+}  // namespace
+
+MpiFluidDecomposition::MpiFluidDecomposition(MPI_Comm comm, std::vector<int> first_cells)
+    : comm_(comm), first_cells_(std::move(first_cells)) {
+  MPI_Comm_rank(comm_, &rank_);
+  MPI_Comm_size(comm_, &size_);
+  if (!first_cells_.empty() && int(first_cells_.size()) != size_ - 1)
+    throw std::invalid_argument("hdz::parallel::MpiFluidDecomposition: " +
+                                std::to_string(first_cells_.size()) + " first cells given for " +
+                                std::to_string(size_) + " ranks (need " + std::to_string(size_ - 1) + ")");
+}
+
+std::vector<int> MpiFluidDecomposition::x_cuts(int nx) const {
+  std::vector<int> c(size_ + 1, 0);
+  c[size_] = nx;
+  if (first_cells_.empty()) {
+    for (int r = 1; r < size_; ++r) c[r] = c[r - 1] + nx / size_ + (r - 1 < nx % size_ ? 1 : 0);
+  } else {
+    for (int r = 1; r < size_; ++r) c[r] = first_cells_[r - 1];
+  }
+  for (int r = 0; r < size_; ++r)
+    if (c[r + 1] - c[r] < halo_depth)
+      throw std::invalid_argument("hdz::parallel::MpiFluidDecomposition: rank " + std::to_string(r) +
+                                  " would hold the cells [" + std::to_string(c[r]) + ", " +
+                                  std::to_string(c[r + 1]) + ") of " + std::to_string(nx) +
+                                  " along x; a slab needs at least " + std::to_string(halo_depth) +
+                                  " (fewer ranks, or a finer grid)");
+  return c;
+}
+
+void MpiFluidDecomposition::exchange_halo(const cfd::Field3<>& f, const std::vector<int>& cuts,
+                                          bool periodic) const {
+  if (size_ == 1) return;
+  Kokkos::fence();
+  const double t0 = MPI_Wtime();
+  const int E = int(f.extent(0));
+  const int lo = cuts[rank_], hi = rank_ == size_ - 1 ? E : cuts[rank_ + 1];
+  const int D = halo_depth;
+  const int left = rank_ > 0 ? rank_ - 1 : (periodic ? size_ - 1 : MPI_PROC_NULL);
+  const int right = rank_ < size_ - 1 ? rank_ + 1 : (periodic ? 0 : MPI_PROC_NULL);
+  // To the left: my first planes (its right halo); to the right: my last planes. A face array's
+  // last plane (x = n_x, not periodic) belongs to the last rank, so the planes a rank sends to
+  // its left neighbour and those it expects from its right neighbour both stop at E.
+  const int n_to_left = std::min(D, hi - lo);
+  const int n_to_right = std::min(D, hi - lo);
+  const int n_from_left = left == MPI_PROC_NULL ? 0 : (periodic ? D : std::min(D, lo));
+  const int n_from_right = right == MPI_PROC_NULL ? 0 : (periodic ? D : std::min(D, E - hi));
+  std::vector<double> sl, sr, rl, rr;
+  const std::size_t plane = std::size_t(f.extent(1)) * f.extent(2);
+  if (left != MPI_PROC_NULL) pack_planes(f, lo, n_to_left, sl);
+  if (right != MPI_PROC_NULL) pack_planes(f, hi - n_to_right, n_to_right, sr);
+  rl.resize(n_from_left * plane);
+  rr.resize(n_from_right * plane);
+  MPI_Request req[4];
+  int nr = 0;
+  // Tag 1: travelling left (the receiver's right halo); tag 2: travelling right.
+  if (left != MPI_PROC_NULL) {
+    MPI_Irecv(rl.data(), int(rl.size()), MPI_DOUBLE, left, 2, comm_, &req[nr++]);
+    MPI_Isend(sl.data(), int(sl.size()), MPI_DOUBLE, left, 1, comm_, &req[nr++]);
+  }
+  if (right != MPI_PROC_NULL) {
+    MPI_Irecv(rr.data(), int(rr.size()), MPI_DOUBLE, right, 1, comm_, &req[nr++]);
+    MPI_Isend(sr.data(), int(sr.size()), MPI_DOUBLE, right, 2, comm_, &req[nr++]);
+  }
+  MPI_Waitall(nr, req, MPI_STATUSES_IGNORE);
+  if (n_from_left) unpack_planes(f, lo - n_from_left, n_from_left, rl);
+  if (n_from_right) unpack_planes(f, hi, n_from_right, rr);
+  halo_s_ += MPI_Wtime() - t0;
+}
+
+void MpiFluidDecomposition::allgather(const cfd::Field3<>& f, const std::vector<int>& cuts) const {
+  if (size_ == 1) return;
+  Kokkos::fence();
+  const double t0 = MPI_Wtime();
+  const int E = int(f.extent(0));
+  const int plane = int(f.extent(1) * f.extent(2));
+  std::vector<int> counts(size_), displ(size_);
+  for (int r = 0; r < size_; ++r) {
+    const int a = cuts[r], b = r == size_ - 1 ? E : cuts[r + 1];
+    counts[r] = (b - a) * plane;
+    displ[r] = a * plane;
+  }
+  std::vector<double> mine, all(std::size_t(E) * plane);
+  const int lo = cuts[rank_], hi = rank_ == size_ - 1 ? E : cuts[rank_ + 1];
+  pack_planes(f, lo, hi - lo, mine);
+  MPI_Allgatherv(mine.data(), int(mine.size()), MPI_DOUBLE, all.data(), counts.data(), displ.data(),
+                 MPI_DOUBLE, comm_);
+  unpack_planes(f, 0, E, all);
+  gather_s_ += MPI_Wtime() - t0;
+}
+
+void MpiFluidDecomposition::sum(double* v, int n) const {
+  std::vector<double> in(v, v + n);
+  const double t0 = MPI_Wtime();
+  MPI_Allreduce(in.data(), v, n, MPI_DOUBLE, MPI_SUM, comm_);
+  sum_s_ += MPI_Wtime() - t0;
+}
+
+void MpiFluidDecomposition::max(double* v, int n) const {
+  std::vector<double> in(v, v + n);
+  const double t0 = MPI_Wtime();
+  MPI_Allreduce(in.data(), v, n, MPI_DOUBLE, MPI_MAX, comm_);
+  sum_s_ += MPI_Wtime() - t0;
+}
+
+std::vector<int> MpiFluidDecomposition::cells_from_positions(const std::vector<double>& x_cuts, double h,
+                                                             int nx) {
+  std::vector<int> c;
+  int prev = 0;
+  const int P = int(x_cuts.size()) + 1;
+  for (int r = 1; r < P; ++r) {
+    int i = static_cast<int>(std::lround(x_cuts[r - 1] / h));
+    const int lo = prev + halo_depth, hi = nx - (P - r) * halo_depth;
+    i = std::min(std::max(i, lo), hi);
+    c.push_back(i);
+    prev = i;
+  }
+  return c;
+}
+
+}  // namespace parallel
+}  // namespace hdz

@@ -1,0 +1,49 @@
+// MpiFluidDecomposition: the fluid grid cut into slabs of cells along x over MPI ranks
+// (src/cfd/fluid_decomposition.hpp). The halo planes go point to point between neighbouring
+// slabs (MPI_Isend / MPI_Irecv, periodic x wrapping round), a gather is one MPI_Allgatherv,
+// and the sums are MPI_Allreduce (a fixed order for a given rank count).
+#pragma once
+
+#include <mpi.h>
+
+#include <vector>
+
+#include "src/cfd/fluid_decomposition.hpp"
+
+namespace hdz {
+namespace parallel {
+
+class MpiFluidDecomposition final : public cfd::FluidDecomposition {
+ public:
+  /// first_cells: the first cell of ranks 1 .. size-1 along x (ascending); empty: n_x split
+  /// evenly (the first n_x mod size ranks one cell more).
+  explicit MpiFluidDecomposition(MPI_Comm comm, std::vector<int> first_cells = {});
+
+  int rank() const override { return rank_; }
+  int n_ranks() const override { return size_; }
+  std::vector<int> x_cuts(int nx) const override;
+  void exchange_halo(const cfd::Field3<>& f, const std::vector<int>& cuts, bool periodic) const override;
+  void allgather(const cfd::Field3<>& f, const std::vector<int>& cuts) const override;
+  void sum(double* v, int n) const override;
+  void max(double* v, int n) const override;
+
+  /// The first cells of ranks 1 .. size-1 for slabs that begin at the positions x_cuts (the
+  /// DEM's inner cuts, metres), snapped to the nearest cell face of spacing h and kept at least
+  /// FluidDecomposition::halo_depth cells apart within [0, nx].
+  static std::vector<int> cells_from_positions(const std::vector<double>& x_cuts, double h, int nx);
+
+  /// Wall seconds this rank spent in the halo exchanges, the gathers and the sums (packing,
+  /// transfer and waiting) since it was made.
+  double halo_seconds() const { return halo_s_; }
+  double gather_seconds() const { return gather_s_; }
+  double sum_seconds() const { return sum_s_; }
+
+ private:
+  mutable double halo_s_ = 0.0, gather_s_ = 0.0, sum_s_ = 0.0;
+  MPI_Comm comm_;
+  int rank_ = 0, size_ = 1;
+  std::vector<int> first_cells_;
+};
+
+}  // namespace parallel
+}  // namespace hdz
