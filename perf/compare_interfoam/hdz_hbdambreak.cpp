@@ -166,9 +166,11 @@ int run(int argc, char** argv, int ranks, int rank) {
     dec->max(&wall_max, 1);
     if (rank == 0)
       std::printf(
-          "ranks %d threads %d: halo exchanges %.4f s/step, gathers %.4f s/step, sums %.4f s/step (rank 0)\n",
+          "ranks %d threads %d: halo exchanges %.4f s/step, gathers %.4f s/step, sums %.4f s/step (rank 0); "
+          "multigrid levels split %d of %d\n",
           ranks, Kokkos::DefaultExecutionSpace().concurrency(), dec->halo_seconds() / timed,
-          dec->gather_seconds() / timed, dec->sum_seconds() / timed);
+          dec->gather_seconds() / timed, dec->sum_seconds() / timed, s.poisson_split_levels(),
+          s.poisson_levels());
   }
 #endif
   const double front = s.front_position();

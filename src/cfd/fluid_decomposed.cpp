@@ -16,6 +16,7 @@ void FluidSolver::set_decomposition(const FluidDecomposition* d) {
     xcuts_.clear();
     g_.xlo = 0;
     g_.xhi = 1 << 30;
+    mg_.set_decomposition(nullptr, {});
     return;
   }
   if (coupled_ || mixture_ || implicit_drag_)
@@ -29,6 +30,7 @@ void FluidSolver::set_decomposition(const FluidDecomposition* d) {
   dec_ = d;
   g_.xlo = xcuts_[d->rank()];
   g_.xhi = d->rank() == d->n_ranks() - 1 ? (1 << 30) : xcuts_[d->rank() + 1];
+  mg_.set_decomposition(d, xcuts_);
 }
 
 void FluidSolver::halo(const Field3<>& f) const {
@@ -36,8 +38,15 @@ void FluidSolver::halo(const Field3<>& f) const {
 }
 
 void FluidSolver::halo(const FaceSet<>& f) const {
+  if (!dec_) return;
+  std::vector<Field3<>> fs;
   for (int d = 0; d < 3; ++d)
-    if (f.c[d].extent(0)) halo(f.c[d]);
+    if (f.c[d].extent(0)) fs.push_back(f.c[d]);
+  halos(fs);
+}
+
+void FluidSolver::halos(const std::vector<Field3<>>& fs) const {
+  if (dec_) dec_->exchange_halos(fs, xcuts_, g_.periodic[0]);
 }
 
 void FluidSolver::gather(const Field3<>& f) const {

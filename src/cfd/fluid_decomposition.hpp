@@ -31,6 +31,12 @@ class FluidDecomposition : public hdz::RankReduction {
   /// and after it (wrapped round a periodic axis). Rank r holds the planes [cuts[r], cuts[r+1]),
   /// the last rank up to f.extent(0).
   virtual void exchange_halo(const Field3<>& f, const std::vector<int>& cuts, bool periodic) const = 0;
+  /// The halos of several fields at once: their messages travel together (one wait for all), so
+  /// a stage that writes several fields pays the latency once.
+  virtual void exchange_halos(const std::vector<Field3<>>& fs, const std::vector<int>& cuts,
+                              bool periodic) const {
+    for (const auto& f : fs) exchange_halo(f, cuts, periodic);
+  }
   /// Every rank's slab of f to every rank: f whole and equal on all of them afterwards.
   virtual void allgather(const Field3<>& f, const std::vector<int>& cuts) const = 0;
 };

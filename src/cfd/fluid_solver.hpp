@@ -118,11 +118,15 @@ class FluidSolver {
   /// Compute this rank's slab of cells along x in every stage of a step, exchange the halos
   /// the stencils read and sum the reductions over the ranks; nullptr (the default): the whole
   /// grid. Call after the set-up, which every rank makes the same, and before the first step.
-  /// The pressure Poisson problem is gathered: every rank solves it whole (the same solve, so
-  /// the same pressure on every rank). Refused (std::invalid_argument, saying why): a coupled
-  /// solver, the multigrid viscous preconditioner, a slab narrower than the halo.
+  /// The pressure's multigrid is split with the grid down to the level whose cuts no longer fall
+  /// on its cells, and solved whole below (PoissonMG::set_decomposition). Refused
+  /// (std::invalid_argument, saying why): a coupled solver, the multigrid viscous
+  /// preconditioner, a slab narrower than the halo.
   void set_decomposition(const FluidDecomposition* d);
   const FluidDecomposition* decomposition() const { return dec_; }
+  /// The pressure multigrid's levels split over the ranks (0 without a decomposition) and all.
+  int poisson_split_levels() const { return mg_.n_split_levels(); }
+  int poisson_levels() const { return mg_.n_levels(); }
   /// This rank's cells along x, [first, last) (the whole axis without a decomposition).
   int x_first() const { return g_.xlo; }
   int x_last() const { return g_.xhi < g_.n[0] ? g_.xhi : g_.n[0]; }
@@ -327,6 +331,8 @@ class FluidSolver {
   /// decomposition.
   void halo(const Field3<>& f) const;
   void halo(const FaceSet<>& f) const;
+  /// Several fields' halos in one exchange (one wait for all).
+  void halos(const std::vector<Field3<>>& fs) const;
   /// A rank's partial sum (maximum) over the ranks; itself without a decomposition.
   double rank_sum(double v) const;
   double rank_max(double v) const;

@@ -260,8 +260,7 @@ void FluidSolver::update_density() {
         rf(i, j, k) = r;
         rho(i, j, k) = mix ? r + lam(i, j, k) : r;
       });
-  halo(rho_);
-  halo(rhof_);
+  halos({rho_, rhof_});
 }
 
 void FluidSolver::set_mixture_inertia(const Field3<>& lam, const Field3<>& phth) {

@@ -35,6 +35,27 @@ LevelOp make_op(const PoissonLevel& L, bool dtop) {
   return op;
 }
 
+// A level's cells along x cut to its slab when it is split (PoissonMG::set_decomposition).
+Ext3 level_cells(const PoissonLevel& L) {
+  Ext3 e{{L.n[0], L.n[1], L.n[2]}};
+  if (L.split) {
+    e.lo[0] = L.xlo;
+    e.n[0] = L.xhi;
+  }
+  return e;
+}
+
+// A face array b of a level, its x planes cut to the slab's faces when the level is split (the
+// last rank's reaching the face n_x).
+Ext3 level_faces(const PoissonLevel& L, const Field3<>& b) {
+  Ext3 e{{int(b.extent(0)), int(b.extent(1)), int(b.extent(2))}};
+  if (L.split) {
+    e.lo[0] = L.xlo;
+    if (L.xhi < L.n[0]) e.n[0] = L.xhi;
+  }
+  return e;
+}
+
 // Sum over the neighbours of beta phi_nb / h^2 (the off-diagonal part of A, negated).
 KOKKOS_INLINE_FUNCTION double neighbor_sum(const LevelOp& op, const Field3<>& x, int i, int j, int k) {
   const int c[3] = {i, j, k};
@@ -58,10 +79,12 @@ KOKKOS_INLINE_FUNCTION double neighbor_sum(const LevelOp& op, const Field3<>& x,
   return s;
 }
 
-void gs_half_sweep(const LevelOp& op, Field3<> x, Field3<> b, int color) {
+void gs_half_sweep(const PoissonLevel& L, const LevelOp& op, Field3<> x, Field3<> b, int color) {
   const int nk = (op.n[2] + 1) / 2;
+  Ext3 e = level_cells(L);
+  e.n[2] = nk;
   for3(
-      "hdz::cfd::poisson_rbgs", Ext3{{op.n[0], op.n[1], nk}}, KOKKOS_LAMBDA(int i, int j, int kk) {
+      "hdz::cfd::poisson_rbgs", e, KOKKOS_LAMBDA(int i, int j, int kk) {
         const int k = 2 * kk + ((i + j + color) & 1);
         if (k >= op.n[2]) return;
         const double dg = op.diag(i, j, k);
@@ -69,20 +92,12 @@ void gs_half_sweep(const LevelOp& op, Field3<> x, Field3<> b, int color) {
       });
 }
 
-void residual(const LevelOp& op, Field3<> x, Field3<> b, Field3<> r) {
+void residual(const PoissonLevel& L, const LevelOp& op, Field3<> x, Field3<> b, Field3<> r) {
   for3(
-      "hdz::cfd::poisson_residual", Ext3{{op.n[0], op.n[1], op.n[2]}}, KOKKOS_LAMBDA(int i, int j, int k) {
+      "hdz::cfd::poisson_residual", level_cells(L), KOKKOS_LAMBDA(int i, int j, int k) {
         const double dg = op.diag(i, j, k);
         r(i, j, k) = dg > 0.0 ? b(i, j, k) - (dg * x(i, j, k) - neighbor_sum(op, x, i, j, k)) : 0.0;
       });
-}
-
-double dot(Field3<> a, Field3<> b) {
-  double s = 0.0;
-  reduce3(
-      "hdz::cfd::poisson_dot", Ext3{{int(a.extent(0)), int(a.extent(1)), int(a.extent(2))}},
-      KOKKOS_LAMBDA(int i, int j, int k, double& acc) { acc += a(i, j, k) * b(i, j, k); }, s);
-  return s;
 }
 
 // The fine level's vectors as pcg() works on them; the V-cycle preconditions.
@@ -96,11 +111,11 @@ struct PoissonCgSystem {
     for3(
         "hdz::cfd::pcg_first_direction", e,
         KOKKOS_LAMBDA(int i, int j, int k) { pp(i, j, k) = zz(i, j, k); });
-    return dot(r, z);
+    return mg->dot(r, z);
   }
   double apply() {
     mg->apply(p, q);
-    return dot(p, q);
+    return mg->dot(p, q);
   }
   double update(double a) {
     const Field3<> xx = x, rr = r, pp = p, qq = q;
@@ -109,11 +124,11 @@ struct PoissonCgSystem {
           xx(i, j, k) += a * pp(i, j, k);
           rr(i, j, k) -= a * qq(i, j, k);
         });
-    return dot(r, r);
+    return mg->dot(r, r);
   }
   double precondition() {
     mg->precondition(r, z);
-    return dot(r, z);
+    return mg->dot(r, z);
   }
   void direction(double bta) {
     const Field3<> zz = z, pp = p;
@@ -181,6 +196,9 @@ void PoissonMG::update_coefficients() {
     PoissonLevel& L = levels_[l];
     if (l > 0) {
       const PoissonLevel& F = levels_[l - 1];
+      // Below the last split level the coefficients are restricted whole: gather its own.
+      if (F.split && !L.split)
+        for (int d = 0; d < 3; ++d) dec_->allgather(F.beta[d], F.cuts);
       for (int d = 0; d < 3; ++d) {
         int r[3], fn[3];
         for (int e = 0; e < 3; ++e) {
@@ -190,8 +208,7 @@ void PoissonMG::update_coefficients() {
         const Field3<> fb = F.beta[d], cb = L.beta[d];
         const int dd = d;
         for3(
-            "hdz::cfd::mg_restrict_beta", Ext3{{int(cb.extent(0)), int(cb.extent(1)), int(cb.extent(2))}},
-            KOKKOS_LAMBDA(int I, int J, int K) {
+            "hdz::cfd::mg_restrict_beta", level_faces(L, cb), KOKKOS_LAMBDA(int I, int J, int K) {
               const int C[3] = {I, J, K};
               int lo[3], cnt[3];
               for (int e = 0; e < 3; ++e) {
@@ -237,6 +254,8 @@ void PoissonMG::update_coefficients() {
             });
       }
     }
+    // A split level's cells read the x face beyond the slab (the neighbour's first).
+    if (L.split) halo_faces(L, L.beta[0]);
     const LevelOp op = make_op(L, dirichlet_top_);
     if (shifted_) {
       const Field3<> sh = L.shift;
@@ -258,7 +277,7 @@ void PoissonMG::update_coefficients() {
       continue;
     }
     for3(
-        "hdz::cfd::mg_diag", Ext3{{L.n[0], L.n[1], L.n[2]}}, KOKKOS_LAMBDA(int i, int j, int k) {
+        "hdz::cfd::mg_diag", level_cells(L), KOKKOS_LAMBDA(int i, int j, int k) {
           double s = 0.0;
           const int c[3] = {i, j, k};
           for (int d = 0; d < 3; ++d) {
@@ -281,8 +300,9 @@ void PoissonMG::update_coefficients() {
 void PoissonMG::apply(Field3<> x, Field3<> y) const {
   const PoissonLevel& L = levels_[0];
   const LevelOp op = make_op(L, dirichlet_top_);
+  if (L.split) halo_cells(L, x);
   for3(
-      "hdz::cfd::poisson_apply", Ext3{{L.n[0], L.n[1], L.n[2]}}, KOKKOS_LAMBDA(int i, int j, int k) {
+      "hdz::cfd::poisson_apply", level_cells(L), KOKKOS_LAMBDA(int i, int j, int k) {
         const double dg = op.diag(i, j, k);
         y(i, j, k) = dg > 0.0 ? dg * x(i, j, k) - neighbor_sum(op, x, i, j, k) : 0.0;
       });
@@ -293,20 +313,26 @@ void PoissonMG::remove_mean(Field3<> v) const {
   const Field3<> dg = L.diag;
   double s = 0.0, cnt = 0.0;
   reduce3(
-      "hdz::cfd::poisson_mean", Ext3{{L.n[0], L.n[1], L.n[2]}},
+      "hdz::cfd::poisson_mean", level_cells(L),
       KOKKOS_LAMBDA(int i, int j, int k, double& a) {
         if (dg(i, j, k) > 0.0) a += v(i, j, k);
       },
       s);
   reduce3(
-      "hdz::cfd::poisson_count", Ext3{{L.n[0], L.n[1], L.n[2]}},
+      "hdz::cfd::poisson_count", level_cells(L),
       KOKKOS_LAMBDA(int i, int j, int k, double& a) {
         if (dg(i, j, k) > 0.0) a += 1.0;
       },
       cnt);
+  if (L.split) {
+    double v[2] = {s, cnt};
+    dec_->sum(v, 2);
+    s = v[0];
+    cnt = v[1];
+  }
   const double mean = cnt > 0 ? s / cnt : 0.0;
   for3(
-      "hdz::cfd::poisson_sub_mean", Ext3{{L.n[0], L.n[1], L.n[2]}}, KOKKOS_LAMBDA(int i, int j, int k) {
+      "hdz::cfd::poisson_sub_mean", level_cells(L), KOKKOS_LAMBDA(int i, int j, int k) {
         if (dg(i, j, k) > 0.0) v(i, j, k) -= mean;
       });
 }
@@ -314,24 +340,31 @@ void PoissonMG::remove_mean(Field3<> v) const {
 void PoissonMG::vcycle(int l) {
   PoissonLevel& L = levels_[l];
   const LevelOp op = make_op(L, dirichlet_top_);
+  // A split level's half sweep reads the other colour beside the slab: its halo first.
+  auto sweep = [&](int color) {
+    if (L.split) halo_cells(L, L.x);
+    gs_half_sweep(L, op, L.x, L.b, color);
+  };
   if (l + 1 == int(levels_.size())) {
     // Coarsest level: a symmetric sequence of red-black sweeps keeps the preconditioner SPD.
     for (int s = 0; s < coarse_sweeps; ++s) {
-      gs_half_sweep(op, L.x, L.b, 0);
-      gs_half_sweep(op, L.x, L.b, 1);
+      sweep(0);
+      sweep(1);
     }
     for (int s = 0; s < coarse_sweeps; ++s) {
-      gs_half_sweep(op, L.x, L.b, 1);
-      gs_half_sweep(op, L.x, L.b, 0);
+      sweep(1);
+      sweep(0);
     }
     return;
   }
   for (int s = 0; s < pre_smooth; ++s) {
-    gs_half_sweep(op, L.x, L.b, 0);
-    gs_half_sweep(op, L.x, L.b, 1);
+    sweep(0);
+    sweep(1);
   }
-  residual(op, L.x, L.b, L.r);
+  if (L.split) halo_cells(L, L.x);
+  residual(L, op, L.x, L.b, L.r);
   PoissonLevel& C = levels_[l + 1];
+  if (L.split && !C.split) dec_->allgather(L.r, L.cuts);  // the coarse levels are solved whole
   int r[3], fn[3];
   for (int e = 0; e < 3; ++e) {
     r[e] = L.n[e] == C.n[e] ? 1 : 2;
@@ -340,7 +373,7 @@ void PoissonMG::vcycle(int l) {
   {
     const Field3<> fr = L.r, cb = C.b, cx = C.x;
     for3(
-        "hdz::cfd::mg_restrict", Ext3{{C.n[0], C.n[1], C.n[2]}}, KOKKOS_LAMBDA(int I, int J, int K) {
+        "hdz::cfd::mg_restrict", level_cells(C), KOKKOS_LAMBDA(int I, int J, int K) {
           // The transpose of the piecewise-constant prolongation over 2^k (a fixed scale, so the
           // V-cycle stays symmetric): children beyond an odd extent do not exist and add nothing.
           double s = 0.0;
@@ -359,25 +392,25 @@ void PoissonMG::vcycle(int l) {
     // Inactive cells stay at zero: their neighbours read them as Dirichlet values.
     const Field3<> fx = L.x, cx = C.x, dg = L.diag;
     for3(
-        "hdz::cfd::mg_prolong_shifted", Ext3{{L.n[0], L.n[1], L.n[2]}}, KOKKOS_LAMBDA(int i, int j, int k) {
+        "hdz::cfd::mg_prolong_shifted", level_cells(L), KOKKOS_LAMBDA(int i, int j, int k) {
           if (dg(i, j, k) > 0.0) fx(i, j, k) += cx(i / r[0], j / r[1], k / r[2]);
         });
   } else {
     const Field3<> fx = L.x, cx = C.x;
     for3(
-        "hdz::cfd::mg_prolong", Ext3{{L.n[0], L.n[1], L.n[2]}},
+        "hdz::cfd::mg_prolong", level_cells(L),
         KOKKOS_LAMBDA(int i, int j, int k) { fx(i, j, k) += cx(i / r[0], j / r[1], k / r[2]); });
   }
   for (int s = 0; s < post_smooth; ++s) {
-    gs_half_sweep(op, L.x, L.b, 1);
-    gs_half_sweep(op, L.x, L.b, 0);
+    sweep(1);
+    sweep(0);
   }
 }
 
 void PoissonMG::precondition(Field3<> r, Field3<> z) {
   PoissonLevel& L = levels_[0];
   const Field3<> b = L.b, x = L.x;
-  const Ext3 e{{L.n[0], L.n[1], L.n[2]}};
+  const Ext3 e = level_cells(L);
   for3(
       "hdz::cfd::mg_start", e, KOKKOS_LAMBDA(int i, int j, int k) {
         b(i, j, k) = r(i, j, k);
@@ -396,18 +429,82 @@ PoissonStats PoissonMG::solve(Field3<> x, Field3<> b, double rtol, double atol, 
   const LevelOp op = make_op(L, dirichlet_top_);
   if (singular()) remove_mean(b);
   st.rhs_norm = std::sqrt(dot(b, b));
-  residual(op, x, b, r_);
+  if (L.split) halo_cells(L, x);
+  residual(L, op, x, b, r_);
   if (singular()) remove_mean(r_);
   const double rn = std::sqrt(dot(r_, r_));
   const double target = std::fmax(rtol * st.rhs_norm, atol);
-  PoissonCgSystem sys{this, x, r_, z_, p_, q_, Ext3{{L.n[0], L.n[1], L.n[2]}}};
+  PoissonCgSystem sys{this, x, r_, z_, p_, q_, level_cells(L)};
   const PcgResult res = pcg(sys, rn, target, max_iter);
   // A guess that meets the target already is returned as it came.
   if (rn > target && singular()) remove_mean(x);
+  if (L.split) halo_cells(L, x);  // the caller's gradient reads the cells beside the slab
   st.iterations = res.iterations;
   st.residual = res.residual;
   Kokkos::Profiling::popRegion();
   return st;
+}
+
+double PoissonMG::dot(const Field3<>& a, const Field3<>& b) const {
+  const PoissonLevel& L = levels_[0];
+  double s = 0.0;
+  reduce3(
+      "hdz::cfd::poisson_dot", level_cells(L),
+      KOKKOS_LAMBDA(int i, int j, int k, double& acc) { acc += a(i, j, k) * b(i, j, k); }, s);
+  if (L.split) dec_->sum(&s, 1);
+  return s;
+}
+
+void PoissonMG::halo_cells(const PoissonLevel& L, const Field3<>& x) const {
+  dec_->exchange_halo(x, L.cuts, L.periodic[0]);
+}
+
+void PoissonMG::halo_faces(const PoissonLevel& L, const Field3<>& f) const {
+  // The x faces are stored n_x + 1 even on a periodic axis (face n_x duplicates face 0), and a
+  // cell reads its own two faces only: the face beyond the slab is all a rank needs, so the
+  // exchange does not wrap.
+  dec_->exchange_halo(f, L.cuts, false);
+}
+
+void PoissonMG::set_decomposition(const FluidDecomposition* d, const std::vector<int>& fine_cuts) {
+  for (auto& L : levels_) {
+    L.split = false;
+    L.xlo = 0;
+    L.xhi = 1 << 30;
+    L.cuts.clear();
+  }
+  dec_ = (d != nullptr && d->n_ranks() > 1) ? d : nullptr;
+  if (!dec_) return;
+  if (shifted_) throw std::invalid_argument("hdz::cfd::PoissonMG: the shifted mode is not decomposed");
+  const int P = d->n_ranks(), me = d->rank();
+  std::vector<int> c = fine_cuts;
+  // The fine level is always split (its coefficients and right-hand side are the slab's); a
+  // coarser one while its cuts fall on its cells, the coarsest level excepted (whole: its sweeps
+  // would be many small exchanges on a few cells).
+  for (std::size_t l = 0; l < levels_.size(); ++l) {
+    PoissonLevel& L = levels_[l];
+    if (l > 0) {
+      if (l + 1 == levels_.size()) break;
+      const int r = levels_[l - 1].n[0] == L.n[0] ? 1 : 2;
+      bool ok = true;
+      for (int q = 1; q < P; ++q) ok = ok && c[q] % r == 0;
+      if (!ok) break;
+      for (int q = 1; q < P; ++q) c[q] /= r;
+      c[P] = L.n[0];
+      for (int q = 0; q < P; ++q) ok = ok && c[q + 1] - c[q] >= FluidDecomposition::halo_depth;
+      if (!ok) break;
+    }
+    L.split = true;
+    L.cuts = c;
+    L.xlo = c[me];
+    L.xhi = c[me + 1];
+  }
+}
+
+int PoissonMG::n_split_levels() const {
+  int n = 0;
+  for (const auto& L : levels_) n += L.split ? 1 : 0;
+  return n;
 }
 
 }  // namespace hdz::cfd

@@ -17,6 +17,7 @@
 #include <vector>
 
 #include "kernels/cfd/mac_grid.hpp"
+#include "src/cfd/fluid_decomposition.hpp"
 
 namespace hdz::cfd {
 
@@ -27,6 +28,12 @@ struct PoissonLevel {
   Field3<> beta[3];  // face coefficients, extents n[d]+1 along d (a periodic axis duplicates face 0)
   Field3<> diag, x, b, r;
   Field3<> shift;  // shifted mode only
+  // Over ranks (set_decomposition): a split level computes its cells [xlo, xhi) along x (its
+  // cuts: every rank's first cell and n[0]); the levels below the last split one are whole on
+  // every rank.
+  bool split = false;
+  int xlo = 0, xhi = 1 << 30;
+  std::vector<int> cuts;
 };
 
 struct PoissonStats {
@@ -55,18 +62,34 @@ class PoissonMG {
   int n_levels() const { return int(levels_.size()); }
   bool singular() const { return !dirichlet_top_ && !shifted_; }
   bool shifted() const { return shifted_; }
+  /// Cut the hierarchy over the ranks (the fine level at the fluid's cuts along x): the fine
+  /// level and every coarser one whose cuts fall on coarse cells (the fine cuts divisible by the
+  /// coarsening) and whose slabs keep FluidDecomposition::halo_depth cells are split, the
+  /// smoothing, residual, transfers and the CG's vectors computed on the rank's slab with halo
+  /// exchanges and sums over the ranks; below the last split level the residual is gathered and
+  /// the coarse levels are solved whole on every rank (the same sweeps, so the same correction).
+  /// The caller fills the fine coefficients on its slab. nullptr: whole (the default). Not for the
+  /// shifted mode.
+  void set_decomposition(const FluidDecomposition* d, const std::vector<int>& fine_cuts);
+  /// The number of split levels (0 without a decomposition).
+  int n_split_levels() const;
   int pre_smooth = 2, post_smooth = 2, coarse_sweeps = 8;
 
   // Implementation steps. Public only because nvcc refuses a KOKKOS_LAMBDA inside a private or
   // protected member function; not part of the interface.
   void vcycle(int l);
   void remove_mean(Field3<> v) const;
+  double dot(const Field3<>& a, const Field3<>& b) const;
+  /// The halo planes of a split level's cell field x (periodic as the level), or of its x faces.
+  void halo_cells(const PoissonLevel& L, const Field3<>& x) const;
+  void halo_faces(const PoissonLevel& L, const Field3<>& f) const;
 
  private:
   std::vector<PoissonLevel> levels_;
   bool dirichlet_top_ = true;
   bool shifted_ = false;
   Field3<> r_, z_, p_, q_;
+  const FluidDecomposition* dec_ = nullptr;
 };
 
 }  // namespace hdz::cfd

@@ -27,15 +27,13 @@ void FluidSolver::pressure_projection(double dt /* the increment is solved as dt
   const bool cpl = coupled_, mix = mixture_;
   const Field3<> eps = eps_, ep = coupled_ ? eps_prev_ : eps_;
   const double idt = 1.0 / dt;
-  // The Poisson problem is solved whole on every rank (src/cfd/fluid_decomposition.hpp): its
-  // coefficients from the gathered density, its right-hand side gathered after the divergence.
-  gather(rho_);
-  // Coefficients beta = 1/rho on the faces (zero on walls), periodic duplicates included.
+  // Coefficients beta = 1/rho on the faces (zero on walls), periodic duplicates included; over
+  // ranks the slab's faces (the multigrid is split with the grid: PoissonMG::set_decomposition).
   for (int d = 0; d < 3; ++d) {
     const int D = d;
     const Field3<> b = mg_.beta(d);
     for3(
-        "hdz::cfd::poisson_beta", Ext3{{int(b.extent(0)), int(b.extent(1)), int(b.extent(2))}},
+        "hdz::cfd::poisson_beta", x_window(g, Ext3{{int(b.extent(0)), int(b.extent(1)), int(b.extent(2))}}),
         KOKKOS_LAMBDA(int i, int j, int k) {
           int I[3] = {i, j, k};
           if (g.flat(D)) {
@@ -85,10 +83,6 @@ void FluidSolver::pressure_projection(double dt /* the increment is solved as dt
         div(i, j, k) = cpl ? -s - (eps(i, j, k) - ep(i, j, k)) * idt : -s;
         phi(i, j, k) = 0.0;  // the increment of an incremental projection starts from zero
       });
-  if (dec_) {
-    gather(div_);
-    Kokkos::deep_copy(phi_, 0.0);
-  }
   const PoissonStats st = mg_.solve(phi_, div_, prm_.poisson_rtol, prm_.poisson_atol, prm_.poisson_max_iter);
   stats_.poisson_iterations = st.iterations;
   stats_.poisson_residual = st.residual;

@@ -19,11 +19,13 @@ void FluidSolver::update_viscosity() {
   // The shear rate of every edge once (the interior ones by the plain difference, which is what
   // edge_shear gives there), then each cell the mean square of its four per family: the same
   // doubles as calling edge_shear from every cell, which formed each edge four times.
+  std::vector<Field3<>> written;  // their halos, exchanged together
   for (int f = 0; f < 3; ++f) {
     int d, e, t;
     edge_axes(f, d, e, t);
     if (g.flat(d) && g.flat(e)) continue;
     const Field3<> se = shear_edge_[f];
+    written.push_back(se);
     const Flag3<> inner = edge_inner_[f];
     const Field3<> qd = U.c[d], qe = U.c[e];
     const double ihd = 1.0 / g.h[d], ihe = 1.0 / g.h[e];
@@ -38,8 +40,8 @@ void FluidSolver::update_viscosity() {
             se(i, j, k) = edge_shear(g, U, M, d, e, J, J[d], J[e], 1.0);
           }
         });
-    halo(se);
   }
+  halos(written);
   const Field3<> se0 = shear_edge_[0], se1 = shear_edge_[1], se2 = shear_edge_[2];
   for3(
       "hdz::cfd::viscosity", cell_policy(g), KOKKOS_LAMBDA(int i, int j, int k) {
@@ -79,8 +81,7 @@ void FluidSolver::update_viscosity() {
         // Mixture viscosity: volume-fraction weighted, as interFoam's mixture.mu().
         mu(i, j, k) = al * apparent_viscosity(hb, gdot) + (1.0 - al) * mu_air;
       });
-  halo(mu_);
-  halo(gdot_);
+  halos({mu_, gdot_});
   visc_version_ = version_;
   ++mu_stamp_;
   Kokkos::Profiling::popRegion();

@@ -46,18 +46,20 @@ void FluidSolver::update_edge_viscosity() {
   const MacGrid g = g_;
   const Field3<> mu = mu_;
   const Flag3<> solid = solid_;
+  std::vector<Field3<>> written;  // their halos, exchanged together
   for (int f = 0; f < 3; ++f) {
     int d, e, t;
     edge_axes(f, d, e, t);
     if (g.flat(d) && g.flat(e)) continue;  // no equation reads this family
     const Field3<> me = mu_edge_[f];
+    written.push_back(me);
     for3(
         "hdz::cfd::edge_viscosity", edge_policy(g, f), KOKKOS_LAMBDA(int i, int j, int k) {
           const int I[3] = {i, j, k};
           me(i, j, k) = edge_viscosity(g, mu, solid, d, e, I, I[d], I[e]);
         });
-    halo(me);
   }
+  halos(written);
   edge_stamp_ = mu_stamp_;
 }
 
@@ -176,11 +178,14 @@ void FluidSolver::viscous_stresses(const FaceSet<>& x, double bc) {
   if (!(g.flat(0) && g.flat(1))) edge_stress<0>(g, x, M, mu_edge_[0], edge_inner_[0], tau_edge_[0], bc);
   if (!(g.flat(0) && g.flat(2))) edge_stress<1>(g, x, M, mu_edge_[1], edge_inner_[1], tau_edge_[1], bc);
   if (!(g.flat(1) && g.flat(2))) edge_stress<2>(g, x, M, mu_edge_[2], edge_inner_[2], tau_edge_[2], bc);
-  if (dec_)
+  if (dec_) {
+    std::vector<Field3<>> fs;
     for (int d = 0; d < 3; ++d) {
-      if (tau_cell_[d].extent(0)) halo(tau_cell_[d]);
-      if (tau_edge_[d].extent(0)) halo(tau_edge_[d]);
+      if (tau_cell_[d].extent(0)) fs.push_back(tau_cell_[d]);
+      if (tau_edge_[d].extent(0)) fs.push_back(tau_edge_[d]);
     }
+    halos(fs);
+  }
 }
 
 double FluidSolver::apply_viscous(const FaceSet<>& x, const FaceSet<>& y, double dt, double bc) {

@@ -54,8 +54,7 @@ void FluidSolver::advect_vof(double dt) {
         wy(i, j, k) = a(i, j, k) > 0.5 ? 1.0 : 0.0;
         q(i, j, k) = ep(i, j, k) * a(i, j, k);
       });
-  halo(wy_);
-  halo(alpha0_);
+  halos({wy_, alpha0_});
   int order[3] = {0, 1, 2};
   if (nstep_ % 2) std::swap(order[0], order[2]);  // alternate the sweep order (Strang-like)
   for (int s = 0; s < 3; ++s) {

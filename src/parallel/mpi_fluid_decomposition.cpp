@@ -4,6 +4,7 @@
 #include <cmath>
 #include <stdexcept>
 #include <string>
+#include <type_traits>
 
 namespace hdz {
 namespace parallel {
@@ -43,6 +44,16 @@ void unpack_planes(const cfd::Field3<>& f, int p0, int np, const std::vector<dou
   Kokkos::fence();
 }
 
+// On the host with the default (row-major) layout a plane of a field is contiguous: the halo
+// goes from and into the field's own memory, with no packing.
+constexpr bool direct_planes = Kokkos::SpaceAccessibility<Kokkos::HostSpace, MemSpace>::accessible &&
+                               std::is_same<typename cfd::Field3<>::array_layout, Kokkos::LayoutRight>::value;
+
+double* plane_ptr(const cfd::Field3<>& f, int p) {
+  const int E = int(f.extent(0));
+  return f.data() + std::size_t((p % E + E) % E) * f.extent(1) * f.extent(2);
+}
+
 }  // namespace
 
 MpiFluidDecomposition::MpiFluidDecomposition(MPI_Comm comm, std::vector<int> first_cells)
@@ -75,41 +86,86 @@ std::vector<int> MpiFluidDecomposition::x_cuts(int nx) const {
 
 void MpiFluidDecomposition::exchange_halo(const cfd::Field3<>& f, const std::vector<int>& cuts,
                                           bool periodic) const {
-  if (size_ == 1) return;
+  exchange_halos({f}, cuts, periodic);
+}
+
+void MpiFluidDecomposition::exchange_halos(const std::vector<cfd::Field3<>>& fs, const std::vector<int>& cuts,
+                                           bool periodic) const {
+  if (size_ == 1 || fs.empty()) return;
   Kokkos::fence();
   const double t0 = MPI_Wtime();
-  const int E = int(f.extent(0));
-  const int lo = cuts[rank_], hi = rank_ == size_ - 1 ? E : cuts[rank_ + 1];
   const int D = halo_depth;
   const int left = rank_ > 0 ? rank_ - 1 : (periodic ? size_ - 1 : MPI_PROC_NULL);
   const int right = rank_ < size_ - 1 ? rank_ + 1 : (periodic ? 0 : MPI_PROC_NULL);
-  // To the left: my first planes (its right halo); to the right: my last planes. A face array's
-  // last plane (x = n_x, not periodic) belongs to the last rank, so the planes a rank sends to
-  // its left neighbour and those it expects from its right neighbour both stop at E.
-  const int n_to_left = std::min(D, hi - lo);
-  const int n_to_right = std::min(D, hi - lo);
-  const int n_from_left = left == MPI_PROC_NULL ? 0 : (periodic ? D : std::min(D, lo));
-  const int n_from_right = right == MPI_PROC_NULL ? 0 : (periodic ? D : std::min(D, E - hi));
-  std::vector<double> sl, sr, rl, rr;
-  const std::size_t plane = std::size_t(f.extent(1)) * f.extent(2);
-  if (left != MPI_PROC_NULL) pack_planes(f, lo, n_to_left, sl);
-  if (right != MPI_PROC_NULL) pack_planes(f, hi - n_to_right, n_to_right, sr);
-  rl.resize(n_from_left * plane);
-  rr.resize(n_from_right * plane);
-  MPI_Request req[4];
-  int nr = 0;
-  // Tag 1: travelling left (the receiver's right halo); tag 2: travelling right.
-  if (left != MPI_PROC_NULL) {
-    MPI_Irecv(rl.data(), int(rl.size()), MPI_DOUBLE, left, 2, comm_, &req[nr++]);
-    MPI_Isend(sl.data(), int(sl.size()), MPI_DOUBLE, left, 1, comm_, &req[nr++]);
+  const int nf = int(fs.size());
+  // Per field: its planes to the left (my first; the neighbour's right halo) and to the right
+  // (my last). A face array's last plane (x = n_x, not periodic) belongs to the last rank, so
+  // the planes a rank sends to its left neighbour and those it expects from its right one both
+  // stop at the array's extent. The ranges never straddle the wrap of a periodic axis (a slab
+  // holds at least halo_depth planes).
+  struct Range {
+    int lo, hi, to_left, to_right, from_left, from_right, plane;
+  };
+  std::vector<Range> rg(nf);
+  for (int q = 0; q < nf; ++q) {
+    const int E = int(fs[q].extent(0));
+    Range& r = rg[q];
+    r.lo = cuts[rank_];
+    r.hi = rank_ == size_ - 1 ? E : cuts[rank_ + 1];
+    r.to_left = r.to_right = std::min(D, r.hi - r.lo);
+    r.from_left = left == MPI_PROC_NULL ? 0 : (periodic ? D : std::min(D, r.lo));
+    r.from_right = right == MPI_PROC_NULL ? 0 : (periodic ? D : std::min(D, E - r.hi));
+    r.plane = int(fs[q].extent(1) * fs[q].extent(2));
   }
-  if (right != MPI_PROC_NULL) {
-    MPI_Irecv(rr.data(), int(rr.size()), MPI_DOUBLE, right, 1, comm_, &req[nr++]);
-    MPI_Isend(sr.data(), int(sr.size()), MPI_DOUBLE, right, 2, comm_, &req[nr++]);
+  std::vector<MPI_Request> req;
+  req.reserve(4 * nf);
+  auto post = [&](void* buf, int count, int peer, int tag, bool recv) {
+    req.emplace_back();
+    if (recv)
+      MPI_Irecv(buf, count, MPI_DOUBLE, peer, tag, comm_, &req.back());
+    else
+      MPI_Isend(buf, count, MPI_DOUBLE, peer, tag, comm_, &req.back());
+  };
+  // Tags: 2q + 1 travelling left (the receiver's right halo), 2q + 2 travelling right.
+  if (direct_planes) {
+    for (int q = 0; q < nf; ++q) {
+      const auto& f = fs[q];
+      const Range& r = rg[q];
+      if (left != MPI_PROC_NULL) {
+        post(plane_ptr(f, r.lo - r.from_left), r.from_left * r.plane, left, 2 * q + 2, true);
+        post(plane_ptr(f, r.lo), r.to_left * r.plane, left, 2 * q + 1, false);
+      }
+      if (right != MPI_PROC_NULL) {
+        post(plane_ptr(f, r.hi), r.from_right * r.plane, right, 2 * q + 1, true);
+        post(plane_ptr(f, r.hi - r.to_right), r.to_right * r.plane, right, 2 * q + 2, false);
+      }
+    }
+    MPI_Waitall(int(req.size()), req.data(), MPI_STATUSES_IGNORE);
+    halo_s_ += MPI_Wtime() - t0;
+    return;
   }
-  MPI_Waitall(nr, req, MPI_STATUSES_IGNORE);
-  if (n_from_left) unpack_planes(f, lo - n_from_left, n_from_left, rl);
-  if (n_from_right) unpack_planes(f, hi, n_from_right, rr);
+  std::vector<std::vector<double>> sl(nf), sr(nf), rl(nf), rr(nf);
+  for (int q = 0; q < nf; ++q) {
+    const auto& f = fs[q];
+    const Range& r = rg[q];
+    if (left != MPI_PROC_NULL) pack_planes(f, r.lo, r.to_left, sl[q]);
+    if (right != MPI_PROC_NULL) pack_planes(f, r.hi - r.to_right, r.to_right, sr[q]);
+    rl[q].resize(std::size_t(r.from_left) * r.plane);
+    rr[q].resize(std::size_t(r.from_right) * r.plane);
+    if (left != MPI_PROC_NULL) {
+      post(rl[q].data(), int(rl[q].size()), left, 2 * q + 2, true);
+      post(sl[q].data(), int(sl[q].size()), left, 2 * q + 1, false);
+    }
+    if (right != MPI_PROC_NULL) {
+      post(rr[q].data(), int(rr[q].size()), right, 2 * q + 1, true);
+      post(sr[q].data(), int(sr[q].size()), right, 2 * q + 2, false);
+    }
+  }
+  MPI_Waitall(int(req.size()), req.data(), MPI_STATUSES_IGNORE);
+  for (int q = 0; q < nf; ++q) {
+    if (rg[q].from_left) unpack_planes(fs[q], rg[q].lo - rg[q].from_left, rg[q].from_left, rl[q]);
+    if (rg[q].from_right) unpack_planes(fs[q], rg[q].hi, rg[q].from_right, rr[q]);
+  }
   halo_s_ += MPI_Wtime() - t0;
 }
 
@@ -124,6 +180,12 @@ void MpiFluidDecomposition::allgather(const cfd::Field3<>& f, const std::vector<
     const int a = cuts[r], b = r == size_ - 1 ? E : cuts[r + 1];
     counts[r] = (b - a) * plane;
     displ[r] = a * plane;
+  }
+  if (direct_planes) {  // in place: every rank's slab into the whole field
+    MPI_Allgatherv(MPI_IN_PLACE, 0, MPI_DATATYPE_NULL, f.data(), counts.data(), displ.data(), MPI_DOUBLE,
+                   comm_);
+    gather_s_ += MPI_Wtime() - t0;
+    return;
   }
   std::vector<double> mine, all(std::size_t(E) * plane);
   const int lo = cuts[rank_], hi = rank_ == size_ - 1 ? E : cuts[rank_ + 1];

@@ -23,6 +23,8 @@ class MpiFluidDecomposition final : public cfd::FluidDecomposition {
   int n_ranks() const override { return size_; }
   std::vector<int> x_cuts(int nx) const override;
   void exchange_halo(const cfd::Field3<>& f, const std::vector<int>& cuts, bool periodic) const override;
+  void exchange_halos(const std::vector<cfd::Field3<>>& fs, const std::vector<int>& cuts,
+                      bool periodic) const override;
   void allgather(const cfd::Field3<>& f, const std::vector<int>& cuts) const override;
   void sum(double* v, int n) const override;
   void max(double* v, int n) const override;

@@ -17,6 +17,7 @@
 #include "tests/cfd/fluid_scenes.hpp"
 
 namespace hdz {
+namespace fluid_ranks_test {  // apart from test_mpi_dem.cpp's helpers in a unity build
 namespace {
 using cfd::Box;
 using cfd::FluidParams;
@@ -132,16 +133,18 @@ TEST(ParallelFluid, PoiseuilleNewtonianAndBingham) {
 }
 
 // The hbDamBreak3D scene in 2-D (tests/cfd): 1.6 m x 0.6 m at 2 cm, the column 0.4 m long; the
-// cuts placed inside the column (cell 15 on two ranks, 10 and 25 on three), so the slurry flows
-// through them from the first step.
+// cuts placed inside the column (cell 16 on two ranks, 8 on three, whose second cut at 24 the
+// slurry reaches in the first 0.03 s), so the slurry flows through them from the first steps.
+// Even cuts split the pressure's multigrid on its levels of 80, 40 and 20 cells (at 16, 8, 4 on
+// two ranks; 8, 24 / 4, 12 / 2, 6 on three); the coarsest (10 cells) is whole.
 FluidParams slurry_channel() { return cfd::test_scenes::slurry_dam_break_2d(); }
 
 void fill_column(FluidSolver& s) { cfd::test_scenes::fill_slurry_column(s); }
 
 std::vector<int> column_cuts() {
   const int P = n_ranks();
-  if (P == 2) return {15};
-  if (P == 3) return {10, 25};
+  if (P == 2) return {16};
+  if (P == 3) return {8, 24};
   return {};  // one rank; more: even slabs
 }
 
@@ -151,11 +154,30 @@ TEST(ParallelFluid, SlurryDamBreakThroughTheCutsEqualsOneRank) {
   fill_column(s);
   fill_column(ref);
   s.set_decomposition(&dec);
-  const double v0 = s.slurry_volume();
-  for (int n = 0; n < 200; ++n) {
-    s.step(s.stable_dt());
-    ref.step(ref.stable_dt());
+  // All but the coarsest of the four levels (80, 40, 20, 10 cells along x) split.
+  if (n_ranks() > 1) {
+    EXPECT_EQ(s.poisson_split_levels(), 3) << "of " << s.poisson_levels();
   }
+  const double v0 = s.slurry_volume();
+  // The iterations of the solves: a preconditioner wrong at the cuts still converges (to the
+  // same tolerance), but in more iterations.
+  long pit = 0, pit_ref = 0, vit = 0, vit_ref = 0;
+  for (int n = 0; n < 200; ++n) {
+    const auto a = s.step(s.stable_dt());
+    const auto b = ref.step(ref.stable_dt());
+    pit += a.poisson_iterations;
+    pit_ref += b.poisson_iterations;
+    vit += a.viscous_iterations;
+    vit_ref += b.viscous_iterations;
+  }
+  std::printf(
+      "[parallel fluid] %d ranks: %ld Poisson and %ld viscous iterations in 200 steps, one rank %ld and "
+      "%ld\n",
+      n_ranks(), pit, vit, pit_ref, vit_ref);
+  // Measured: the same Poisson count, the viscous count 2 or 3 of 10,912 fewer (a solve ending
+  // one iteration earlier or later at its tolerance); bound 0.1 %.
+  EXPECT_NEAR(double(pit), double(pit_ref), 1e-3 * pit_ref);
+  EXPECT_NEAR(double(vit), double(vit_ref), 1e-3 * vit_ref);
   const double v1 = s.slurry_volume();
   EXPECT_NEAR(v1, v0, 1e-6 * v0);
   EXPECT_NEAR(s.front_position(), ref.front_position(), 1e-8);
@@ -170,11 +192,14 @@ TEST(ParallelFluid, SlurryDamBreakThroughTheCutsEqualsOneRank) {
   for (int d = 0; d < 3; d += 2)
     EXPECT_LT(rel_diff(s.host_cell_velocity(d), ref.host_cell_velocity(d)), tol) << "component " << d;
   EXPECT_LT(rel_diff(s.host_cell_field(s.pressure()), ref.host_cell_field(ref.pressure())), tol);
-  std::printf("[parallel fluid] %d ranks: alpha %.2e  u %.2e  w %.2e  p %.2e relative to one rank\n",
-              n_ranks(), rel_diff(s.host_cell_field(s.alpha()), ref.host_cell_field(ref.alpha())),
-              rel_diff(s.host_cell_velocity(0), ref.host_cell_velocity(0)),
-              rel_diff(s.host_cell_velocity(2), ref.host_cell_velocity(2)),
-              rel_diff(s.host_cell_field(s.pressure()), ref.host_cell_field(ref.pressure())));
+  std::printf(
+      "[parallel fluid] %d ranks, %d of %d multigrid levels split: alpha %.2e  u %.2e  w %.2e  p %.2e "
+      "relative to one rank\n",
+      n_ranks(), s.poisson_split_levels(), s.poisson_levels(),
+      rel_diff(s.host_cell_field(s.alpha()), ref.host_cell_field(ref.alpha())),
+      rel_diff(s.host_cell_velocity(0), ref.host_cell_velocity(0)),
+      rel_diff(s.host_cell_velocity(2), ref.host_cell_velocity(2)),
+      rel_diff(s.host_cell_field(s.pressure()), ref.host_cell_field(ref.pressure())));
 }
 
 TEST(ParallelFluid, ResumeIsBitForBit) {
@@ -212,4 +237,5 @@ TEST(ParallelFluid, RefusesWhatIsNotDecomposed) {
 }
 
 }  // namespace
+}  // namespace fluid_ranks_test
 }  // namespace hdz
