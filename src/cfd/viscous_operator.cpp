@@ -172,13 +172,24 @@ void FluidSolver::viscous_stresses(const FaceSet<>& x, double bc) {
   halo(x);  // the stresses beside the slab's faces read the neighbours' velocities
   const MacGrid g = g_;
   const MaskSet M{{mask_[0], mask_[1], mask_[2]}};
-  if (!g.flat(0)) cell_stress<0>(g, x, M, mu_, solid_, tau_cell_[0], bc);
+  // Over ranks the slab's faces read, beyond the slab, the cell plane before it of 2 mu d_x u_x
+  // (the x faces) and the x node after it of the xy and xz edges (the y and z faces). On a
+  // bounded x axis those are computed here from the halos of x and of the viscosities, one plane
+  // more, instead of exchanged afterwards (one exchange per CG iteration instead of two). A
+  // periodic x axis wraps them round, and exchanges them.
+  const bool widen = dec_ != nullptr && !g.periodic[0];
+  MacGrid gc = g, ge = g;
+  if (widen) {
+    gc.xlo = g.xlo > 0 ? g.xlo - 1 : 0;
+    if (g.xhi < g.n[0]) ge.xhi = g.xhi + 1;
+  }
+  if (!g.flat(0)) cell_stress<0>(gc, x, M, mu_, solid_, tau_cell_[0], bc);
   if (!g.flat(1)) cell_stress<1>(g, x, M, mu_, solid_, tau_cell_[1], bc);
   if (!g.flat(2)) cell_stress<2>(g, x, M, mu_, solid_, tau_cell_[2], bc);
-  if (!(g.flat(0) && g.flat(1))) edge_stress<0>(g, x, M, mu_edge_[0], edge_inner_[0], tau_edge_[0], bc);
-  if (!(g.flat(0) && g.flat(2))) edge_stress<1>(g, x, M, mu_edge_[1], edge_inner_[1], tau_edge_[1], bc);
+  if (!(g.flat(0) && g.flat(1))) edge_stress<0>(ge, x, M, mu_edge_[0], edge_inner_[0], tau_edge_[0], bc);
+  if (!(g.flat(0) && g.flat(2))) edge_stress<1>(ge, x, M, mu_edge_[1], edge_inner_[1], tau_edge_[1], bc);
   if (!(g.flat(1) && g.flat(2))) edge_stress<2>(g, x, M, mu_edge_[2], edge_inner_[2], tau_edge_[2], bc);
-  if (dec_) {
+  if (dec_ && !widen) {
     std::vector<Field3<>> fs;
     for (int d = 0; d < 3; ++d) {
       if (tau_cell_[d].extent(0)) fs.push_back(tau_cell_[d]);
