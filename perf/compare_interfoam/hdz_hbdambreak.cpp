@@ -16,6 +16,7 @@
 #include <vector>
 
 #include "hdz/config.hpp"
+#include "perf/ranks_main.hpp"
 #include "src/cfd/fluid_solver.hpp"
 
 #if HDZ_ENABLE_MPI
@@ -28,19 +29,7 @@
 
 int run(int argc, char** argv, int ranks, int rank);
 
-int main(int argc, char** argv) {
-  int ranks = 1, rank = 0;
-#if HDZ_ENABLE_MPI
-  MPI_Init(&argc, &argv);
-  MPI_Comm_size(MPI_COMM_WORLD, &ranks);
-  MPI_Comm_rank(MPI_COMM_WORLD, &rank);
-#endif
-  const int rc = run(argc, argv, ranks, rank);
-#if HDZ_ENABLE_MPI
-  MPI_Finalize();
-#endif
-  return rc;
-}
+int main(int argc, char** argv) { return hdz::perf::main_over_ranks(argc, argv, run); }
 
 int run(int argc, char** argv, int ranks, int rank) {
   Kokkos::ScopeGuard guard(argc, argv);

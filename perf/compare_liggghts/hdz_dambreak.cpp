@@ -17,6 +17,7 @@
 
 #include "hdz/config.hpp"
 #include "perf/compare_liggghts/anchor_params.hpp"
+#include "perf/ranks_main.hpp"
 #include "src/dem/dem_solver.hpp"
 #if HDZ_ENABLE_MPI
 #include <mpi.h>
@@ -29,19 +30,7 @@ using namespace hdz::dem;
 
 int run(int argc, char** argv, int ranks, int rank);
 
-int main(int argc, char** argv) {
-  int ranks = 1, rank = 0;
-#if HDZ_ENABLE_MPI
-  MPI_Init(&argc, &argv);
-  MPI_Comm_size(MPI_COMM_WORLD, &ranks);
-  MPI_Comm_rank(MPI_COMM_WORLD, &rank);
-#endif
-  int rc = run(argc, argv, ranks, rank);
-#if HDZ_ENABLE_MPI
-  MPI_Finalize();
-#endif
-  return rc;
-}
+int main(int argc, char** argv) { return hdz::perf::main_over_ranks(argc, argv, run); }
 
 int run(int argc, char** argv, int ranks, int rank) {
   Kokkos::ScopeGuard guard(argc, argv);
