@@ -5,7 +5,7 @@
 // Prints the time per step (after one warm-up step) and the slurry front on the bed. Under mpirun
 // with more than one rank the grid is decomposed in slabs along x (src/parallel/
 // mpi_fluid_decomposition.hpp); rank 0 prints, with the exchanges' seconds per step.
-//   hdz_hbdambreak [--nx 160 --ny 10 --nz 60] [--end 0.01 | --steps N] [--dt 5e-5]
+//   hdz_hbdambreak [--nx 160 --ny 10 --nz 60] [--end 0.01 | --steps N] [--dt 5e-5] [--no-overlap]
 #include <Kokkos_Core.hpp>
 #include <algorithm>
 #include <chrono>
@@ -52,6 +52,10 @@ int run(int argc, char** argv, int ranks, int rank) {
     else if (k == "--dt")
       dt = std::atof(v);
   }
+  bool overlap = true;  // decomposed: x's halo behind the viscous stresses that do not read it
+  for (int a = 1; a < argc; ++a)
+    if (std::string(argv[a]) == "--no-overlap") overlap = false;
+  (void)overlap;  // a build without MPI has one rank
   if (steps < 0) steps = long(end / dt + 0.5);
   hdz::cfd::FluidParams p;
   p.n[0] = nx;
@@ -91,7 +95,7 @@ int run(int argc, char** argv, int ranks, int rank) {
 #if HDZ_ENABLE_MPI
   std::unique_ptr<hdz::parallel::MpiFluidDecomposition> dec;
   if (ranks > 1) {  // slabs along x, split evenly
-    dec = std::make_unique<hdz::parallel::MpiFluidDecomposition>(MPI_COMM_WORLD);
+    dec = std::make_unique<hdz::parallel::MpiFluidDecomposition>(MPI_COMM_WORLD, std::vector<int>{}, overlap);
     s.set_decomposition(dec.get());
   }
 #endif
@@ -155,11 +159,13 @@ int run(int argc, char** argv, int ranks, int rank) {
     dec->max(&wall_max, 1);
     if (rank == 0)
       std::printf(
-          "ranks %d threads %d: halo exchanges %.4f s/step, gathers %.4f s/step, sums %.4f s/step (rank 0); "
+          "ranks %d threads %d: halo exchanges %.4f s/step (waiting %.4f), gathers %.4f s/step, sums %.4f "
+          "s/step "
+          "(rank 0); "
           "multigrid levels split %d of %d\n",
           ranks, Kokkos::DefaultExecutionSpace().concurrency(), dec->halo_seconds() / timed,
-          dec->gather_seconds() / timed, dec->sum_seconds() / timed, s.poisson_split_levels(),
-          s.poisson_levels());
+          dec->halo_wait_seconds() / timed, dec->gather_seconds() / timed, dec->sum_seconds() / timed,
+          s.poisson_split_levels(), s.poisson_levels());
   }
 #endif
   const double front = s.front_position();

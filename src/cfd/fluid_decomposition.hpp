@@ -37,6 +37,16 @@ class FluidDecomposition : public hdz::RankReduction {
                               bool periodic) const {
     for (const auto& f : fs) exchange_halo(f, cuts, periodic);
   }
+  /// exchange_halos in two halves, to compute what does not read the halo while it travels:
+  /// begin_halos posts the messages, progress_halos lets them move (an MPI library may move a
+  /// message only inside its calls), end_halos completes them and writes the received planes.
+  /// One exchange at a time; by default begin does it all.
+  virtual void begin_halos(const std::vector<Field3<>>& fs, const std::vector<int>& cuts,
+                           bool periodic) const {
+    exchange_halos(fs, cuts, periodic);
+  }
+  virtual void progress_halos() const {}
+  virtual void end_halos() const {}
   /// Every rank's slab of f to every rank: f whole and equal on all of them afterwards.
   virtual void allgather(const Field3<>& f, const std::vector<int>& cuts) const = 0;
 };

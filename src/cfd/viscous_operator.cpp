@@ -169,34 +169,65 @@ double viscous_apply_dir(const MacGrid& g, const MaskSet& M, const Field3<>& rho
 }  // namespace
 
 void FluidSolver::viscous_stresses(const FaceSet<>& x, double bc) {
-  halo(x);  // the stresses beside the slab's faces read the neighbours' velocities
   const MacGrid g = g_;
   const MaskSet M{{mask_[0], mask_[1], mask_[2]}};
-  // Over ranks the slab's faces read, beyond the slab, the cell plane before it of 2 mu d_x u_x
-  // (the x faces) and the x node after it of the xy and xz edges (the y and z faces). On a
-  // bounded x axis those are computed here from the halos of x and of the viscosities, one plane
-  // more, instead of exchanged afterwards (one exchange per CG iteration instead of two). A
-  // periodic x axis wraps them round, and exchanges them.
-  const bool widen = dec_ != nullptr && !g.periodic[0];
-  MacGrid gc = g, ge = g;
-  if (widen) {
-    gc.xlo = g.xlo > 0 ? g.xlo - 1 : 0;
-    if (g.xhi < g.n[0]) ge.xhi = g.xhi + 1;
-  }
-  if (!g.flat(0)) cell_stress<0>(gc, x, M, mu_, solid_, tau_cell_[0], bc);
-  if (!g.flat(1)) cell_stress<1>(g, x, M, mu_, solid_, tau_cell_[1], bc);
-  if (!g.flat(2)) cell_stress<2>(g, x, M, mu_, solid_, tau_cell_[2], bc);
-  if (!(g.flat(0) && g.flat(1))) edge_stress<0>(ge, x, M, mu_edge_[0], edge_inner_[0], tau_edge_[0], bc);
-  if (!(g.flat(0) && g.flat(2))) edge_stress<1>(ge, x, M, mu_edge_[1], edge_inner_[1], tau_edge_[1], bc);
-  if (!(g.flat(1) && g.flat(2))) edge_stress<2>(g, x, M, mu_edge_[2], edge_inner_[2], tau_edge_[2], bc);
-  if (dec_ && !widen) {
-    std::vector<Field3<>> fs;
-    for (int d = 0; d < 3; ++d) {
-      if (tau_cell_[d].extent(0)) fs.push_back(tau_cell_[d]);
-      if (tau_edge_[d].extent(0)) fs.push_back(tau_edge_[d]);
+  // g with the x window [a, b) (b beyond n_x: to the end of each array).
+  auto window = [&g](int a, int b) {
+    MacGrid w = g;
+    w.xlo = a;
+    w.xhi = b;
+    return w;
+  };
+  // 2 mu d_x u_x on the cells of gc, the xy and xz edge stresses on the x nodes of ge, and (all)
+  // the stresses that read one x plane only: 2 mu d_y u_y, 2 mu d_z u_z, the yz edges.
+  auto stresses = [&](const MacGrid& gc, const MacGrid& ge, bool all) {
+    if (all) {
+      if (!g.flat(1)) cell_stress<1>(g, x, M, mu_, solid_, tau_cell_[1], bc);
+      if (!g.flat(2)) cell_stress<2>(g, x, M, mu_, solid_, tau_cell_[2], bc);
+      if (!(g.flat(1) && g.flat(2))) edge_stress<2>(g, x, M, mu_edge_[2], edge_inner_[2], tau_edge_[2], bc);
     }
-    halos(fs);
+    if (!g.flat(0) && gc.xlo < gc.xhi) cell_stress<0>(gc, x, M, mu_, solid_, tau_cell_[0], bc);
+    if (ge.xlo < ge.xhi) {
+      if (!(g.flat(0) && g.flat(1))) edge_stress<0>(ge, x, M, mu_edge_[0], edge_inner_[0], tau_edge_[0], bc);
+      if (!(g.flat(0) && g.flat(2))) edge_stress<1>(ge, x, M, mu_edge_[1], edge_inner_[1], tau_edge_[1], bc);
+    }
+  };
+  if (dec_ == nullptr || g.periodic[0]) {
+    // One rank; or a periodic x, whose stresses beside the slab wrap round: x's halo, the slab's
+    // stresses, their halos.
+    halo(x);
+    stresses(g, g, true);
+    if (dec_) {
+      std::vector<Field3<>> fs;
+      for (int d = 0; d < 3; ++d) {
+        if (tau_cell_[d].extent(0)) fs.push_back(tau_cell_[d]);
+        if (tau_edge_[d].extent(0)) fs.push_back(tau_edge_[d]);
+      }
+      halos(fs);
+    }
+    return;
   }
+  // Over ranks on a bounded x axis. The slab's faces read, beyond it, the cell plane before it of
+  // 2 mu d_x u_x and the x node after it of the xy and xz edges; each rank computes those from
+  // x's halo (and the viscosities') instead of exchanging them, so the CG waits once per
+  // iteration. And x's halo travels while the stresses that do not read it are computed: every
+  // one but those of the cells lo - 1 and hi - 1 and of the nodes lo and hi, which read a plane
+  // of x beyond the slab (none at the walls x = 0 and x = L).
+  const int lo = g.xlo, hi = x_last(), end = 1 << 30;
+  const bool first = lo == 0, last = g.xhi >= g.n[0];
+  std::vector<Field3<>> xs;
+  for (int d = 0; d < 3; ++d)
+    if (x.c[d].extent(0)) xs.push_back(x.c[d]);
+  const MacGrid none = window(0, 0);
+  dec_->begin_halos(xs, xcuts_, false);
+  stresses(none, none, true);  // between the kernels, the messages move (progress_halos)
+  dec_->progress_halos();
+  stresses(window(lo, last ? hi : hi - 1), none, false);
+  dec_->progress_halos();
+  stresses(none, window(first ? lo : lo + 1, last ? end : hi), false);
+  dec_->end_halos();
+  if (!first) stresses(window(lo - 1, lo), window(lo, lo + 1), false);
+  if (!last) stresses(window(hi - 1, hi), window(hi, hi + 1), false);
 }
 
 double FluidSolver::apply_viscous(const FaceSet<>& x, const FaceSet<>& y, double dt, double bc) {

@@ -56,8 +56,8 @@ double* plane_ptr(const cfd::Field3<>& f, int p) {
 
 }  // namespace
 
-MpiFluidDecomposition::MpiFluidDecomposition(MPI_Comm comm, std::vector<int> first_cells)
-    : comm_(comm), first_cells_(std::move(first_cells)) {
+MpiFluidDecomposition::MpiFluidDecomposition(MPI_Comm comm, std::vector<int> first_cells, bool overlap)
+    : comm_(comm), first_cells_(std::move(first_cells)), overlap_(overlap) {
   MPI_Comm_rank(comm_, &rank_);
   MPI_Comm_size(comm_, &size_);
   if (!first_cells_.empty() && int(first_cells_.size()) != size_ - 1)
@@ -89,27 +89,46 @@ void MpiFluidDecomposition::exchange_halo(const cfd::Field3<>& f, const std::vec
   exchange_halos({f}, cuts, periodic);
 }
 
+// Per field: its planes to the left (my first; the neighbour's right halo) and to the right (my
+// last). A face array's last plane (x = n_x, not periodic) belongs to the last rank, so the
+// planes a rank sends to its left neighbour and those it expects from its right one both stop at
+// the array's extent. The ranges never straddle the wrap of a periodic axis (a slab holds at
+// least halo_depth planes).
+struct MpiFluidDecomposition::Pending {
+  struct Range {
+    int lo, hi, to_left, to_right, from_left, from_right, plane;
+  };
+  std::vector<cfd::Field3<>> fs;
+  std::vector<Range> rg;
+  std::vector<MPI_Request> req;
+  std::vector<std::vector<double>> sl, sr, rl, rr;  // packed buffers (not direct_planes)
+  double t_begin = 0.0;
+};
+
 void MpiFluidDecomposition::exchange_halos(const std::vector<cfd::Field3<>>& fs, const std::vector<int>& cuts,
                                            bool periodic) const {
+  begin_halos(fs, cuts, periodic);
+  end_halos();
+}
+
+void MpiFluidDecomposition::begin_halos(const std::vector<cfd::Field3<>>& fs, const std::vector<int>& cuts,
+                                        bool periodic) const {
   if (size_ == 1 || fs.empty()) return;
+  if (pending_)
+    throw std::logic_error("hdz::parallel::MpiFluidDecomposition: a halo exchange is already open");
   Kokkos::fence();
   const double t0 = MPI_Wtime();
+  auto pd = std::make_shared<Pending>();
+  pd->t_begin = t0;
+  pd->fs = fs;
   const int D = halo_depth;
   const int left = rank_ > 0 ? rank_ - 1 : (periodic ? size_ - 1 : MPI_PROC_NULL);
   const int right = rank_ < size_ - 1 ? rank_ + 1 : (periodic ? 0 : MPI_PROC_NULL);
   const int nf = int(fs.size());
-  // Per field: its planes to the left (my first; the neighbour's right halo) and to the right
-  // (my last). A face array's last plane (x = n_x, not periodic) belongs to the last rank, so
-  // the planes a rank sends to its left neighbour and those it expects from its right one both
-  // stop at the array's extent. The ranges never straddle the wrap of a periodic axis (a slab
-  // holds at least halo_depth planes).
-  struct Range {
-    int lo, hi, to_left, to_right, from_left, from_right, plane;
-  };
-  std::vector<Range> rg(nf);
+  pd->rg.resize(nf);
   for (int q = 0; q < nf; ++q) {
     const int E = int(fs[q].extent(0));
-    Range& r = rg[q];
+    Pending::Range& r = pd->rg[q];
     r.lo = cuts[rank_];
     r.hi = rank_ == size_ - 1 ? E : cuts[rank_ + 1];
     r.to_left = r.to_right = std::min(D, r.hi - r.lo);
@@ -117,7 +136,7 @@ void MpiFluidDecomposition::exchange_halos(const std::vector<cfd::Field3<>>& fs,
     r.from_right = right == MPI_PROC_NULL ? 0 : (periodic ? D : std::min(D, E - r.hi));
     r.plane = int(fs[q].extent(1) * fs[q].extent(2));
   }
-  std::vector<MPI_Request> req;
+  auto& req = pd->req;
   req.reserve(4 * nf);
   auto post = [&](void* buf, int count, int peer, int tag, bool recv) {
     req.emplace_back();
@@ -127,45 +146,66 @@ void MpiFluidDecomposition::exchange_halos(const std::vector<cfd::Field3<>>& fs,
       MPI_Isend(buf, count, MPI_DOUBLE, peer, tag, comm_, &req.back());
   };
   // Tags: 2q + 1 travelling left (the receiver's right halo), 2q + 2 travelling right.
-  if (direct_planes) {
-    for (int q = 0; q < nf; ++q) {
-      const auto& f = fs[q];
-      const Range& r = rg[q];
-      if (left != MPI_PROC_NULL) {
-        post(plane_ptr(f, r.lo - r.from_left), r.from_left * r.plane, left, 2 * q + 2, true);
-        post(plane_ptr(f, r.lo), r.to_left * r.plane, left, 2 * q + 1, false);
-      }
-      if (right != MPI_PROC_NULL) {
-        post(plane_ptr(f, r.hi), r.from_right * r.plane, right, 2 * q + 1, true);
-        post(plane_ptr(f, r.hi - r.to_right), r.to_right * r.plane, right, 2 * q + 2, false);
-      }
-    }
-    MPI_Waitall(int(req.size()), req.data(), MPI_STATUSES_IGNORE);
-    halo_s_ += MPI_Wtime() - t0;
-    return;
+  if (!direct_planes) {
+    pd->sl.resize(nf);
+    pd->sr.resize(nf);
+    pd->rl.resize(nf);
+    pd->rr.resize(nf);
   }
-  std::vector<std::vector<double>> sl(nf), sr(nf), rl(nf), rr(nf);
   for (int q = 0; q < nf; ++q) {
     const auto& f = fs[q];
-    const Range& r = rg[q];
-    if (left != MPI_PROC_NULL) pack_planes(f, r.lo, r.to_left, sl[q]);
-    if (right != MPI_PROC_NULL) pack_planes(f, r.hi - r.to_right, r.to_right, sr[q]);
-    rl[q].resize(std::size_t(r.from_left) * r.plane);
-    rr[q].resize(std::size_t(r.from_right) * r.plane);
+    const Pending::Range& r = pd->rg[q];
+    void *rl, *sl, *rr, *sr;
+    if (direct_planes) {
+      rl = plane_ptr(f, r.lo - r.from_left);
+      sl = plane_ptr(f, r.lo);
+      rr = plane_ptr(f, r.hi);
+      sr = plane_ptr(f, r.hi - r.to_right);
+    } else {
+      if (left != MPI_PROC_NULL) pack_planes(f, r.lo, r.to_left, pd->sl[q]);
+      if (right != MPI_PROC_NULL) pack_planes(f, r.hi - r.to_right, r.to_right, pd->sr[q]);
+      pd->rl[q].resize(std::size_t(r.from_left) * r.plane);
+      pd->rr[q].resize(std::size_t(r.from_right) * r.plane);
+      rl = pd->rl[q].data();
+      sl = pd->sl[q].data();
+      rr = pd->rr[q].data();
+      sr = pd->sr[q].data();
+    }
     if (left != MPI_PROC_NULL) {
-      post(rl[q].data(), int(rl[q].size()), left, 2 * q + 2, true);
-      post(sl[q].data(), int(sl[q].size()), left, 2 * q + 1, false);
+      post(rl, r.from_left * r.plane, left, 2 * q + 2, true);
+      post(sl, r.to_left * r.plane, left, 2 * q + 1, false);
     }
     if (right != MPI_PROC_NULL) {
-      post(rr[q].data(), int(rr[q].size()), right, 2 * q + 1, true);
-      post(sr[q].data(), int(sr[q].size()), right, 2 * q + 2, false);
+      post(rr, r.from_right * r.plane, right, 2 * q + 1, true);
+      post(sr, r.to_right * r.plane, right, 2 * q + 2, false);
     }
   }
-  MPI_Waitall(int(req.size()), req.data(), MPI_STATUSES_IGNORE);
-  for (int q = 0; q < nf; ++q) {
-    if (rg[q].from_left) unpack_planes(fs[q], rg[q].lo - rg[q].from_left, rg[q].from_left, rl[q]);
-    if (rg[q].from_right) unpack_planes(fs[q], rg[q].hi, rg[q].from_right, rr[q]);
-  }
+  pending_ = pd;
+  halo_s_ += MPI_Wtime() - t0;
+  if (!overlap_) end_halos();
+}
+
+void MpiFluidDecomposition::progress_halos() const {
+  if (!pending_) return;
+  const double t0 = MPI_Wtime();
+  int done = 0;
+  MPI_Testall(int(pending_->req.size()), pending_->req.data(), &done, MPI_STATUSES_IGNORE);
+  halo_s_ += MPI_Wtime() - t0;
+}
+
+void MpiFluidDecomposition::end_halos() const {
+  if (!pending_) return;
+  const double t0 = MPI_Wtime();
+  Pending& pd = *pending_;
+  MPI_Waitall(int(pd.req.size()), pd.req.data(), MPI_STATUSES_IGNORE);
+  wait_s_ += MPI_Wtime() - t0;
+  if (!direct_planes)
+    for (std::size_t q = 0; q < pd.fs.size(); ++q) {
+      const Pending::Range& r = pd.rg[q];
+      if (r.from_left) unpack_planes(pd.fs[q], r.lo - r.from_left, r.from_left, pd.rl[q]);
+      if (r.from_right) unpack_planes(pd.fs[q], r.hi, r.from_right, pd.rr[q]);
+    }
+  pending_.reset();
   halo_s_ += MPI_Wtime() - t0;
 }
 
