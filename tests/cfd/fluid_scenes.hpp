@@ -2,6 +2,10 @@
 // free-surface cases and the 2-D hbDamBreak3D slurry column.
 #pragma once
 
+#include <algorithm>
+#include <cmath>
+#include <vector>
+
 #include "src/cfd/fluid_solver.hpp"
 
 namespace hdz::cfd::test_scenes {
@@ -51,6 +55,27 @@ inline void fill_slurry_column(FluidSolver& s) {
   col.hi[1] = 1.0;
   col.hi[2] = 0.5628;
   s.set_slurry_box(col);
+}
+
+/// Steps of dt until the cell-centred x velocity changes in a step by less than 1e-11 of its
+/// largest value (after at least five steps): the steady states of the Poiseuille tests. Returns
+/// the steps taken (max_steps + 1 if never steady); the last profile in u, the viscous
+/// iterations summed into its.
+inline int step_to_steady(FluidSolver& s, double dt, int max_steps, std::vector<double>& u, long& its) {
+  std::vector<double> prev;
+  int n = 1;
+  for (; n <= max_steps; ++n) {
+    its += s.step(dt).viscous_iterations;
+    u = s.host_cell_velocity(0);
+    double change = 0.0, top = 0.0;
+    for (std::size_t q = 0; q < u.size(); ++q) {
+      if (!prev.empty()) change = std::max(change, std::fabs(u[q] - prev[q]));
+      top = std::max(top, std::fabs(u[q]));
+    }
+    prev = u;
+    if (n > 5 && change < 1e-11 * top) break;
+  }
+  return n;
 }
 
 }  // namespace hdz::cfd::test_scenes

@@ -10,6 +10,7 @@
 #include <cstdio>
 
 #include "src/cfd/fluid_solver.hpp"
+#include "tests/cfd/fluid_scenes.hpp"
 
 using namespace hdz::cfd;
 
@@ -61,21 +62,10 @@ Result solve(const Law& L, int nz) {
   FluidSolver s(p);
   s.fill_slurry();
   Result r;
-  std::vector<double> prev;
+  std::vector<double> u;
   long its = 0;
-  for (r.steps = 1; r.steps <= 4000; ++r.steps) {
-    its += s.step(10.0).viscous_iterations;
-    auto u = s.host_cell_velocity(0);
-    double change = 0.0, top = 0.0;
-    for (std::size_t q = 0; q < u.size(); ++q) {
-      if (!prev.empty()) change = std::max(change, std::fabs(u[q] - prev[q]));
-      top = std::max(top, std::fabs(u[q]));
-    }
-    prev = u;
-    if (r.steps > 5 && change < 1e-11 * top) break;
-  }
+  r.steps = test_scenes::step_to_steady(s, 10.0, 4000, u, its);
   std::printf("  nz %d: %d steps, %.1f CG iterations per step\n", nz, r.steps, double(its) / r.steps);
-  const auto u = s.host_cell_velocity(0);
   const double dz = H / nz;
   double e2 = 0.0, umax = exact(L, 0.0);
   int plug = 0;

@@ -94,19 +94,10 @@ std::vector<double> poiseuille(double tau0, bool decomposed, int* steps) {
   s.fill_slurry();
   parallel::MpiFluidDecomposition dec(MPI_COMM_WORLD);
   if (decomposed) s.set_decomposition(&dec);
-  std::vector<double> prev;
-  for (*steps = 1; *steps <= 4000; ++*steps) {
-    s.step(10.0);
-    auto u = s.host_cell_velocity(0);
-    double change = 0.0, top = 0.0;
-    for (std::size_t q = 0; q < u.size(); ++q) {
-      if (!prev.empty()) change = std::max(change, std::fabs(u[q] - prev[q]));
-      top = std::max(top, std::fabs(u[q]));
-    }
-    prev = u;
-    if (*steps > 5 && change < 1e-11 * top) break;
-  }
-  return prev;
+  std::vector<double> u;
+  long its = 0;
+  *steps = cfd::test_scenes::step_to_steady(s, 10.0, 4000, u, its);
+  return u;
 }
 
 TEST(ParallelFluid, PoiseuilleNewtonianAndBingham) {
