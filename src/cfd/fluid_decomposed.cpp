@@ -11,8 +11,8 @@ void FluidSolver::set_decomposition(const FluidDecomposition* d) {
   auto refuse = [](const std::string& why) {
     throw std::invalid_argument("hdz::cfd::FluidSolver::set_decomposition: " + why);
   };
-  if (d == nullptr || d->n_ranks() == 1) {
-    dec_ = d;
+  if (d == nullptr || d->n_ranks() == 1) {  // one rank: the whole grid, no exchanges or sums
+    dec_ = nullptr;
     xcuts_.clear();
     g_.xlo = 0;
     g_.xhi = 1 << 30;

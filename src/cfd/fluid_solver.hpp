@@ -117,7 +117,8 @@ class FluidSolver {
   // --- over ranks (src/cfd/fluid_decomposition.hpp; docs/parallel.md) ---
   /// Compute this rank's slab of cells along x in every stage of a step, exchange the halos
   /// the stencils read and sum the reductions over the ranks; nullptr (the default): the whole
-  /// grid. Call after the set-up, which every rank makes the same, and before the first step.
+  /// grid (so is a decomposition of one rank). Call after the set-up, which every rank makes the
+  /// same, and before the first step.
   /// The pressure's multigrid is split with the grid down to the level whose cuts no longer fall
   /// on its cells, and solved whole below (PoissonMG::set_decomposition). Refused
   /// (std::invalid_argument, saying why): a coupled solver, the multigrid viscous
