@@ -14,11 +14,7 @@ namespace hdz::cfd::detail {
 // fluid is decomposed): an array of x-extent ext, cells or faces, computes the planes [xlo, xhi),
 // and the last rank (xhi reaching n_x) also the planes beyond n_x (the face n_x of the faces and
 // nodes along x).
-inline Ext3 x_window(const MacGrid& g, Ext3 x) {
-  x.lo[0] = g.xlo;
-  if (g.xhi < g.n[0]) x.n[0] = g.xhi;
-  return x;
-}
+inline Ext3 x_window(const MacGrid& g, Ext3 x) { return cut_x(x, g.xlo, g.xhi, g.n[0]); }
 inline Ext3 face_policy(const MacGrid& g, int d) {
   return x_window(g, Ext3{{g.nface(d, 0), g.nface(d, 1), g.nface(d, 2)}});
 }

@@ -18,6 +18,15 @@ struct Ext3 {
   int lo[3] = {0, 0, 0};
 };
 
+/// e with its x range cut to [lo, hi) of an axis of n cells: the planes of a rank's slab
+/// (decomposed runs), of cells or of faces; a slab reaching the end (hi >= n) keeps the array's
+/// last planes (the face n of faces along x). lo = 0 and hi >= n leave e whole.
+inline Ext3 cut_x(Ext3 e, int lo, int hi, int n) {
+  e.lo[0] = lo;
+  if (hi < n) e.n[0] = hi;
+  return e;
+}
+
 /// Below this many points a host-accessible launch runs serially.
 inline constexpr std::size_t small_launch = 4096;
 

@@ -35,25 +35,13 @@ LevelOp make_op(const PoissonLevel& L, bool dtop) {
   return op;
 }
 
-// A level's cells along x cut to its slab when it is split (PoissonMG::set_decomposition).
+// A level's cells, and a face array b of it, along x cut to its slab (whole unless the level is
+// split: PoissonMG::set_decomposition).
 Ext3 level_cells(const PoissonLevel& L) {
-  Ext3 e{{L.n[0], L.n[1], L.n[2]}};
-  if (L.split) {
-    e.lo[0] = L.xlo;
-    e.n[0] = L.xhi;
-  }
-  return e;
+  return cut_x(Ext3{{L.n[0], L.n[1], L.n[2]}}, L.xlo, L.xhi, L.n[0]);
 }
-
-// A face array b of a level, its x planes cut to the slab's faces when the level is split (the
-// last rank's reaching the face n_x).
 Ext3 level_faces(const PoissonLevel& L, const Field3<>& b) {
-  Ext3 e{{int(b.extent(0)), int(b.extent(1)), int(b.extent(2))}};
-  if (L.split) {
-    e.lo[0] = L.xlo;
-    if (L.xhi < L.n[0]) e.n[0] = L.xhi;
-  }
-  return e;
+  return cut_x(Ext3{{int(b.extent(0)), int(b.extent(1)), int(b.extent(2))}}, L.xlo, L.xhi, L.n[0]);
 }
 
 // Sum over the neighbours of beta phi_nb / h^2 (the off-diagonal part of A, negated).
