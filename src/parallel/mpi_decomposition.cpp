@@ -129,14 +129,14 @@ double MpiDecomposition::max_over_ranks(double v) const {
   return m;
 }
 
+// In place: no copy of the input (a fresh 200 kB buffer per call, the analysis maps' size, cost
+// 2 ms of page faults per sum on this machine's virtual cores).
 void MpiDecomposition::sum_over_ranks(double* v, int n) const {
-  std::vector<double> in(v, v + n);
-  MPI_Allreduce(in.data(), v, n, MPI_DOUBLE, MPI_SUM, comm_);
+  MPI_Allreduce(MPI_IN_PLACE, v, n, MPI_DOUBLE, MPI_SUM, comm_);
 }
 
 void MpiDecomposition::max(double* v, int n) const {
-  std::vector<double> in(v, v + n);
-  MPI_Allreduce(in.data(), v, n, MPI_DOUBLE, MPI_MAX, comm_);
+  MPI_Allreduce(MPI_IN_PLACE, v, n, MPI_DOUBLE, MPI_MAX, comm_);
 }
 
 int MpiDecomposition::owner_of(double x) const {
