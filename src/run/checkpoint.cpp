@@ -114,6 +114,10 @@ void write_checkpoint_file(const std::string& path, const RunCheckpoint& c) {
                 std::vector<double>(d.dissipation_pending, d.dissipation_pending + 3), {3});
   f.write_attr("/dem", "grains_removed", static_cast<std::int64_t>(d.outflow.grains_removed));
   f.write_attr("/dem", "mass_removed", d.outflow.mass_removed);
+  if (!d.decomposition.empty()) {  // a decomposed run's rank: its slab's cuts and counters
+    f.write_array("/dem/decomposition", d.decomposition, {d.decomposition.size()});
+    f.write_attr("/dem", "n_interior", static_cast<std::int64_t>(d.n_interior));
+  }
   if (c.fluid) {
     coupling::write_fluid_checkpoint(f, *c.fluid);
     f.write_attr("/fluid", "slurry_volume0", c.slurry_volume0);
@@ -169,6 +173,10 @@ RunCheckpoint read_checkpoint(const std::string& path) {
   }
   d.outflow.grains_removed = static_cast<std::int64_t>(f.read_attr_double("/dem", "grains_removed"));
   d.outflow.mass_removed = f.read_attr_double("/dem", "mass_removed");
+  if (f.exists("/dem/decomposition")) {
+    d.decomposition = f.read_doubles("/dem/decomposition");
+    d.n_interior = static_cast<int>(f.read_attr_double("/dem", "n_interior"));
+  }
   if (f.exists("/fluid")) {
     c.fluid = std::make_shared<coupling::CoupledState>(coupling::read_fluid_checkpoint(f));
     c.slurry_volume0 = f.read_attr_double("/fluid", "slurry_volume0");

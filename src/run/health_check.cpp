@@ -328,6 +328,52 @@ HealthReport HealthCheck::run(Phase phase, const dem::DemSolver& dem, const coup
 void HealthCheck::require(Phase phase, const dem::DemSolver& dem, const coupling::CoupledFluid* fluid,
                           double exchange_duration, long long step) const {
   HealthReport rep = run(phase, dem, fluid, exchange_duration, step);
+  if (ranks_) {
+    // Which ranks found something, as bits of one sum (exact: each rank adds its own power of 2;
+    // beyond 52 ranks the first 52 are named and the rest counted).
+    double found[2] = {0, 0};
+    if (!rep.ok()) {
+      found[0] = rank_ < 52 ? std::ldexp(1.0, rank_) : 0;
+      found[1] = 1;
+    }
+    ranks_->sum(found, 2);
+    if (found[1] == 0) return;
+    const auto bits = static_cast<std::uint64_t>(found[0]);
+    std::string who;
+    int first = -1;
+    for (int r = 0; r < 52; ++r)
+      if ((bits >> r) & 1u) {
+        who += (who.empty() ? "" : ", ") + std::to_string(r);
+        if (first < 0) first = r;
+      }
+    // The first finder's findings as text, to every rank (its bytes in one sum): rank 0, which
+    // prints and records the run's end, names the grains even when they are another rank's.
+    constexpr int kChars = 2048;
+    std::vector<double> text(kChars, 0.0);
+    if (rank_ == first) {
+      std::string t;
+      for (size_t k = 0; k < rep.findings.size(); ++k)
+        t += (k ? "; " : "") + rep.findings[k].check + ": " + rep.findings[k].what;
+      for (int k = 0; k < kChars - 1 && k < static_cast<int>(t.size()); ++k)
+        text[k] = static_cast<unsigned char>(t[k]);
+    }
+    ranks_->sum(text.data(), kChars);
+    if (!(found[1] == 1 && rank_ == first)) {
+      std::string t;
+      for (double c : text) {
+        if (c == 0) break;
+        t += static_cast<char>(static_cast<int>(c));
+      }
+      HealthFinding f;
+      f.check = "ranks";
+      f.what = "rank" + std::string(found[1] > 1 ? "s " : " ") + (who.empty() ? "beyond 51" : who) +
+               " found a blow-up in its grains" +
+               (first >= 0 && first != rank_ ? " (rank " + std::to_string(first) + ": " + t + ")" : "");
+      f.count = static_cast<long long>(found[1]);
+      rep.findings.push_back(std::move(f));
+    }
+    throw BlowUp(std::move(rep));
+  }
   if (!rep.ok()) throw BlowUp(std::move(rep));
 }
 

@@ -26,6 +26,7 @@
 #include <string>
 #include <vector>
 
+#include "src/core_base/rank_reduction.hpp"
 #include "src/coupling/coupled_fluid.hpp"
 #include "src/dem/dem_solver.hpp"
 
@@ -98,11 +99,18 @@ class HealthCheck {
   /// Run the checks of `phase` on the state at `step`.
   HealthReport run(Phase phase, const dem::DemSolver& dem, const coupling::CoupledFluid* fluid,
                    double exchange_duration, long long step) const;
-  /// As run(); throws BlowUp unless the state is healthy.
+  /// As run(); throws BlowUp unless the state is healthy. On a decomposed run every rank calls
+  /// it at the same point and every rank throws when one finds its grains unhealthy (a rank whose
+  /// own grains are healthy throws a report whose finding "ranks" names the ranks that found one).
   void require(Phase phase, const dem::DemSolver& dem, const coupling::CoupledFluid* fluid,
                double exchange_duration, long long step) const;
 
   const HealthLimits& limits() const { return limits_; }
+  /// The ranks of a decomposed run, over which require() agrees (null: one rank).
+  void set_ranks(const RankReduction* r, int rank) {
+    ranks_ = r;
+    rank_ = rank;
+  }
   /// The names of the checks of a phase, in the order they run.
   std::vector<std::string> names(Phase phase) const;
 
@@ -114,6 +122,8 @@ class HealthCheck {
   };
   HealthLimits limits_;
   std::vector<Named> checks_;
+  const RankReduction* ranks_ = nullptr;
+  int rank_ = 0;
 };
 
 /// The built-in checks, callable alone (tests).
