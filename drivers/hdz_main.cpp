@@ -15,6 +15,8 @@
 #include "src/run/simulation.hpp"
 #if HDZ_ENABLE_MPI
 #include <mpi.h>
+
+#include "src/parallel/mpi_decomposition.hpp"
 #endif
 #if defined(HDZ_SANITIZE_address)
 #include <sanitizer/lsan_interface.h>
@@ -78,19 +80,21 @@ int run_main(int argc, char** argv) {
       if (rank == 0) std::fputs(hdz::describe(scene, params).c_str(), stdout);
       return 0;
     }
+#if HDZ_ENABLE_MPI
+    // mpirun -np N hdz run: the DEM's domain in N slabs along x (docs/parallel.md, "hdz run on
+    // ranks"); every rank runs the same Simulation, rank 0 writes the output.
+    std::shared_ptr<hdz::parallel::MpiDecomposition> decomposition;
     if (size > 1) {
-      if (rank == 0)
-        std::fprintf(stderr,
-                     "hdz: error: %d MPI ranks, but a run is not decomposed yet (the DEM and the fluid "
-                     "alone are, the coupling is not: docs/parallel.md); "
-                     "run one rank (threads come from OMP_NUM_THREADS)\n",
-                     size);
-      return 2;
+      decomposition = std::make_shared<hdz::parallel::MpiDecomposition>(MPI_COMM_WORLD);
+      opt.decomposition = decomposition;
+      opt.ranks = decomposition.get();
+      if (rank != 0) no_progress = true;
     }
+#endif
     opt.progress = no_progress ? 0 : -1;
     // The same command with --resume (and without --stop-after): the scene overrides and the
     // output folder must be given again for the checkpoint's scene hash to match.
-    opt.resume_command = "hdz run";
+    opt.resume_command = size > 1 ? "mpirun -np " + std::to_string(size) + " hdz run" : "hdz run";
     if (!scene_path.empty()) opt.resume_command += " " + scene_path;
     for (const auto& kv : sets) opt.resume_command += " --set " + kv;
     if (!opt.output_dir.empty()) opt.resume_command += " --out " + opt.output_dir;
@@ -100,18 +104,27 @@ int run_main(int argc, char** argv) {
     auto res = sim.run();
     return res.exit_code;
   } catch (const hdz::SceneError& e) {
-    std::fprintf(stderr, "hdz: error: %s\n", e.what());
+    // Bad input is found by every rank alike (the scene is read before any exchange): said once.
+    if (rank == 0) std::fprintf(stderr, "hdz: error: %s\n", e.what());
     return 2;
   } catch (const hdz::io::ImportError& e) {
     // A bad grain file is bad input like a bad scene: the same status, 2 (1 is for failures
     // of the run itself).
-    std::fprintf(stderr, "hdz: error: %s\n", e.what());
+    if (rank == 0) std::fprintf(stderr, "hdz: error: %s\n", e.what());
     return 2;
   } catch (const hdz::dem::DepositionCancelled&) {
     std::fprintf(stderr, "hdz: interrupted while generating the sample; nothing was written\n");
     return 130;
   } catch (const std::exception& e) {
-    std::fprintf(stderr, "hdz: error: %s\n", e.what());
+    if (size > 1) {
+      // One rank's failure: the others wait in the next exchange; end them all.
+      std::fprintf(stderr, "hdz: error: rank %d of %d: %s\n", rank, size, e.what());
+#if HDZ_ENABLE_MPI
+      MPI_Abort(MPI_COMM_WORLD, 1);
+#endif
+    } else {
+      std::fprintf(stderr, "hdz: error: %s\n", e.what());
+    }
     return 1;
   }
 }

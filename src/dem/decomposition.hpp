@@ -73,6 +73,17 @@ class Decomposition {
   /// on the same rank count resumes bit for bit; restore_state takes it back.
   virtual std::vector<double> save_state() const = 0;
   virtual void restore_state(const std::vector<double>& s) = 0;
+
+  /// What the exchanges have cost this rank so far (a run's log reports them over the ranks).
+  struct Costs {
+    double forward_s = 0;       ///< the ghosts' exchange every step (pack, post, wait, unpack)
+    double forward_wait_s = 0;  ///< of which waiting for the messages
+    double rebuild_s = 0;       ///< migration and halo at the list rebuilds
+    long long migrated = 0;     ///< grains sent to other ranks, in all
+    long long ghosts = 0;       ///< ghosts held now
+    int rebalances = 0;
+  };
+  virtual Costs costs() const { return {}; }
 };
 
 }  // namespace dem

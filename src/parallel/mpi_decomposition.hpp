@@ -54,6 +54,9 @@ class MpiDecomposition final : public dem::Decomposition, public RankReduction {
   void interior(double r_max, double skin, double& lo, double& hi) const override;
   std::vector<double> save_state() const override;
   void restore_state(const std::vector<double>& s) override;
+  Costs costs() const override {
+    return {forward_s_, wait_s_, rebuild_s_, static_cast<long long>(migrated_), n_ghost_, n_rebalances_};
+  }
 
   /// The slab of rank k is [cuts()[k], cuts()[k + 1]) (the outer two are -inf and +inf).
   const std::vector<double>& cuts() const { return cuts_; }

@@ -49,6 +49,7 @@ void clear_stop_request() {
 }
 
 void Simulation::Impl::say(const std::string& line) {
+  if (!root()) return;  // a decomposed run speaks through rank 0
   std::lock_guard<std::mutex> lock(say_mutex);
   if (progress) std::fputs("\r\033[K", stderr);
   std::fprintf(stdout, "%s\n", line.c_str());
@@ -131,7 +132,7 @@ void Simulation::Impl::declare_stages() {
   graph.add(Stage("checkpoint")
                 .reads({R::grain_positions, R::grain_velocities, R::contact_history, R::output})
                 .writes({R::checkpoint})
-                .when([this](long long) { return checkpoint_due(); })
+                .when([this](long long) { return n_ranks > 1 ? checkpoint_agreed : checkpoint_due(); })
                 .runs([this](long long) { write_checkpoint(); }));
 }
 
@@ -151,7 +152,7 @@ bool Simulation::Impl::health_due(long long st) const {
 }
 
 void Simulation::Impl::show_progress(long long step) {
-  if (!progress || elapsed_since(t_last_progress) < 0.5) return;
+  if (!progress || !root() || elapsed_since(t_last_progress) < 0.5) return;
   t_last_progress = run_clock::now();
   const double wall = elapsed_since(t_start);
   const double rate = steps_this_segment / std::max(wall, 1e-9);
@@ -159,7 +160,7 @@ void Simulation::Impl::show_progress(long long step) {
   char buf[256];
   std::snprintf(buf, sizeof buf, "\r\033[Kstep %lld/%lld (%.1f%%) t = %.4f s  %.2f M grain-steps/s  ETA %s",
                 step, n_steps, 100.0 * step / std::max<long long>(n_steps, 1), dem->time(),
-                rate * dem->n_grains() / 1e6, fmt_duration(eta).c_str());
+                rate * static_cast<double>(grains_total) / 1e6, fmt_duration(eta).c_str());
   std::string line = buf;
   {
     std::lock_guard<std::mutex> lock(head_mutex);
@@ -178,15 +179,19 @@ void Simulation::Impl::show_progress(long long step) {
 RunResult Simulation::Impl::run() {
   RunResult res;
   t_start = t_last_chk = t_last_progress = run_clock::now();
-  say("hdz " + std::string(HDZ_VERSION) + " (" + hdz::git_version() + ", " + HDZ_BACKEND + ", " +
-      std::to_string(ExecSpace().concurrency()) + " threads): scene " + scene.name() + " hash " +
-      scene.hash());
-  say("hdz: deterministic: the same scene, seed, build and thread count give the same answer (state hash "
-      "at the end)");
+  grains_total = total_grains();
+  const std::string threads = std::to_string(ExecSpace().concurrency()) + " threads" +
+                              (n_ranks > 1 ? " on each of " + std::to_string(n_ranks) + " MPI ranks" : "");
+  say("hdz " + std::string(HDZ_VERSION) + " (" + hdz::git_version() + ", " + HDZ_BACKEND + ", " + threads +
+      "): scene " + scene.name() + " hash " + scene.hash());
+  say(n_ranks > 1 ? "hdz: deterministic: the same scene, seed, build, rank and thread count give the same "
+                    "answer (state hash at the end, of the grains in id order)"
+                  : "hdz: deterministic: the same scene, seed, build and thread count give the same answer "
+                    "(state hash at the end)");
   char buf[256];
-  std::snprintf(
-      buf, sizeof buf, "hdz: %d grains, dt = %.3g s (%.3f of the Rayleigh time), %lld steps to t = %.4g s",
-      dem->n_grains(), prm.dem.params.dt, prm.dem.dt_fraction, n_steps, n_steps * prm.dem.params.dt);
+  std::snprintf(buf, sizeof buf,
+                "hdz: %lld grains, dt = %.3g s (%.3f of the Rayleigh time), %lld steps to t = %.4g s",
+                grains_total, prm.dem.params.dt, prm.dem.dt_fraction, n_steps, n_steps * prm.dem.params.dt);
   say(buf);
   if (!opt.quiet)
     say("      step       time   grains         E_kt         E_kr  ovl/r_max   wall/step  grain-st/s   "
@@ -199,7 +204,10 @@ RunResult Simulation::Impl::run() {
   // A blow-up (BlowUp, thrown by the health stage, the exchange's fluid check or the check before
   // a checkpoint) ends the run here: no checkpoint of the bad state, the output marked.
   try {
-    for (; step < n_steps && !g_stop.load(); ++step) {
+    for (; step < n_steps; ++step) {
+      // On ranks every rank stops at the same step and checkpoints at the same steps.
+      const bool stop = n_ranks > 1 ? agree_on_stop(g_stop.load()) : g_stop.load();
+      if (stop) break;
       if (step == kill_at) std::raise(SIGKILL);
       if (opt.stop_after_steps > 0 && steps_this_segment >= opt.stop_after_steps) break;
       if (tracer_enabled && !tracer_selected && step == tracer_s0) {
@@ -223,7 +231,7 @@ RunResult Simulation::Impl::run() {
     // Checked before the end-of-run fits and the last checkpoint (write_checkpoint checks again:
     // a run stopped between two checks).
     health->require(HealthCheck::Phase::grains, *dem, cpl.get(), prm.coupling.exchange_duration, step);
-    if (post) {
+    if (post) {  // rank 0's alone on ranks
       std::lock_guard<std::mutex> lock(out_mutex);
       post->write_run_end(out, tracer_selected ? prm.analysis.tracer_time : analysis::nan);
       std::lock_guard<std::mutex> lock2(head_mutex);
@@ -235,11 +243,16 @@ RunResult Simulation::Impl::run() {
     return end_by_blowup(b);
   }
   say("hdz: checkpoint " + chk_path);
-  say("hdz: stage timings\n" + graph.report());
+  say("hdz: stage timings" + std::string(n_ranks > 1 ? " (rank 0's)" : "") + "\n" + graph.report());
+  if (n_ranks > 1) {
+    const std::string r = ranks_report();  // every rank takes part
+    say(r);
+  }
   if (cpl && exch_prof.exchanges > 0) say(exch_prof.report());
-  write_summary(res, interrupted ? "interrupted" : "completed");
+  update_totals();
+  if (root()) write_summary(res, interrupted ? "interrupted" : "completed");
   if (post) say(headline_text());
-  {
+  if (root()) {
     std::lock_guard<std::mutex> lock(out_mutex);
     out.write_attr("/run", "completed", static_cast<std::int64_t>(!interrupted));
     out.write_attr("/run", "status", std::string(interrupted ? "interrupted" : "completed"));
@@ -264,7 +277,7 @@ RunResult Simulation::Impl::run() {
   std::snprintf(buf, sizeof buf,
                 "hdz: %lld steps, %.4g s simulated in %.1f s wall (%.3g grain-steps/s); state hash %s",
                 res.steps, res.simulated_s, res.wall_s,
-                steps_this_segment * double(dem->n_grains()) / std::max(elapsed_since(t_start), 1e-9),
+                steps_this_segment * double(grains_total) / std::max(elapsed_since(t_start), 1e-9),
                 res.state_hash.c_str());
   say(buf);
   return res;
@@ -288,8 +301,9 @@ RunResult Simulation::Impl::end_by_blowup(const BlowUp& b) {
   res.output_file = out_path + ".partial";
   res.summary_file = summary_path;
   res.checkpoint_file = last_good_checkpoint >= 0 ? chk_path : "";
-  write_summary(res, "blow-up");
-  {
+  update_totals();  // every rank is here (HealthCheck::require throws on all), so the sums meet
+  if (root()) write_summary(res, "blow-up");
+  if (root()) {
     std::lock_guard<std::mutex> lock(out_mutex);
     out.write_attr("/run", "completed", static_cast<std::int64_t>(0));
     out.write_attr("/run", "status", std::string("blow-up"));

@@ -11,6 +11,11 @@
 
 namespace hdz {
 
+class RankReduction;
+namespace dem {
+class Decomposition;
+}
+
 struct RunOptions {
   std::string output_dir;  ///< overrides run.output_dir/<name> when not empty
   bool resume = false;     ///< continue from the run's checkpoint
@@ -19,6 +24,12 @@ struct RunOptions {
   long long stop_after_steps =
       0;                       ///< stop (checkpoint, as on a signal) after this many steps of this segment
   std::string resume_command;  ///< printed when interrupted (empty: "hdz run <scene> --resume")
+  /// A run over MPI ranks (mpirun -np N hdz run): the DEM's decomposition and the ranks' sums
+  /// and maxima (src/parallel/mpi_decomposition.hpp is both). Null: one rank. Every rank builds
+  /// the same Simulation; rank 0 writes the output, the log and summary.json, each rank its own
+  /// checkpoint file (docs/parallel.md, "hdz run on ranks").
+  std::shared_ptr<dem::Decomposition> decomposition;
+  const RankReduction* ranks = nullptr;
 };
 
 /// Exit status of a run stopped by a blow-up (health_check.hpp): distinct from bad input (2), any

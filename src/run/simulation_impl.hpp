@@ -54,6 +54,16 @@ struct Simulation::Impl {
   Scene scene;  // its text only: the output's echo, the hashes a checkpoint is matched by
   RunParams prm;
   RunOptions opt;
+  // A run over MPI ranks (RunOptions::decomposition): every rank steps its slab of the grains
+  // and takes part in every sum; rank 0 alone writes the output, the log and summary.json, each
+  // rank its own checkpoint file (simulation_ranks.cpp, docs/parallel.md "hdz run on ranks").
+  std::shared_ptr<dem::Decomposition> decomp;
+  const RankReduction* ranks = nullptr;
+  int rank = 0, n_ranks = 1;
+  bool root() const { return rank == 0; }
+  long long grains_total = 0;       // over the ranks, as of the last thermo row (the progress line)
+  dem::OutflowStats outflow_total;  // over the ranks, as of the last update_totals()
+  bool checkpoint_agreed = false;   // on ranks: rank 0's checkpoint_due(), agreed at the step's start
   std::string dir, name, out_path, chk_path, summary_path;
   std::unique_ptr<dem::DemSolver> dem;
   // the fluid of a wet scene and its exchange with the grains (every N_c steps)
@@ -117,6 +127,7 @@ struct Simulation::Impl {
   RunResult end_by_blowup(const BlowUp& b);
   // simulation_setup.cpp
   void setup();
+  void refuse_on_ranks() const;
   void start_fresh(const dem::DemParams& params);
   double setup_fluid(const HostGrains& g);
   void setup_analysis();
@@ -135,6 +146,26 @@ struct Simulation::Impl {
   std::string state_hash() const;
   /// status: "completed", "interrupted" or "blow-up" (then r.blowup says what)
   void write_summary(const RunResult& r, const std::string& status);
+  // simulation_ranks.cpp: sums over the ranks (the rank's own value on one rank)
+  void sum_ranks(double* v, int n) const;
+  double sum_ranks(double v) const;
+  double max_ranks(double v) const;
+  long long total_grains() const;
+  /// grains_total and outflow_total, summed now (collective).
+  void update_totals();
+  /// Every grain of every rank, ascending by id (collective; on one rank, the grains as stored).
+  HostGrains gather_grains() const;
+  /// At the start of a step on ranks: the stop request and rank 0's checkpoint clock, agreed.
+  bool agree_on_stop(bool stop);
+  /// A decomposed run's checkpoint: every rank writes its file beside the last one, then all
+  /// replace theirs (a kill between leaves a whole set of one step or the other: resume_path).
+  void write_rank_checkpoint(const RunCheckpoint& c);
+  /// The checkpoint file this rank resumes from: of the newest step every rank holds (a newer
+  /// ".new" of a set that not every rank finished is removed).
+  std::string resume_path() const;
+  /// The exchanges' costs over the ranks, one line for the log (collective); also rank_costs.
+  std::string ranks_report();
+  std::map<std::string, double> rank_costs;  // summary.json's mpi_* figures
   // simulation_replay.cpp
   void resume(const dem::DemParams& params);
   void open_output_for_resume(const RunCheckpoint& c);

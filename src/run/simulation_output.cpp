@@ -171,7 +171,8 @@ std::string Simulation::Impl::headline_text() {
 }
 
 std::string Simulation::Impl::state_hash() const {
-  auto h = dem->save().grains;
+  // On ranks: of every grain, in id order (collective); on one rank, as stored.
+  const HostGrains h = n_ranks > 1 ? gather_grains() : dem->save().grains;
   std::uint64_t x = 1469598103934665603ull;
   auto mix = [&](const void* p, size_t n) {
     auto c = static_cast<const unsigned char*>(p);
@@ -192,7 +193,8 @@ std::string Simulation::Impl::state_hash() const {
 
 void Simulation::Impl::write_summary(const RunResult& r, const std::string& status) {
   std::ostringstream js;
-  const double gs = r.wall_s > 0 ? double(r.steps - 0) * dem->n_grains() / r.wall_s : 0;
+  // The grain counts over every rank (update_totals, just before).
+  const double gs = r.wall_s > 0 ? double(r.steps - 0) * static_cast<double>(grains_total) / r.wall_s : 0;
   js << "{\n";
   js << "  \"scene\": \"" << scene.name() << "\",\n";
   js << "  \"scene_hash\": \"" << scene.hash() << "\",\n";
@@ -203,13 +205,15 @@ void Simulation::Impl::write_summary(const RunResult& r, const std::string& stat
   js << "  \"version\": \"" << HDZ_VERSION << " " << hdz::git_version() << "\",\n";
   js << "  \"backend\": \"" << HDZ_BACKEND << "\",\n";
   js << "  \"threads\": " << ExecSpace().concurrency() << ",\n";
+  js << "  \"mpi_ranks\": " << n_ranks << ",\n";
+  for (auto& [k, v] : rank_costs) js << "  \"" << k << "\": " << json_number(v) << ",\n";
   js << "  \"steps\": " << r.steps << ",\n";
   js << "  \"simulated_s\": " << json_number(r.simulated_s) << ",\n";
   js << "  \"wall_s\": " << json_number(r.wall_s) << ",\n";
   js << "  \"grain_steps_per_s\": " << json_number(gs) << ",\n";
-  js << "  \"n_grains\": " << dem->n_grains() << ",\n";
-  js << "  \"grains_removed\": " << dem->outflow().grains_removed << ",\n";
-  js << "  \"mass_removed_kg\": " << json_number(dem->outflow().mass_removed) << ",\n";
+  js << "  \"n_grains\": " << grains_total << ",\n";
+  js << "  \"grains_removed\": " << outflow_total.grains_removed << ",\n";
+  js << "  \"mass_removed_kg\": " << json_number(outflow_total.mass_removed) << ",\n";
   if (cpl) {
     auto& fl = cpl->fluid();
     const double vol = fl.slurry_volume();

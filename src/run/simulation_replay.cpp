@@ -10,13 +10,29 @@ namespace hdz {
 // From the run's checkpoint: the scene's physics must be the checkpoint's (its run control may
 // differ: a later end time, another output interval).
 void Simulation::Impl::resume(const dem::DemParams& params) {
-  if (!std::filesystem::exists(chk_path)) throw std::runtime_error("--resume: no checkpoint at " + chk_path);
-  RunCheckpoint c = read_checkpoint(chk_path);
+  if (n_ranks == 1 && !std::filesystem::exists(chk_path)) {
+    std::string other;  // a decomposed run's files: resumed on its rank count
+    std::error_code ec;
+    for (const auto& e : std::filesystem::directory_iterator(dir, ec)) {
+      const std::string f = e.path().filename().string();
+      if (f.rfind("checkpoint.rank", 0) == 0) other = f;
+    }
+    throw std::runtime_error("--resume: no checkpoint at " + chk_path +
+                             (other.empty() ? std::string()
+                                            : " (" + other +
+                                                  " is there: a run on MPI ranks resumes on "
+                                                  "its rank count, mpirun -np N hdz run ... --resume)"));
+  }
+  const std::string path = resume_path();  // on ranks: of the newest step every rank holds
+  RunCheckpoint c = read_checkpoint(path);
   if (c.scene_hash != scene.physics_hash())
     throw std::runtime_error("--resume: the checkpoint was written by a different scene (hash " +
                              c.scene_hash + ", this scene " + scene.physics_hash() + ")");
+  if (c.dem.decomposition.empty() != (n_ranks == 1))
+    throw std::runtime_error("--resume: " + path + " was written by a run on " +
+                             (n_ranks == 1 ? "MPI ranks" : "one rank") + "; resume it on as many ranks");
   dem = std::make_unique<dem::DemSolver>(params, c.dem.grains);
-  dem->restore(c.dem);
+  dem->restore(c.dem, decomp);
   if (prm.fluid.enabled) {
     if (!c.fluid) throw std::runtime_error("--resume: the checkpoint holds no fluid state");
     setup_fluid(c.dem.grains);
@@ -29,9 +45,10 @@ void Simulation::Impl::resume(const dem::DemParams& params) {
   start_step = c.dem.step;
   last_good_checkpoint = start_step;
   wall_before = c.wall_s;
-  open_output_for_resume(c);
+  if (root()) open_output_for_resume(c);
   skip_past_fluid_fields();
-  say("hdz: resumed from " + chk_path + " at step " + std::to_string(start_step));
+  say("hdz: resumed from " + path + (n_ranks > 1 ? " (and the other ranks' files)" : "") + " at step " +
+      std::to_string(start_step));
 }
 
 // The output as the checkpoint left it: reopened and cut back to the checkpoint's rows, or, where a
@@ -80,7 +97,10 @@ void Simulation::Impl::write_checkpoint() {
   graph.drain();
   health->require(HealthCheck::Phase::grains, *dem, cpl.get(), prm.coupling.exchange_duration,
                   dem->step_count());
-  write_checkpoint_file(chk_path, make_checkpoint());
+  if (n_ranks > 1)
+    write_rank_checkpoint(make_checkpoint());
+  else
+    write_checkpoint_file(chk_path, make_checkpoint());
   last_good_checkpoint = dem->step_count();
   t_last_chk = run_clock::now();
 }
@@ -98,7 +118,7 @@ RunCheckpoint Simulation::Impl::make_checkpoint() {
     c.slurry_volume0 = slurry_volume0;
   }
   c.wall_s = wall_before + elapsed_since(t_start);
-  {
+  if (root()) {
     std::lock_guard<std::mutex> lock(out_mutex);
     // On the disk before the checkpoint that records these rows replaces the previous one.
     out.sync();

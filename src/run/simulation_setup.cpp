@@ -16,10 +16,20 @@ namespace hdz {
 
 void Simulation::Impl::setup() {
   name = prm.run.name;
+  decomp = opt.decomposition;
+  ranks = opt.ranks;
+  if (decomp) {
+    rank = decomp->rank();
+    n_ranks = decomp->size();
+  }
+  if (n_ranks > 1) refuse_on_ranks();
   dir = opt.output_dir.empty() ? prm.run.output_dir + "/" + name : opt.output_dir;
-  std::filesystem::create_directories(dir);
+  if (root()) std::filesystem::create_directories(dir);
+  sum_ranks(1.0);  // the folder exists before any rank writes in it
   out_path = dir + "/" + name + ".h5";
-  chk_path = dir + "/checkpoint.h5";
+  chk_path = n_ranks == 1
+                 ? dir + "/checkpoint.h5"
+                 : dir + "/checkpoint.rank" + std::to_string(rank) + "of" + std::to_string(n_ranks) + ".h5";
   summary_path = dir + "/summary.json";
   n_steps = prm.run.n_steps;
   thermo_interval = prm.run.thermo_interval;
@@ -29,6 +39,7 @@ void Simulation::Impl::setup() {
   HealthLimits limits;
   limits.overlap_fraction = prm.run.blowup_overlap;
   health = std::make_unique<HealthCheck>(limits);
+  if (n_ranks > 1) health->set_ranks(ranks, rank);
   const dem::DemParams& params = prm.dem.params;
   if (opt.resume)
     resume(params);
@@ -47,14 +58,37 @@ void Simulation::Impl::setup() {
                : "inline (no core free for a worker thread; HDZ_OVERLAP=1 forces it)"));
 }
 
+// What a decomposed run does not do yet: the coupling across ranks, the tracked group's replay.
+void Simulation::Impl::refuse_on_ranks() const {
+  const std::string on = "hdz run on " + std::to_string(n_ranks) + " MPI ranks: ";
+  if (prm.fluid.enabled)
+    throw SceneError(scene.name() + ": fluid.enabled = true: " + on +
+                     "the coupled (wet) run is not decomposed yet, only the dry DEM is (docs/parallel.md); "
+                     "run a wet scene on one rank (threads come from OMP_NUM_THREADS)");
+  if (prm.analysis.enabled && prm.analysis.tracer())
+    throw SceneError(scene.name() + ": analysis.tracer_box is set: " + on +
+                     "the tracked group's replay is not decomposed yet (docs/parallel.md); leave "
+                     "analysis.tracer_box out or run on one rank");
+}
+
 // A fresh start: the sample, the output's header, the slurry filling the sample box.
 void Simulation::Impl::start_fresh(const dem::DemParams& params) {
   std::string sample_log;
   HostGrains g = make_sample(prm, sample_log);
   if (!sample_log.empty()) say(sample_log);
   dem = std::make_unique<dem::DemSolver>(params, g);
-  out = io::H5File(out_path, io::H5File::Mode::create);
-  write_header();
+  if (decomp) {
+    dem->set_decomposition(decomp);  // every rank built the whole sample; each keeps its slab
+    char buf[160];
+    std::snprintf(buf, sizeof buf,
+                  "hdz: %d ranks: the grains cut into slabs along x, rank 0 holds %d of %lld", n_ranks,
+                  dem->n_grains(), total_grains());
+    say(buf);
+  }
+  if (root()) {
+    out = io::H5File(out_path, io::H5File::Mode::create);
+    write_header();
+  }
   if (prm.fluid.enabled) {
     const double fill = setup_fluid(g);
     cfd::Box box;
@@ -95,9 +129,11 @@ void Simulation::Impl::setup_analysis() {
   const AnalysisSetup& a = prm.analysis;
   if (!a.enabled) return;
   ana = std::make_unique<analysis::InSituAnalysis>(a.geometry, a.params, a.window);
-  post = std::make_unique<analysis::AnalysisPost>(ana->geometry(), ana->params());
+  if (n_ranks > 1) ana->set_rank_reduction(ranks);  // each rank's sums, reduced: the whole frame
   analysis_interval = a.interval;
   field_steps = a.field_steps;
+  if (!root()) return;  // the host part (fits, series, output) on rank 0 alone
+  post = std::make_unique<analysis::AnalysisPost>(ana->geometry(), ana->params());
   if (a.tracer()) {
     tracer_enabled = true;
     tracer_ssel = a.tracer_select_step;

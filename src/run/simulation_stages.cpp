@@ -83,14 +83,20 @@ void Simulation::Impl::analysis_sync(long long step) {
   auto frame = std::make_shared<analysis::AnalysisFrame>(
       ana->compute(dem->grains(), dem->contacts(), dem->time(), step));
   auto diss = dem->dissipated();
-  frame->energy_in.dissipated_normal = diss.normal;
-  frame->energy_in.dissipated_sliding = diss.sliding;
-  frame->energy_in.dissipated_rolling = diss.rolling;
-  frame->energy_in.elastic = dem->elastic_energy().total();
+  // Each rank's dissipation and elastic energy (of the pairs it counts), summed over the ranks.
+  double e[4] = {diss.normal, diss.sliding, diss.rolling, dem->elastic_energy().total()};
+  sum_ranks(e, 4);
+  frame->energy_in.dissipated_normal = e[0];
+  frame->energy_in.dissipated_sliding = e[1];
+  frame->energy_in.dissipated_rolling = e[2];
+  frame->energy_in.elastic = e[3];
   frame->energy_in.work_fluid = cpl ? cpl->fluid_work() : 0.0;
   const bool fields = field_steps.count(step) > 0;
   std::shared_ptr<HostGrains> particles;
-  if (fields) {
+  if (fields && n_ranks > 1) {
+    auto all = std::make_shared<HostGrains>(gather_grains());  // collective; rank 0 writes them
+    if (root()) particles = std::move(all);
+  } else if (fields) {
     particles = std::make_shared<HostGrains>();
     deep_copy_grains(*particles, dem->grains());
   }
@@ -100,6 +106,7 @@ void Simulation::Impl::analysis_sync(long long step) {
 }
 
 void Simulation::Impl::analysis_async(long long step) {
+  if (!post) return;  // a rank other than 0 of a decomposed run: the frame's host part is rank 0's
   auto frame = pending_frame;
   auto particles = pending_particles;
   const bool fields = pending_fields;
@@ -134,29 +141,38 @@ void Simulation::Impl::analysis_async(long long step) {
 
 void Simulation::Impl::thermo(long long step) {
   auto e = dem->energies();
-  const double ov = dem->max_overlap_ratio();
+  double ov = dem->max_overlap_ratio();
+  if (n_ranks > 1) {  // the rows of the whole system: each rank's sums, summed (overlap: largest)
+    double v[2] = {e.kinetic_translational, e.kinetic_rotational};
+    sum_ranks(v, 2);
+    e.kinetic_translational = v[0];
+    e.kinetic_rotational = v[1];
+    ov = max_ranks(ov);
+  }
+  update_totals();
   const double wall = elapsed_since(t_start);
   const double per_step = steps_this_segment > 0 ? wall / steps_this_segment : 0;
-  const double gs = per_step > 0 ? dem->n_grains() / per_step : 0;
+  const double gs = per_step > 0 ? static_cast<double>(grains_total) / per_step : 0;
   const double t = dem->time();
+  if (!root()) return;
   {
     std::lock_guard<std::mutex> lock(out_mutex);
     out.append("/thermo/step", static_cast<double>(step));
     out.append("/thermo/time", t);
-    out.append("/thermo/grains", dem->n_grains());
+    out.append("/thermo/grains", static_cast<double>(grains_total));
     out.append("/thermo/E_kt", e.kinetic_translational);
     out.append("/thermo/E_kr", e.kinetic_rotational);
     out.append("/thermo/max_overlap_ratio", ov);
     out.append("/thermo/wall_per_step", per_step);
     out.append("/thermo/grain_steps_per_s", gs);
-    out.append("/thermo/grains_removed", static_cast<double>(dem->outflow().grains_removed));
+    out.append("/thermo/grains_removed", static_cast<double>(outflow_total.grains_removed));
     out.flush();
   }
   if (!opt.quiet) {
     char buf[256];
-    std::snprintf(buf, sizeof buf, "%10lld %10.5f %8d %12.5e %12.5e %9.2e %10.3e %9.3e %6lld", step, t,
-                  dem->n_grains(), e.kinetic_translational, e.kinetic_rotational, ov, per_step, gs,
-                  static_cast<long long>(dem->outflow().grains_removed));
+    std::snprintf(buf, sizeof buf, "%10lld %10.5f %8lld %12.5e %12.5e %9.2e %10.3e %9.3e %6lld", step, t,
+                  grains_total, e.kinetic_translational, e.kinetic_rotational, ov, per_step, gs,
+                  static_cast<long long>(outflow_total.grains_removed));
     say(buf);
   }
 }

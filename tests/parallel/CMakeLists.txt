@@ -10,3 +10,9 @@ foreach(np 1 2 3)
   set_tests_properties(parallel.dem.np${np} PROPERTIES LABELS test_parallel TIMEOUT 600
                        ENVIRONMENT "OMPI_ALLOW_RUN_AS_ROOT=1;OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1;OMP_NUM_THREADS=1;OMP_PROC_BIND=false")
 endforeach()
+
+# hdz run under mpirun, driven as a user runs it (each test starts mpirun itself).
+hdz_add_test_suite(test_run_on_ranks LIBS hdz::io SOURCES test_run_on_ranks.cpp)
+target_compile_definitions(test_run_on_ranks PRIVATE HDZ_DRIVER_PATH="$<TARGET_FILE:hdz_driver>"
+                                                     HDZ_MPIEXEC="${MPIEXEC_EXECUTABLE}")
+add_dependencies(test_run_on_ranks hdz_driver)
