@@ -58,9 +58,10 @@ std::string json_value(const std::string& path, const std::string& key) {
 const std::string kEnv =
     "OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1 OMP_NUM_THREADS=1 OMP_PROC_BIND=false ";
 
-// The driver's exit status for `args`, on `np` ranks (0: without mpirun); its output in `log`.
-int hdz_run(int np, const std::string& args, const std::string& log) {
-  std::string cmd = kEnv;
+// The driver's exit status for `args`, on `np` ranks (0: without mpirun), with more environment
+// `env` ("NAME=value "); its output in `log`.
+int hdz_run(int np, const std::string& args, const std::string& log, const std::string& env = "") {
+  std::string cmd = kEnv + env;
   if (np > 0)
     cmd += std::string(HDZ_MPIEXEC) + " -np " + std::to_string(np) + " --oversubscribe --bind-to none ";
   cmd += std::string(HDZ_DRIVER_PATH) + " run " + args + " --no-progress >" + log + " 2>&1";
@@ -247,4 +248,26 @@ TEST(RunOnRanks, AKillBetweenTheRanksRenamesResumesFromAWholeSet) {
     EXPECT_EQ(json_value(dir + "/summary.json", "state_hash"), hash) << dir;
     EXPECT_FALSE(fs::exists(dir + r0 + ".new") || fs::exists(dir + r1 + ".new")) << "the set is one again";
   }
+}
+
+// A hard kill of the ranks (SIGKILL at the start of step 700, every rank) after a checkpoint set
+// at step 377: the resume cuts rank 0's output back to the set's rows and ends bit for bit where
+// the uninterrupted run ends, each row once.
+TEST(RunOnRanks, AHardKillResumesFromTheLastSetBitForBit) {
+  const std::string base = tmpdir("kill");
+  const std::string scene = scene_file(base, kScene);
+  const std::string full = base + "/full", k = base + "/k";
+  ASSERT_EQ(hdz_run(2, scene + " --out " + full, base + "/full.log"), 0) << slurp(base + "/full.log");
+  ASSERT_EQ(hdz_run(2, scene + " --out " + k + " --stop-after 377", base + "/k1.log"), 130);
+  EXPECT_NE(hdz_run(2, scene + " --out " + k + " --resume", base + "/k2.log", "HDZ_TEST_KILL_AT_STEP=700 "),
+            0);
+  EXPECT_TRUE(fs::exists(k + "/tiny.h5.partial"));
+  ASSERT_EQ(hdz_run(2, scene + " --out " + k + " --resume", base + "/k3.log"), 0) << slurp(base + "/k3.log");
+  EXPECT_NE(slurp(base + "/k3.log").find(" at step 377\n"), std::string::npos) << slurp(base + "/k3.log");
+  EXPECT_EQ(json_value(k + "/summary.json", "state_hash"), json_value(full + "/summary.json", "state_hash"));
+  hdz::io::H5File a(full + "/tiny.h5", hdz::io::H5File::Mode::read);
+  hdz::io::H5File b(k + "/tiny.h5", hdz::io::H5File::Mode::read);
+  EXPECT_EQ(a.read_doubles("/thermo/step"), b.read_doubles("/thermo/step"));
+  EXPECT_EQ(a.read_doubles("/timeseries/time"), b.read_doubles("/timeseries/time"));
+  EXPECT_EQ(a.read_doubles("/timeseries/E_kt"), b.read_doubles("/timeseries/E_kt"));
 }
