@@ -76,12 +76,14 @@ class Decomposition {
 
   /// What the exchanges have cost this rank so far (a run's log reports them over the ranks).
   struct Costs {
-    double forward_s = 0;       ///< the ghosts' exchange every step (pack, post, wait, unpack)
-    double forward_wait_s = 0;  ///< of which waiting for the messages
-    double rebuild_s = 0;       ///< migration and halo at the list rebuilds
-    long long migrated = 0;     ///< grains sent to other ranks, in all
-    long long ghosts = 0;       ///< ghosts held now
+    double forward_s = 0;         ///< the ghosts' exchange every step (pack, post, wait, unpack)
+    double forward_wait_s = 0;    ///< of which waiting for the messages
+    long long forward_calls = 0;  ///< ghosts' exchanges
+    double rebuild_s = 0;         ///< migration and halo at the list rebuilds
+    long long migrated = 0;       ///< grains sent to other ranks, in all
+    long long ghosts = 0;         ///< ghosts held now
     int rebalances = 0;
+    long long rebuilds = 0;  ///< migrations (one per list rebuild)
   };
   virtual Costs costs() const { return {}; }
 };

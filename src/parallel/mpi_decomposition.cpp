@@ -184,6 +184,7 @@ std::vector<dem::PairRecord> MpiDecomposition::migrate(dem::HostOwned& owned,
                                                        const std::vector<dem::PairRecord>& pairs,
                                                        std::int64_t step) {
   const ScopedSeconds timer(rebuild_s_);
+  ++migrate_calls_;
   HostGrains& g = owned.grains;
   const int n = g.n_owned;
   const int nc = static_cast<int>(owned.wall_hist.extent(1));

@@ -55,7 +55,16 @@ class MpiDecomposition final : public dem::Decomposition, public RankReduction {
   std::vector<double> save_state() const override;
   void restore_state(const std::vector<double>& s) override;
   Costs costs() const override {
-    return {forward_s_, wait_s_, rebuild_s_, static_cast<long long>(migrated_), n_ghost_, n_rebalances_};
+    Costs c;
+    c.forward_s = forward_s_;
+    c.forward_wait_s = wait_s_;
+    c.forward_calls = forward_calls_;
+    c.rebuild_s = rebuild_s_;
+    c.migrated = migrated_;
+    c.ghosts = n_ghost_;
+    c.rebalances = n_rebalances_;
+    c.rebuilds = migrate_calls_;
+    return c;
   }
 
   /// The slab of rank k is [cuts()[k], cuts()[k + 1]) (the outer two are -inf and +inf).
@@ -86,6 +95,7 @@ class MpiDecomposition final : public dem::Decomposition, public RankReduction {
   bool partitioned_ = false;
   std::int64_t last_balance_step_ = 0;
   int n_rebalances_ = 0;
+  std::int64_t migrate_calls_ = 0;
   std::int64_t migrated_ = 0;
   std::vector<std::string> log_;
   // The forward plan of the last borders(): owned indices sent, by destination rank.

@@ -243,6 +243,20 @@ RunResult Simulation::Impl::run() {
     return end_by_blowup(b);
   }
   say("hdz: checkpoint " + chk_path);
+  if (n_ranks > 1) {
+    // The exchanges inside the DEM's stages, by their own counters (this rank's, as the table):
+    // the ghosts' every step, posted before the interior contacts and completed after (waited:
+    // for messages not yet there); the migration and halo of the rebuilds, blocking.
+    const dem::Decomposition::Costs c = decomp->costs();
+    StageStats g, m;
+    g.calls = c.forward_calls;
+    g.async_s = c.forward_s;
+    g.waited_s = c.forward_wait_s;
+    m.calls = c.rebuilds;
+    m.async_s = m.waited_s = c.rebuild_s;
+    graph.set_inner_part("dem.forces", "ghosts' exchange", g);
+    graph.set_inner_part("dem.neighbour_update", "migration, halo", m);
+  }
   say("hdz: stage timings" + std::string(n_ranks > 1 ? " (rank 0's)" : "") + "\n" + graph.report());
   if (n_ranks > 1) {
     const std::string r = ranks_report();  // every rank takes part

@@ -182,8 +182,26 @@ std::string TaskGraph::report() const {
     std::snprintf(line, sizeof line, "%-22s %10lld %10.3f %10.3f %10.3f %8.1f%%\n", s.name.c_str(), st.calls,
                   st.sync_s, st.async_s, st.waited_s, ov);
     os << line;
+    auto in = inner_.find(s.name);
+    if (in == inner_.end()) continue;
+    for (auto& [part, p] : in->second) {
+      const double o = p.async_s > 0 ? 100.0 * p.overlapped_s() / p.async_s : 0.0;
+      std::snprintf(line, sizeof line, "  + %-18s %10lld %10s %10.3f %10.3f %8.1f%%\n", part.c_str(), p.calls,
+                    "(inside)", p.async_s, p.waited_s, o);
+      os << line;
+    }
   }
   return os.str();
+}
+
+void TaskGraph::set_inner_part(const std::string& stage, const std::string& part, const StageStats& st) {
+  auto& parts = inner_[stage];
+  for (auto& [name, p] : parts)
+    if (name == part) {
+      p = st;
+      return;
+    }
+  parts.emplace_back(part, st);
 }
 
 }  // namespace hdz

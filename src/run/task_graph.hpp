@@ -156,6 +156,11 @@ class TaskGraph {
   const StageStats& stats(const std::string& name) const { return stats_.at(name); }
   /// The dependency edges derived from reads/writes.
   std::vector<StageEdge> edges() const;
+  /// A part of a stage that the stage overlaps within itself rather than on the worker (on MPI
+  /// ranks, dem.forces' ghost exchange: posted before the interior contacts, completed after).
+  /// Its counters come from the component: calls, the part's time (async_s) and the time the
+  /// step waited for it (waited_s). report() prints it under its stage.
+  void set_inner_part(const std::string& stage, const std::string& part, const StageStats& st);
   /// A table of per-stage timings and overlap, for the log.
   std::string report() const;
   /// The declared stages with what they read and write (and their asynchronous parts), for
@@ -170,7 +175,8 @@ class TaskGraph {
   bool overlap_ = true;
   std::vector<Stage> stages_;
   std::map<std::string, StageStats> stats_;
-  std::map<std::string, InFlight> inflight_;  // by stage name
+  std::map<std::string, InFlight> inflight_;                                      // by stage name
+  std::map<std::string, std::vector<std::pair<std::string, StageStats>>> inner_;  // by stage name
   void wait_for(const std::string& name);
   void wait_conflicts(const Stage& s);
 };
