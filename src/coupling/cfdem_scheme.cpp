@@ -196,9 +196,14 @@ void CoupledFluid::drag_stiffness(DemSolver& dem, double T, int column, Exchange
         c2 += K > 2.0 ? 1 : 0;
       },
       over1, over2);
+  double c[3] = {static_cast<double>(over1), static_cast<double>(over2), static_cast<double>(n)};
+  if (ranks_) {  // over every rank's grains
+    ranks_->max(&kmax, 1);
+    ranks_->sum(c, 3);
+  }
   st.K_max = kmax;
-  st.K_over1 = n > 0 ? static_cast<double>(over1) / n : 0.0;
-  st.K_over2 = n > 0 ? static_cast<double>(over2) / n : 0.0;
+  st.K_over1 = c[2] > 0 ? c[0] / c[2] : 0.0;
+  st.K_over2 = c[2] > 0 ? c[1] / c[2] : 0.0;
 }
 
 void CoupledFluid::deposit_exchange_coefficient(DemSolver& dem, const cfd::Field3<>& eps) {

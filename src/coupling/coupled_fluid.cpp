@@ -43,6 +43,7 @@ void CoupledFluid::start(DemSolver& dem) {
   build_kernel_table(g, cp_.smoothing, gr.x, gr.n_owned, table_);
   mask_ = fluid_weights(table_, fluid_->solid(), inv_w_);
   deposit_volume(table_, gr.r, solid_, mask_);
+  sum_cells(solid_);
   void_fraction(g, cp_.smoothing, solid_, fluid_->void_fraction());
   fluid_->void_fraction_changed();
   fluid_->set_coupled(true);
@@ -53,6 +54,14 @@ void CoupledFluid::start(DemSolver& dem) {
     return;
   }
   evaluate_grain_forces(dem, T, true);
+}
+
+void CoupledFluid::set_rank_reduction(const RankReduction* r) {
+  if (r && cfdem())
+    throw std::invalid_argument(
+        "hdz::coupling: the cfdem scheme is not decomposed over ranks (its exchange coefficient and "
+        "divergence check are one rank's): use coupling.scheme = \"converged\" or one rank");
+  ranks_ = r;
 }
 
 std::shared_ptr<DragState> CoupledFluid::make_drag_state(int capacity) const {
@@ -112,6 +121,7 @@ void CoupledFluid::deposit_impulse(DemSolver& dem, double T, const cfd::Field3<>
           H(i) = N(i) > 0.0 ? t * m(i) / N(i) : 0.0;
         });
     deposit_scalar(table_, H, 1.0, cell_k_, mask_);
+    sum_cells(cell_k_);
     auto K = cell_k_;
     auto M = cell_mass_;
     auto L = lam_;
@@ -132,6 +142,7 @@ void CoupledFluid::deposit_impulse(DemSolver& dem, double T, const cfd::Field3<>
         "hdz::coupling::held_volume", Kokkos::RangePolicy<ExecSpace>(0, n),
         KOKKOS_LAMBDA(int i) { H(i) = th(i) * (4.0 / 3.0) * M_PI * r(i) * r(i) * r(i); });
     deposit_scalar(table_, H, 1.0 / g.cell_volume(), cell_k_, mask_);
+    sum_cells(cell_k_);
     {
       auto F = phth_;
       auto K2 = cell_k_;
@@ -176,10 +187,12 @@ void CoupledFluid::deposit_impulse(DemSolver& dem, double T, const cfd::Field3<>
   // is still exactly sum_i P_i.
   auto fpd = fluid_->particle_force_density();
   deposit_vector(table_, P, 1.0 / T, fpd, mask_);
+  sum_cells(fpd);
   CellVec3<> fdd;
   if (mix) {
     fdd = fluid_->drag_force_density();
     deposit_vector(table_, PD, 1.0 / T, fdd, mask_);
+    sum_cells(fdd);
   }
   {
     auto M = cell_mass_;
@@ -293,6 +306,7 @@ int CoupledFluid::evaluate_grain_forces(DemSolver& dem, double T, bool first) {
         kv(i) = beta;
       });
   deposit_scalar(table_, kv, 1.0, cell_k_, mask_);
+  sum_cells(cell_k_);
   // 2. Each grain's share of the fluid mass: m_f = beta_i sum_c w_ic M_c / K_c. The shares of all
   // the grains sum to the fluid mass of the cells they touch (deposit and interpolation are
   // transposes), so the fluid never gives more than it holds.
@@ -393,6 +407,7 @@ int CoupledFluid::virtual_mass_scale(DemSolver& dem, double T, const Vec3View<>&
         kv(i) = 0.5 * virtual_mass_coefficient(norm(up - uu), norm(arel), r(i)) * rho_f * vol;
       });
   deposit_scalar(table_, kv, 1.0, cell_k_, mask_);
+  sum_cells(cell_k_);
   auto R = scalar_;
   auto A = cell_k_;
   auto M = cell_mass_;
@@ -416,6 +431,11 @@ int CoupledFluid::virtual_mass_scale(DemSolver& dem, double T, const Vec3View<>&
   Kokkos::parallel_reduce(
       "hdz::coupling::vm_limited", Kokkos::RangePolicy<ExecSpace>(0, n),
       KOKKOS_LAMBDA(int i, int& c) { c += vs(i) < 1.0 - 1e-12 ? 1 : 0; }, vm_limited);
+  if (ranks_) {
+    double c = vm_limited;
+    ranks_->sum(&c, 1);
+    vm_limited = static_cast<int>(c);
+  }
   return vm_limited;
 }
 

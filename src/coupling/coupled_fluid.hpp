@@ -22,6 +22,7 @@
 
 #include "kernels/coupling/fluid_forces.hpp"
 #include "src/cfd/fluid_solver.hpp"
+#include "src/core_base/rank_reduction.hpp"
 #include "src/coupling/drag_state.hpp"
 #include "src/coupling/void_fraction.hpp"
 #include "src/dem/dem_solver.hpp"
@@ -158,6 +159,10 @@ class CoupledFluid {
   /// phase counts the exchange. Run the phases in the order of phases(), with no DEM step between.
   void run_phase(ExchangePhase ph, dem::DemSolver& dem, double T, ExchangeStats& st);
 
+  /// A run whose grains are decomposed over ranks (each rank its own, the fluid whole on every
+  /// rank): every deposit on the grid is summed over the ranks, so that each rank's fluid is the
+  /// fluid of all the grains; the exchange's statistics too. The converged scheme only.
+  void set_rank_reduction(const RankReduction* r);
   CoupledState save() const;
   /// Restore the fluid, the counters and the drag state, which takes the DEM's half kicks again
   /// (after dem.restore() of the same checkpoint, which detached the old one).
@@ -209,6 +214,15 @@ class CoupledFluid {
   void check_divergence(dem::DemSolver& dem, double T);
 
  private:
+  const RankReduction* ranks_ = nullptr;
+  /// The sum over the ranks of a deposit on the grid (nothing on one rank).
+  template <class V>
+  void sum_cells(const V& f) const {
+    if (!ranks_) return;
+    auto h = Kokkos::create_mirror_view_and_copy(HostSpace(), f);  // f itself on a host backend
+    ranks_->sum(h.data(), static_cast<int>(h.span()));
+    Kokkos::deep_copy(f, h);
+  }
   cfd::FluidParams fp_;
   CouplingParams cp_;
   std::unique_ptr<cfd::FluidSolver> fluid_;

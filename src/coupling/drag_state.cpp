@@ -82,6 +82,27 @@ void DragState::gather(const IntView<>& old_index, int n_new) {
   std::swap(s_, s_tmp_);
 }
 
+std::vector<double> DragState::rows(int n) const {
+  auto m = Kokkos::create_mirror_view_and_copy(HostSpace(), s_);
+  const int nc = columns();
+  std::vector<double> out(static_cast<std::size_t>(n) * nc);
+  for (int i = 0; i < n; ++i)
+    for (int k = 0; k < nc; ++k) out[static_cast<std::size_t>(i) * nc + k] = m(i, k);
+  return out;
+}
+
+void DragState::set_rows(const std::vector<double>& rows, int n, int capacity) {
+  const int nc = columns();
+  if (capacity > static_cast<int>(s_.extent(0))) {
+    Kokkos::resize(s_, capacity, nc);
+    Kokkos::resize(s_tmp_, capacity, nc);
+  }
+  auto m = Kokkos::create_mirror_view_and_copy(HostSpace(), s_);
+  for (int i = 0; i < n; ++i)
+    for (int k = 0; k < nc; ++k) m(i, k) = rows[static_cast<std::size_t>(i) * nc + k];
+  Kokkos::deep_copy(s_, m);
+}
+
 void DragState::total_fluid_force(const Grains& g, Vec3View<>& out) const {
   if (out.extent(0) < static_cast<std::size_t>(g.capacity()))
     out = Vec3View<>("hdz::coupling::total_fluid_force", g.capacity());
@@ -104,7 +125,12 @@ DragState::HostView DragState::save() const {
 }
 
 void DragState::restore(const HostView& h, double fluid_work) {
-  if (h.extent(0) != s_.extent(0) || h.extent(1) != s_.extent(1))
+  // A decomposed rank's state may have grown past its grains' capacity at the checkpoint.
+  if (h.extent(1) == s_.extent(1) && h.extent(0) > s_.extent(0)) {
+    Kokkos::resize(s_, h.extent(0), s_.extent(1));
+    Kokkos::resize(s_tmp_, h.extent(0), s_.extent(1));
+  }
+  if (h.extent(0) > s_.extent(0) || h.extent(1) != s_.extent(1))
     throw std::runtime_error("hdz::coupling: the checkpoint's drag state has " + std::to_string(h.extent(1)) +
                              " columns, this hdz keeps " + std::to_string(s_.extent(1)) +
                              " (a checkpoint of an older hdz: start the wet run again)");

@@ -43,6 +43,9 @@ class DragState final : public dem::HalfKick {
   /// One velocity half kick h with the held drag taken implicitly (see .cpp).
   dem::KickDissipation half_kick(const Grains& g, double h, const dem::DissView& diss) override;
   void gather(const IntView<>& old_index, int n_new) override;
+  int columns() const override { return static_cast<int>(s_.extent(1)); }
+  std::vector<double> rows(int n) const override;
+  void set_rows(const std::vector<double>& rows, int n, int capacity) override;
 
   /// The fluid's whole force on every owned grain now [N]: the held forces plus the drag
   /// beta (u_p - v) the last half kick applied (out is resized to the capacity).

@@ -64,6 +64,7 @@ void CoupledFluid::transfer_to_grid(DemSolver& dem, double T, ExchangeStats& st)
   build_kernel_table(g, cp_.smoothing, gr.x, gr.n_owned, table_);
   mask_ = fluid_weights(table_, fluid_->solid(), inv_w_);
   deposit_volume(table_, gr.r, solid_, mask_);
+  sum_cells(solid_);
   st.clipped_cells = void_fraction(g, cp_.smoothing, solid_, eps_new_);
   // The reaction of the interval just ended (held forces, and the drag's where it is explicit).
   deposit_impulse(dem, T, eps_new_);
@@ -87,6 +88,7 @@ void CoupledFluid::transfer_to_grains(DemSolver& dem, double T, ExchangeStats& s
     Kokkos::parallel_reduce(
         "hdz::coupling::held_mass_sum", Kokkos::RangePolicy<ExecSpace>(0, gr.n_owned),
         KOKKOS_LAMBDA(int i, double& s) { s += th(i) * m(i); }, st.held_mass);
+    if (ranks_) ranks_->sum(&st.held_mass, 1);
   }
   st.vm_limited = evaluate_grain_forces(dem, T, false);
   drag_stiffness(dem, T, DragState::beta, st);

@@ -5,6 +5,7 @@
 #include <cstdint>
 #include <memory>
 #include <string>
+#include <unordered_map>
 #include <utility>
 #include <vector>
 
@@ -118,8 +119,8 @@ class DemSolver {
   /// of its halo and recomputes the initial forces. The reductions (energies(), momentum(),
   /// outflow(), n_grains(), n_contacts(), elastic_energy(), max_overlap_ratio()) are then this
   /// rank's; Decomposition::sum_over_ranks (max_over_ranks for the overlap) reduces them. A pair
-  /// that spans two ranks is counted by the rank owning its lower id. Not with a half-kick hook
-  /// (the coupled run is not decomposed yet).
+  /// that spans two ranks is counted by the rank owning its lower id. A half-kick hook set after
+  /// it has its per-grain state carried with the grains across ranks (HalfKick::columns).
   void set_decomposition(std::shared_ptr<Decomposition> d);
   const Decomposition* decomposition() const { return decomp_.get(); }
   int n_ghosts() const { return g_.n_ghost; }
@@ -130,6 +131,9 @@ class DemSolver {
   void check_time_step();
   void rebuild(bool allow_sort);
   void rebuild_decomposed(bool allow_sort, bool initial);
+  void carry_kick_state(const std::vector<double>& rows, int nc, const std::vector<std::int64_t>& gid_old,
+                        const std::unordered_map<std::int64_t, int>& old_pos, const HostGrains& now,
+                        bool initial);
   void ensure_capacity(int n);
   void apply_order(const IntView<>& old_index, int n_new);  // gather grains + wall history
   void update_wall_mask();

@@ -112,6 +112,53 @@ void DemSolver::set_decomposition(std::shared_ptr<Decomposition> d) {
   if (params_.track_dissipation && params_.exact_dissipation) count_dissipative_work(true);
 }
 
+// The kick's rows of the new owned grains: a grain that stayed takes its own row; one that
+// arrived takes the row its old owner sent. The senders' rows go through one sum over a table
+// indexed by grain id (a row is one rank's and zeros elsewhere, so the sum is exact); it is
+// skipped when no grain changed rank anywhere.
+void DemSolver::carry_kick_state(const std::vector<double>& rows, int nc,
+                                 const std::vector<std::int64_t>& gid_old,
+                                 const std::unordered_map<std::int64_t, int>& old_pos, const HostGrains& now,
+                                 bool initial) {
+  const int n = now.n_owned;
+  const int n_own0 = static_cast<int>(gid_old.size());
+  std::vector<double> out(static_cast<std::size_t>(n) * nc, 0.0);
+  int arrived = 0;
+  for (int q = 0; q < n; ++q) {
+    auto it = old_pos.find(now.gid(q));
+    const bool here = it != old_pos.end() && it->second < n_own0;
+    if (!here) {
+      ++arrived;
+      continue;
+    }
+    for (int k = 0; k < nc; ++k)
+      out[static_cast<std::size_t>(q) * nc + k] = rows[static_cast<std::size_t>(it->second) * nc + k];
+  }
+  // At the initial partition every rank held every grain: all rows are local.
+  if (!initial && decomp_->max_over_ranks(static_cast<double>(arrived)) > 0) {
+    std::unordered_map<std::int64_t, int> stays;
+    stays.reserve(static_cast<std::size_t>(n) * 2);
+    for (int q = 0; q < n; ++q) stays[now.gid(q)] = q;
+    double top = -1;
+    for (int i = 0; i < n_own0; ++i) top = std::max(top, static_cast<double>(gid_old[i]));
+    const auto N = static_cast<std::size_t>(decomp_->max_over_ranks(top) + 1);
+    std::vector<double> table(N * nc, 0.0);
+    for (int i = 0; i < n_own0; ++i) {
+      if (stays.count(gid_old[i])) continue;  // stayed here
+      const auto at = static_cast<std::size_t>(gid_old[i]) * nc;
+      for (int k = 0; k < nc; ++k) table[at + k] = rows[static_cast<std::size_t>(i) * nc + k];
+    }
+    decomp_->sum_over_ranks(table.data(), static_cast<int>(table.size()));
+    for (int q = 0; q < n; ++q) {
+      auto it = old_pos.find(now.gid(q));
+      if (it != old_pos.end() && it->second < n_own0) continue;
+      const auto at = static_cast<std::size_t>(now.gid(q)) * nc;
+      for (int k = 0; k < nc; ++k) out[static_cast<std::size_t>(q) * nc + k] = table[at + k];
+    }
+  }
+  kick_->set_rows(out, n, g_.capacity());
+}
+
 void DemSolver::rebuild_decomposed(bool allow_sort, bool initial) {
   Kokkos::Profiling::pushRegion("hdz::dem::rebuild_decomposed");
   Kokkos::fence();
@@ -148,6 +195,10 @@ void DemSolver::rebuild_decomposed(bool allow_sort, bool initial) {
         if (any) pairs.push_back(p);
       }
   }
+
+  // 1b. The half-kick hook's per-grain state (the coupling's drag), to follow the grains.
+  const int kick_cols = kick_ ? kick_->columns() : 0;
+  const std::vector<double> kick_rows = kick_cols > 0 ? kick_->rows(n_own0) : std::vector<double>();
 
   // 2. This rank's grains on the host, less the outflow, with their wall springs.
   HostOwned own;
@@ -208,6 +259,10 @@ void DemSolver::rebuild_decomposed(bool allow_sort, bool initial) {
   }
   g_.n_owned = n_own;
   g_.n_ghost = 0;
+  if (kick_cols > 0) {
+    std::vector<std::int64_t> owned_gid(gid_old.data(), gid_old.data() + n_own0);
+    carry_kick_state(kick_rows, kick_cols, owned_gid, old_pos, own.grains, initial);
+  }
 
   double r_max = 0;
   {

@@ -4,6 +4,8 @@
 // nothing of that state; the dependency points from the coupling to the DEM only.
 #pragma once
 
+#include <vector>
+
 #include "src/dem/grains.hpp"
 
 namespace hdz {
@@ -32,6 +34,13 @@ class HalfKick {
   virtual KickDissipation half_kick(const Grains& g, double h, const DissView& diss) = 0;
   /// The grains were re-ordered (outflow, sort): new grain i is old grain old_index(i), i < n_new.
   virtual void gather(const IntView<>& old_index, int n_new) = 0;
+  /// On a decomposed domain a grain takes its state to the rank it migrates to: the state's
+  /// columns per grain (0: none to carry), rows [0, n) on the host (row-major, n x columns()),
+  /// and rows [0, n) set from the host after a migration, the state first grown to `capacity`
+  /// rows (the grains' capacity).
+  virtual int columns() const { return 0; }
+  virtual std::vector<double> rows(int /*n*/) const { return {}; }
+  virtual void set_rows(const std::vector<double>& /*rows*/, int /*n*/, int /*capacity*/) {}
 };
 
 }  // namespace dem

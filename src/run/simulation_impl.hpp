@@ -63,6 +63,7 @@ struct Simulation::Impl {
   bool root() const { return rank == 0; }
   long long grains_total = 0;       // over the ranks, as of the last thermo row (the progress line)
   dem::OutflowStats outflow_total;  // over the ranks, as of the last update_totals()
+  double fluid_work_total = 0;      // the fluid's work on every rank's grains, likewise
   bool checkpoint_agreed = false;   // on ranks: rank 0's checkpoint_due(), agreed at the step's start
   std::string dir, name, out_path, chk_path, summary_path;
   std::unique_ptr<dem::DemSolver> dem;

@@ -83,7 +83,7 @@ void Simulation::Impl::write_final_fluid_fields(long long step) {
     due = true;
     ++next_fluid_field;
   }
-  if (!due) return;
+  if (!due || !root()) return;
   char grp[64];
   std::snprintf(grp, sizeof grp, "/fluid/fields/%012lld", step);
   std::lock_guard<std::mutex> lock(out_mutex);
@@ -225,7 +225,7 @@ void Simulation::Impl::write_summary(const RunResult& r, const std::string& stat
     js << "  \"fluid_slurry_volume_rel_change\": "
        << json_number((vol + cpl->drained_volume() - slurry_volume0) / slurry_volume0) << ",\n";
     js << "  \"fluid_front_m\": " << json_number(fl.front_position()) << ",\n";
-    js << "  \"fluid_work_on_grains_J\": " << json_number(cpl->fluid_work()) << ",\n";
+    js << "  \"fluid_work_on_grains_J\": " << json_number(fluid_work_total) << ",\n";
   }
   {
     std::lock_guard<std::mutex> lock(head_mutex);

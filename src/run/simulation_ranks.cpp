@@ -32,8 +32,10 @@ long long Simulation::Impl::total_grains() const {
 
 void Simulation::Impl::update_totals() {
   const dem::OutflowStats o = dem->outflow();
-  double v[3] = {static_cast<double>(dem->n_grains()), static_cast<double>(o.grains_removed), o.mass_removed};
-  sum_ranks(v, 3);
+  double v[4] = {static_cast<double>(dem->n_grains()), static_cast<double>(o.grains_removed), o.mass_removed,
+                 cpl ? cpl->fluid_work() : 0.0};
+  sum_ranks(v, 4);
+  fluid_work_total = v[3];
   grains_total = static_cast<long long>(v[0]);
   outflow_total = o;
   outflow_total.grains_removed = static_cast<decltype(o.grains_removed)>(v[1]);

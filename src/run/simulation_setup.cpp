@@ -61,10 +61,10 @@ void Simulation::Impl::setup() {
 // What a decomposed run does not do yet: the coupling across ranks, the tracked group's replay.
 void Simulation::Impl::refuse_on_ranks() const {
   const std::string on = "hdz run on " + std::to_string(n_ranks) + " MPI ranks: ";
-  if (prm.fluid.enabled)
-    throw SceneError(scene.name() + ": fluid.enabled = true: " + on +
-                     "the coupled (wet) run is not decomposed yet, only the dry DEM is (docs/parallel.md); "
-                     "run a wet scene on one rank (threads come from OMP_NUM_THREADS)");
+  if (prm.fluid.enabled && prm.coupling.params.scheme == coupling::CouplingScheme::cfdem)
+    throw SceneError(scene.name() + ": fluid.coupling_scheme = \"cfdem\": " + on +
+                     "the cfdem scheme is not decomposed (docs/parallel.md); use the converged scheme or "
+                     "run on one rank");
   if (prm.analysis.enabled && prm.analysis.tracer())
     throw SceneError(scene.name() + ": analysis.tracer_box is set: " + on +
                      "the tracked group's replay is not decomposed yet (docs/parallel.md); leave "
@@ -110,6 +110,8 @@ double Simulation::Impl::setup_fluid(const HostGrains& g) {
   const cfd::FluidParams& fp = prm.fluid.params;
   const coupling::CouplingParams& cp = prm.coupling.params;
   cpl = std::make_unique<coupling::CoupledFluid>(fp, cp);
+  // On ranks every rank holds the whole fluid and its grains' deposits are summed over the ranks.
+  if (n_ranks > 1) cpl->set_rank_reduction(ranks);
   coupling_interval = cp.interval;
   const auto& gr = cpl->fluid().grid();
   char buf[400];

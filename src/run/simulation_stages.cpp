@@ -44,6 +44,12 @@ void Simulation::Impl::exchange_done(long long step) {
   auto& fl = cpl->fluid();
   const double t = dem->time();
   const double vol = fl.slurry_volume();
+  if (!root()) {  // every rank's fluid is the same: its checks run on each, its output on rank 0
+    health->require(HealthCheck::Phase::exchange, *dem, cpl.get(), prm.coupling.exchange_duration, step);
+    while (next_fluid_field < fluid_field_times.size() && t + 1e-12 >= fluid_field_times[next_fluid_field])
+      ++next_fluid_field;
+    return;
+  }
   std::lock_guard<std::mutex> lock(out_mutex);
   out.append("/fluid/series/time", t);
   out.append("/fluid/series/slurry_volume", vol);
@@ -84,13 +90,14 @@ void Simulation::Impl::analysis_sync(long long step) {
       ana->compute(dem->grains(), dem->contacts(), dem->time(), step));
   auto diss = dem->dissipated();
   // Each rank's dissipation and elastic energy (of the pairs it counts), summed over the ranks.
-  double e[4] = {diss.normal, diss.sliding, diss.rolling, dem->elastic_energy().total()};
-  sum_ranks(e, 4);
+  double e[5] = {diss.normal, diss.sliding, diss.rolling, dem->elastic_energy().total(),
+                 cpl ? cpl->fluid_work() : 0.0};
+  sum_ranks(e, 5);
   frame->energy_in.dissipated_normal = e[0];
   frame->energy_in.dissipated_sliding = e[1];
   frame->energy_in.dissipated_rolling = e[2];
   frame->energy_in.elastic = e[3];
-  frame->energy_in.work_fluid = cpl ? cpl->fluid_work() : 0.0;
+  frame->energy_in.work_fluid = e[4];
   const bool fields = field_steps.count(step) > 0;
   std::shared_ptr<HostGrains> particles;
   if (fields && n_ranks > 1) {

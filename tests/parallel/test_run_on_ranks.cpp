@@ -2,8 +2,8 @@
 // Two ranks give the one-rank run's rows to round-off (only the order of the force sums differs)
 // and write one output, one summary and a checkpoint file per rank; a run stopped on two ranks
 // and resumed on two ends bit for bit where the uninterrupted two-rank run ends; what is not
-// decomposed yet (a wet scene) is refused before any work, with one line; a checkpoint of one
-// rank count is not resumed on another.
+// decomposed yet (the cfdem scheme) is refused before any work, with one line; a checkpoint of
+// one rank count is not resumed on another; a wet run on two ranks gives the one-rank run.
 #include <gtest/gtest.h>
 #include <sys/wait.h>
 
@@ -160,15 +160,100 @@ TEST(RunOnRanks, TwoRanksGiveTheOneRankRunAndResumeBitForBit) {
   EXPECT_NE(slurp(base + "/wrong2.log").find("rank"), std::string::npos) << slurp(base + "/wrong2.log");
 }
 
-TEST(RunOnRanks, WetSceneIsRefusedBeforeAnyWork) {
+// Twenty grains sliding at 1 m/s through the slurry of the sample box, across the cut between
+// the two ranks' slabs: grains migrate between exchanges and take their drag state with them.
+const char* kWetScene = R"(
+[scene]
+name = "wet"
+[sample]
+method = "import"
+file = "grains.csv"
+type_materials = [0]
+[grains]
+youngs_modulus = 7e7
+[geometry]
+sample_length = 0.1
+width = 0.1
+sample_height = 0.03
+barrier_x = 0.4
+[dem]
+timestep = 1e-5
+[run]
+end_time = 0.02
+thermo_interval = 100
+checkpoint_interval = 0
+[fluid]
+enabled = true
+cell_size = 0.01
+coupling_interval = 50
+)";
+
+std::string wet_scene(const std::string& dir, const std::string& extra = "") {
+  std::ofstream csv(dir + "/grains.csv");
+  csv << "id, type, x, y, z, vx, vy, vz, wx, wy, wz, radius, density\n";
+  for (int i = 0, id = 1; i < 10; ++i)
+    for (int j = 0; j < 2; ++j, ++id)
+      csv << id << ", 1, " << 0.01 + 0.009 * i << ", " << 0.03 + 0.04 * j
+          << ", 0.0041, 1.0, 0, 0, 0, 0, 0, 0.004, 2650\n";
+  const std::string p = dir + "/wet.toml";
+  std::ofstream(p) << kWetScene << extra;
+  return p;
+}
+
+// The coupled run on two ranks: each rank's grains deposit on the whole grid, the deposits are
+// summed over the ranks, each rank steps the same fluid and reads it at its own grains. Against
+// one rank, 40 exchanges: the energies and the exchange's series within 1e-7 relative. The
+// fluid's iterative solves stop at relative residuals of 1e-8 (viscous) and 1e-9 (pressure), so
+// deposits that differ in their last bits (summed in another order) move the answer by about
+// that much: measured 3.8e-9 (E_kt), 1.4e-9 (K_max). With the migrating grains' drag state
+// dropped instead of carried (checked once by hand), E_kt differed by 0.15. Stopped and resumed
+// on two ranks: bit for bit.
+TEST(RunOnRanks, WetRunOnTwoRanksGivesTheOneRankRunAndResumesBitForBit) {
   const std::string base = tmpdir("wet");
-  const std::string scene =
-      scene_file(base, std::string(kScene) + "\n[fluid]\nenabled = true\ncell_size = 0.012\n");
-  EXPECT_EQ(hdz_run(2, scene + " --out " + base + "/out", base + "/wet.log"), 2);
-  const std::string err = slurp(base + "/wet.log");
+  const std::string scene = wet_scene(base);
+  const std::string one = base + "/one", two = base + "/two", split = base + "/split";
+  ASSERT_EQ(hdz_run(0, scene + " --out " + one + " --quiet", base + "/one.log"), 0)
+      << slurp(base + "/one.log");
+  ASSERT_EQ(hdz_run(2, scene + " --out " + two + " --quiet", base + "/two.log"), 0)
+      << slurp(base + "/two.log");
+  const std::string migrated = json_value(two + "/summary.json", "mpi_grains_migrated");
+  ASSERT_FALSE(migrated.empty());
+  EXPECT_GT(std::stod(migrated), 0) << "no grain crossed the cut: the drag state's carry is not exercised";
+  hdz::io::H5File a(one + "/wet.h5", hdz::io::H5File::Mode::read);
+  hdz::io::H5File b(two + "/wet.h5", hdz::io::H5File::Mode::read);
+  ASSERT_EQ(a.read_doubles("/thermo/step"), b.read_doubles("/thermo/step"));
+  ASSERT_EQ(a.read_doubles("/fluid/series/time"), b.read_doubles("/fluid/series/time"));  // each row once
+  for (const char* ds : {"/thermo/E_kt", "/fluid/series/K_max", "/fluid/series/held_mass",
+                         "/fluid/series/slurry_volume", "/fluid/series/front"}) {
+    const auto va = a.read_doubles(ds), vb = b.read_doubles(ds);
+    ASSERT_EQ(va.size(), vb.size()) << ds;
+    double w = 0;
+    for (size_t i = 0; i < va.size(); ++i) w = std::max(w, rel(vb[i], va[i]));
+    std::printf("  %-28s %3zu rows, largest relative difference 2 ranks - 1 rank %.2e\n", ds, va.size(), w);
+    EXPECT_LT(w, 1e-7) << ds;
+  }
+  EXPECT_GT(a.read_doubles("/fluid/series/K_max").back(), 1.0);  // the drag does act
+  const double wa = std::stod(json_value(one + "/summary.json", "fluid_work_on_grains_J"));
+  const double wb = std::stod(json_value(two + "/summary.json", "fluid_work_on_grains_J"));
+  EXPECT_LT(rel(wb, wa), 1e-7) << "the fluid's work, summed over the ranks";
+
+  EXPECT_EQ(hdz_run(2, scene + " --out " + split + " --quiet --stop-after 777", base + "/s1.log"), 130);
+  ASSERT_EQ(hdz_run(2, scene + " --out " + split + " --quiet --resume", base + "/s2.log"), 0)
+      << slurp(base + "/s2.log");
+  EXPECT_EQ(json_value(split + "/summary.json", "state_hash"),
+            json_value(two + "/summary.json", "state_hash"));
+  hdz::io::H5File c(split + "/wet.h5", hdz::io::H5File::Mode::read);
+  EXPECT_EQ(c.read_doubles("/fluid/series/K_max"), b.read_doubles("/fluid/series/K_max"));
+}
+
+TEST(RunOnRanks, CfdemSchemeIsRefusedBeforeAnyWork) {
+  const std::string base = tmpdir("cfdem");
+  const std::string scene = wet_scene(base, "coupling_scheme = \"cfdem\"\nmixture_inertia = false\n");
+  EXPECT_EQ(hdz_run(2, scene + " --out " + base + "/out", base + "/cfdem.log"), 2);
+  const std::string err = slurp(base + "/cfdem.log");
   EXPECT_EQ(count_of(err, "hdz: error:"), 1) << err;  // said once, by rank 0
-  EXPECT_NE(err.find("fluid.enabled"), std::string::npos) << err;
-  EXPECT_FALSE(fs::exists(base + "/out/tiny.h5")) << "nothing written";
+  EXPECT_NE(err.find("fluid.coupling_scheme"), std::string::npos) << err;
+  EXPECT_FALSE(fs::exists(base + "/out/wet.h5")) << "nothing written";
 }
 
 // A blow-up in one rank's grains stops every rank at the same check: the grain fired through the
