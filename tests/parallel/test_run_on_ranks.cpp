@@ -17,6 +17,7 @@
 #include <vector>
 
 #include "src/io/h5file.hpp"
+#include "tests/run_scenes.hpp"
 #include "tests/test_files.hpp"
 
 namespace fs = std::filesystem;
@@ -24,35 +25,20 @@ namespace fs = std::filesystem;
 namespace {
 // The run tests' tiny scene (216 soft grains collapsing from a lattice, re-sorted often), 1000
 // steps: the slabs' cut falls inside the collapsing lattice, grains cross it and contacts span it.
-const char* kScene = R"(
-[scene]
-name = "tiny"
-[grains]
-count = 216
-youngs_modulus = 7e7
-[geometry]
-sample_length = 0.048
-width = 0.048
-barrier_x = 0.2
-outflow_length = 0.1
-[dem]
-timestep = 1e-5
-sort_interval = 50
-[run]
-end_time = 0.01
-thermo_interval = 50
-checkpoint_interval = 0
-)";
+std::string tiny_1000_steps() {
+  std::string s = hdz::run_scenes::kTiny;
+  auto swap = [&](const std::string& from, const std::string& to) {
+    s.replace(s.find(from), from.size(), to);
+  };
+  swap("end_time = 0.02", "end_time = 0.01");
+  swap("thermo_interval = 100", "thermo_interval = 50");
+  return s;
+}
+const std::string kScene = tiny_1000_steps();
 
 std::string tmpdir(const std::string& name) { return hdz::test_files::scratch_dir("hdz_ranks_", name); }
 std::string slurp(const std::string& path) { return hdz::test_files::read_text(path); }
-std::string json_value(const std::string& path, const std::string& key) {
-  const std::string text = slurp(path), tag = "\"" + key + "\": ";
-  auto p = text.find(tag);
-  if (p == std::string::npos) return "";
-  p += tag.size();
-  return text.substr(p, text.find_first_of(",\n", p) - p);
-}
+using hdz::run_scenes::json_value;
 
 // One rank per core's share of the machine: one thread each, as the parallel tests run.
 const std::string kEnv =
@@ -261,32 +247,7 @@ TEST(RunOnRanks, CfdemSchemeIsRefusedBeforeAnyWork) {
 // records the run's end, names it from rank 1's findings; exit status 3, one error line.
 TEST(RunOnRanks, ABlowUpOnOneRankStopsEveryRankAndIsNamedByRankZero) {
   const std::string base = tmpdir("blowup");
-  std::ofstream(base + "/grains.csv") << "id, type, x, y, z, vx, vy, vz, wx, wy, wz, radius, density\n"
-                                      << "1, 1, 0.02, 0.05, 0.004, 0, 0, 0, 0, 0, 0, 0.004, 2650\n"
-                                      << "2, 1, 0.05, 0.05, 0.004, 0, 0, 0, 0, 0, 0, 0.004, 2650\n"
-                                      << "7, 1, 0.08, 0.05, 0.0045, 0, 0, -300, 0, 0, 0, 0.004, 2650\n";
-  std::ofstream(base + "/fired.toml") << R"(
-[scene]
-name = "fired"
-[sample]
-method = "import"
-file = "grains.csv"
-type_materials = [0]
-[grains]
-youngs_modulus = 7e7
-[geometry]
-sample_length = 0.1
-width = 0.1
-sample_height = 0.05
-barrier_x = 0.3
-[dem]
-timestep = 1e-5
-[run]
-end_time = 0.001
-thermo_interval = 1
-checkpoint_interval = 0
-blowup_overlap = 5
-)";
+  hdz::run_scenes::fired_scene(base, "-300");
   EXPECT_EQ(hdz_run(2, base + "/fired.toml --out " + base + "/out --quiet", base + "/log.txt"), 3)
       << slurp(base + "/log.txt");
   const std::string log = slurp(base + "/log.txt");

@@ -20,6 +20,7 @@
 #include "src/run/checkpoint.hpp"
 #include "src/run/health_check.hpp"
 #include "src/run/simulation.hpp"
+#include "tests/run_scenes.hpp"
 #include "tests/test_files.hpp"
 
 namespace fs = std::filesystem;
@@ -262,33 +263,7 @@ TEST(Simulation, TooLargeAStepStopsWithTheLastGoodCheckpointKept) {
 TEST(Driver, AGrainFiredIntoAWallStopsTheRunWithStatus3) {
   const std::string dir = blowup_dir("fired");
   auto run = [&](const std::string& vz) {
-    std::ofstream(dir + "/grains.csv")
-        << "id, type, x, y, z, vx, vy, vz, wx, wy, wz, radius, density\n"
-        << "1, 1, 0.02, 0.05, 0.004, 0, 0, 0, 0, 0, 0, 0.004, 2650\n"
-        << "2, 1, 0.05, 0.05, 0.004, 0, 0, 0, 0, 0, 0, 0.004, 2650\n"
-        << "7, 1, 0.08, 0.05, 0.0045, 0, 0, " << vz << ", 0, 0, 0, 0.004, 2650\n";
-    std::ofstream(dir + "/fired.toml") << R"(
-[scene]
-name = "fired"
-[sample]
-method = "import"
-file = "grains.csv"
-type_materials = [0]
-[grains]
-youngs_modulus = 7e7
-[geometry]
-sample_length = 0.1
-width = 0.1
-sample_height = 0.05
-barrier_x = 0.3
-[dem]
-timestep = 1e-5
-[run]
-end_time = 0.001
-thermo_interval = 1
-checkpoint_interval = 0
-blowup_overlap = 5
-)";
+    hdz::run_scenes::fired_scene(dir, vz);
     const std::string cmd = std::string(HDZ_DRIVER_PATH) + " run " + dir + "/fired.toml --out " + dir +
                             "/out --no-progress --quiet >" + dir + "/log.txt 2>&1";
     return WEXITSTATUS(std::system(cmd.c_str()));

@@ -19,6 +19,7 @@
 #include "src/io/h5file.hpp"
 #include "src/run/checkpoint.hpp"
 #include "src/run/simulation.hpp"
+#include "tests/run_scenes.hpp"
 #include "tests/test_files.hpp"
 
 namespace fs = std::filesystem;
@@ -27,38 +28,11 @@ using hdz::Scene;
 using hdz::Simulation;
 
 namespace {
-// A small, fast, dynamic scene: 216 grains of soft material collapsing from a lattice, re-sorted
-// often so that history is carried across sorts and rebuilds.
-const char* kScene = R"(
-[scene]
-name = "tiny"
-[grains]
-count = 216
-youngs_modulus = 7e7
-[geometry]
-sample_length = 0.048
-width = 0.048
-barrier_x = 0.2
-outflow_length = 0.1
-[dem]
-timestep = 1e-5
-sort_interval = 50
-[run]
-end_time = 0.02
-thermo_interval = 100
-checkpoint_interval = 0
-)";
+const char* const kScene = hdz::run_scenes::kTiny;
 
 std::string tmpdir(const std::string& name) { return hdz::test_files::scratch_dir("hdz_test_", name); }
 std::string slurp(const std::string& path) { return hdz::test_files::read_text(path); }
-// The text of a top-level value in a summary.json ("" if absent).
-std::string json_value(const std::string& path, const std::string& key) {
-  const std::string text = slurp(path), tag = "\"" + key + "\": ";
-  auto p = text.find(tag);
-  if (p == std::string::npos) return "";
-  p += tag.size();
-  return text.substr(p, text.find_first_of(",\n", p) - p);
-}
+using hdz::run_scenes::json_value;
 }  // namespace
 
 TEST(Simulation, ResumeFromCheckpointIsBitForBit) {
