@@ -367,7 +367,7 @@ void HealthCheck::require(Phase phase, const dem::DemSolver& dem, const coupling
       HealthFinding f;
       f.check = "ranks";
       f.what = "rank" + std::string(found[1] > 1 ? "s " : " ") + (who.empty() ? "beyond 51" : who) +
-               " found a blow-up in its grains" +
+               " found a blow-up" +
                (first >= 0 && first != rank_ ? " (rank " + std::to_string(first) + ": " + t + ")" : "");
       f.count = static_cast<long long>(found[1]);
       rep.findings.push_back(std::move(f));

@@ -58,7 +58,7 @@ void Simulation::Impl::setup() {
                : "inline (no core free for a worker thread; HDZ_OVERLAP=1 forces it)"));
 }
 
-// What a decomposed run does not do yet: the coupling across ranks, the tracked group's replay.
+// What a decomposed run does not do yet: the cfdem scheme, the tracked group's replay.
 void Simulation::Impl::refuse_on_ranks() const {
   const std::string on = "hdz run on " + std::to_string(n_ranks) + " MPI ranks: ";
   if (prm.fluid.enabled && prm.coupling.params.scheme == coupling::CouplingScheme::cfdem)

@@ -255,7 +255,7 @@ TEST(RunOnRanks, ABlowUpOnOneRankStopsEveryRankAndIsNamedByRankZero) {
   const auto at = log.find("hdz: error: blow-up at step ");
   ASSERT_NE(at, std::string::npos) << log;
   const std::string line = log.substr(at, log.find('\n', at) - at);
-  EXPECT_NE(line.find("ranks: rank 1 found a blow-up in its grains (rank 1: grains.walls: 1 grain(s) through "
+  EXPECT_NE(line.find("ranks: rank 1 found a blow-up (rank 1: grains.walls: 1 grain(s) through "
                       "a wall: grain 7 through bed"),
             std::string::npos)
       << line;
