@@ -14,6 +14,7 @@
 #include <filesystem>
 #include <fstream>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "src/io/h5file.hpp"
@@ -287,7 +288,9 @@ TEST(RunOnRanks, AKillBetweenTheRanksRenamesResumesFromAWholeSet) {
   set_up(renamed, {{a + r0, r0}, {base + "/old1.h5", r1}, {a + r1, r1 + ".new"}});
   set_up(unwritten, {{base + "/old0.h5", r0}, {a + r0, r0 + ".new"}, {base + "/old1.h5", r1}});
   const std::string hash = json_value(full + "/summary.json", "state_hash");
-  for (const auto& [dir, step] : {std::pair<std::string, std::string>{renamed, "577"}, {unwritten, "377"}}) {
+  // (A named vector, not a braced list: nvcc 11.8 cannot deduce the range of the latter.)
+  const std::vector<std::pair<std::string, std::string>> cases = {{renamed, "577"}, {unwritten, "377"}};
+  for (const auto& [dir, step] : cases) {
     ASSERT_EQ(hdz_run(2, scene + " --out " + dir + " --resume", dir + ".log"), 0) << slurp(dir + ".log");
     const std::string log = slurp(dir + ".log");
     EXPECT_NE(log.find(" at step " + step + "\n"), std::string::npos) << log;
